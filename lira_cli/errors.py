@@ -1,0 +1,62 @@
+"""One error hierarchy for lira.
+
+The core raises these with a sentence that names the file, the value and the
+fix; the CLI turns them into one line on stderr (plus ``details`` when a table
+is the clearest way to show the problem) and the exit code of the class.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+
+class LiraError(Exception):
+    """Root of every error lira reports to the user.
+
+    Args:
+        message: One sentence: which file, what is wrong, what to do.
+        details: Extra lines (a table, one validation error per line) printed
+            under the message.
+    """
+
+    exit_code = 1
+
+    def __init__(self, message: str, details: Sequence[str] = ()) -> None:
+        super().__init__(message)
+        self.message = message
+        self.details = list(details)
+
+    def __str__(self) -> str:
+        return self.message
+
+
+class UsageError(LiraError):
+    """The command line asks for something impossible (exit code 2)."""
+
+    exit_code = 2
+
+
+class RecordingError(LiraError):
+    """A file is not a recording, or nothing usable is left in it."""
+
+
+class RoleError(LiraError):
+    """A role (EE, gripper, frame, base) is missing or ambiguous."""
+
+
+class DataError(LiraError):
+    """The data of a recording cannot be used as a demonstration."""
+
+
+class ModelError(LiraError):
+    """A task file is not a valid lira task model."""
+
+
+class SceneError(LiraError):
+    """A scene cannot be used for a query."""
+
+
+class QuitRequested(LiraError):  # noqa: N818 - the teacher's request, not a failure
+    """The teacher stopped a query session; nothing is written (exit 130)."""
+
+    exit_code = 130

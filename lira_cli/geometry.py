@@ -1,0 +1,195 @@
+"""Rigid-body geometry, vectorised over samples.
+
+Conventions, written down once for the whole of lira:
+
+- Units are metres, seconds and radians.
+- Quaternions are ``(x, y, z, w)``, scalar last (the ROS order), unit norm.
+  Where a sign must be chosen, ``w >= 0``.
+- A transform ``A2B`` is a 4x4 homogeneous matrix that maps coordinates of a
+  point in frame A to coordinates in frame B; equivalently, the pose of A
+  expressed in B. ``ee2base`` is the end-effector pose in the base frame.
+  Transforms compose right to left: ``a2c = b2c @ a2b``.
+- Arrays of transforms have shape ``(n, 4, 4)``, positions ``(n, 3)``,
+  quaternions ``(n, 4)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from scipy.spatial.transform import Rotation
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Below this length two frames are treated as coincident (a pair frame has no x axis).
+DEGENERATE_LENGTH = 1e-4
+
+
+def identity_transforms(n: int) -> FloatArray:
+    """``(n, 4, 4)`` identity transforms."""
+    return np.tile(np.eye(4), (n, 1, 1))
+
+
+def as_points(values: npt.ArrayLike, name: str = "positions") -> FloatArray:
+    """Return ``values`` as float64 of shape ``(n, 3)``.
+
+    Raises:
+        ValueError: If the shape is not ``(n, 3)`` or ``(3,)``.
+    """
+    array = np.asarray(values, dtype=np.float64)
+    if array.ndim == 1:
+        array = array[np.newaxis]
+    if array.ndim != 2 or array.shape[1] != 3:
+        msg = f"{name}: expected shape (n, 3), got {array.shape}"
+        raise ValueError(msg)
+    return array
+
+
+def as_quaternions(values: npt.ArrayLike, name: str = "quaternions") -> FloatArray:
+    """Return ``values`` as float64 of shape ``(n, 4)`` (x, y, z, w), not normalised.
+
+    Raises:
+        ValueError: If the shape is not ``(n, 4)`` or ``(4,)``.
+    """
+    array = np.asarray(values, dtype=np.float64)
+    if array.ndim == 1:
+        array = array[np.newaxis]
+    if array.ndim != 2 or array.shape[1] != 4:
+        msg = f"{name}: expected shape (n, 4) in x y z w order, got {array.shape}"
+        raise ValueError(msg)
+    return array
+
+
+def normalize_quaternions(quats: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Normalise quaternions and return them with their original norms.
+
+    Args:
+        quats: ``(n, 4)`` quaternions, x y z w.
+
+    Returns:
+        ``(unit, norms)``: ``(n, 4)`` unit quaternions with ``w >= 0`` and the
+        ``(n,)`` norms before normalisation (0 where the input was zero).
+    """
+    q = as_quaternions(quats)
+    norms = np.linalg.norm(q, axis=1)
+    safe = np.where(norms > 0.0, norms, 1.0)
+    unit = q / safe[:, np.newaxis]
+    unit[norms == 0.0] = (0.0, 0.0, 0.0, 1.0)
+    return canonical_quaternions(unit), norms
+
+
+def canonical_quaternions(quats: FloatArray) -> FloatArray:
+    """Flip the sign of quaternions with ``w < 0`` (the same rotation)."""
+    return np.where(quats[:, 3:4] < 0.0, -quats, quats)
+
+
+def transforms_from_pq(positions: npt.ArrayLike, quats: npt.ArrayLike) -> FloatArray:
+    """Build ``(n, 4, 4)`` transforms from ``(n, 3)`` positions and ``(n, 4)`` unit quaternions."""
+    p = as_points(positions)
+    q = as_quaternions(quats)
+    transforms = np.zeros((len(p), 4, 4))
+    transforms[:, :3, :3] = Rotation.from_quat(q).as_matrix()
+    transforms[:, :3, 3] = p
+    transforms[:, 3, 3] = 1.0
+    return transforms
+
+
+def pq_from_transforms(transforms: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Split ``(n, 4, 4)`` transforms into ``(n, 3)`` positions and ``(n, 4)`` quaternions (w >= 0)."""
+    quats = Rotation.from_matrix(transforms[:, :3, :3]).as_quat()
+    return transforms[:, :3, 3].copy(), canonical_quaternions(quats)
+
+
+def invert_transforms(a2b: FloatArray) -> FloatArray:
+    """Invert rigid transforms: ``(n, 4, 4)`` ``a2b`` to ``b2a``."""
+    rotation_t = np.swapaxes(a2b[:, :3, :3], 1, 2)
+    b2a = np.zeros_like(a2b)
+    b2a[:, :3, :3] = rotation_t
+    b2a[:, :3, 3] = -np.einsum("nij,nj->ni", rotation_t, a2b[:, :3, 3])
+    b2a[:, 3, 3] = 1.0
+    return b2a
+
+
+def slerp(q0: FloatArray, q1: FloatArray, u: FloatArray) -> FloatArray:
+    """Spherical linear interpolation between rows of ``q0`` and ``q1``.
+
+    Args:
+        q0: ``(n, 4)`` unit quaternions at ``u = 0``.
+        q1: ``(n, 4)`` unit quaternions at ``u = 1``.
+        u: ``(n,)`` interpolation parameters in ``[0, 1]``.
+
+    Returns:
+        ``(n, 4)`` unit quaternions along the shorter arc.
+    """
+    dot = np.einsum("ni,ni->n", q0, q1)
+    q1 = np.where(dot[:, np.newaxis] < 0.0, -q1, q1)
+    dot = np.abs(dot).clip(max=1.0)
+    angle = np.arccos(dot)
+    sin_angle = np.sin(angle)
+    # Nearly identical rotations: linear interpolation is exact to rounding.
+    close = sin_angle < 1e-9
+    safe = np.where(close, 1.0, sin_angle)
+    w0 = np.where(close, 1.0 - u, np.sin((1.0 - u) * angle) / safe)
+    w1 = np.where(close, u, np.sin(u * angle) / safe)
+    out = w0[:, np.newaxis] * q0 + w1[:, np.newaxis] * q1
+    return canonical_quaternions(out / np.linalg.norm(out, axis=1, keepdims=True))
+
+
+def mean_quaternion(quats: npt.ArrayLike) -> FloatArray:
+    """Average rotation of ``(n, 4)`` quaternions (Markley's eigenvector method).
+
+    The method is invariant to the sign of each quaternion, so inputs need no
+    alignment. Returns a ``(4,)`` unit quaternion with ``w >= 0``.
+    """
+    q = as_quaternions(quats)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    _, vectors = np.linalg.eigh(q.T @ q)
+    mean = vectors[:, -1]
+    return mean if mean[3] >= 0.0 else -mean
+
+
+def geodesic_angles(quats: npt.ArrayLike, reference: npt.ArrayLike) -> FloatArray:
+    """Rotation angle in radians between each of ``(n, 4)`` quaternions and ``reference`` ``(4,)``."""
+    q = as_quaternions(quats)
+    ref = np.asarray(reference, dtype=np.float64)
+    dot = np.abs(q @ ref) / (np.linalg.norm(q, axis=1) * np.linalg.norm(ref))
+    return np.asarray(2.0 * np.arccos(dot.clip(max=1.0)), dtype=np.float64)
+
+
+def pair_frames(a_positions: FloatArray, b_positions: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Frames spanned by two frame origins (Appendix A of the LIRA paper).
+
+    The origin is at ``a``; x points towards ``b``; z is as close as possible
+    to the base's z axis (when a and b are stacked vertically, the base's x
+    axis takes its place); ``y = z × x``.
+
+    Args:
+        a_positions: ``(n, 3)`` origins of frame a in the base frame.
+        b_positions: ``(n, 3)`` origins of frame b in the base frame.
+
+    Returns:
+        ``(pair2base, lengths)``: ``(n, 4, 4)`` transforms and the ``(n,)``
+        distances ``|ab|``. Where a length is below ``DEGENERATE_LENGTH`` the
+        transform has the base's axes and no meaning; callers check the length.
+    """
+    ab = b_positions - a_positions
+    lengths = np.linalg.norm(ab, axis=1)
+    x_axis = ab / np.where(lengths > DEGENERATE_LENGTH, lengths, 1.0)[:, np.newaxis]
+    up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), x_axis.shape)
+    # Vertical pairs (stacked objects): the base's z is parallel to x, use its x instead.
+    vertical = np.abs(x_axis[:, 2]) > 0.99
+    up = np.where(vertical[:, np.newaxis], np.array([1.0, 0.0, 0.0]), up)
+    z_axis = up - np.einsum("ni,ni->n", up, x_axis)[:, np.newaxis] * x_axis
+    z_axis /= np.linalg.norm(z_axis, axis=1, keepdims=True)
+    y_axis = np.cross(z_axis, x_axis)
+    # Coincident frames span no x axis: give them the base's axes so the result stays a rotation.
+    degenerate = lengths <= DEGENERATE_LENGTH
+    if degenerate.any():
+        x_axis[degenerate], y_axis[degenerate], z_axis[degenerate] = np.eye(3)
+    pair2base = np.zeros((len(ab), 4, 4))
+    pair2base[:, :3, 0] = x_axis
+    pair2base[:, :3, 1] = y_axis
+    pair2base[:, :3, 2] = z_axis
+    pair2base[:, :3, 3] = a_positions
+    pair2base[:, 3, 3] = 1.0
+    return pair2base, lengths
