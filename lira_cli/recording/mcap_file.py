@@ -1,0 +1,347 @@
+"""Plain MCAP files: ROS2 (cdr), ROS1 (ros1) and JSON channels.
+
+The only module that imports the ``mcap`` library. Messages are decoded from
+the schemas stored in the file (see :mod:`.rostypes`); a channel whose schema
+cannot be used is reported and skipped. A file without a summary section (a
+recorder that was killed) or with a damaged chunk is read up to the damage.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from collections.abc import Callable, Collection, Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, BinaryIO, Literal
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.reader import SeekingReader
+from mcap.records import Channel, Schema
+from mcap.records import Message as McapMessage
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+
+from ..errors import RecordingError
+from .base import Message, ReadReport, TopicStats, format_problem, ros_type_name
+from .rostypes import DefinitionError, DefinitionFormat, TypeRegistry, make_decoder
+
+MAGIC = b"\x89MCAP0\r\n"
+
+_SCHEMA_FORMATS: dict[str, DefinitionFormat] = {
+    "ros2msg": "msg",
+    "ros1msg": "msg",
+    "ros2idl": "idl",
+}
+
+
+def _json_decode(raw: bytes | memoryview) -> Any:
+    return json.loads(bytes(raw))
+
+
+@dataclass
+class _ChannelInfo:
+    channel: Channel
+    schema: Schema | None
+    count: int | None = None
+    first: float | None = None
+    last: float | None = None
+
+    @property
+    def msgtype(self) -> str:
+        if self.schema is None or not self.schema.name:
+            return "(no schema)"
+        return ros_type_name(self.schema.name)
+
+
+def _decoder_for(info: _ChannelInfo) -> tuple[Callable[[bytes | memoryview], Any], str | None]:
+    """Decoder for one channel and an optional note; raises DefinitionError."""
+    encoding = info.channel.message_encoding
+    schema = info.schema
+    if encoding == "json":
+        return _json_decode, None
+    if encoding not in ("cdr", "ros1"):
+        msg = f"message encoding {encoding!r} is not supported (lira reads cdr, ros1 and json)"
+        raise DefinitionError(msg)
+    if schema is None or not schema.name:
+        msg = "the channel has no schema, so its message type is unknown"
+        raise DefinitionError(msg)
+    fmt: DefinitionFormat = _SCHEMA_FORMATS.get(schema.encoding, "")
+    text = schema.data.decode("utf-8", errors="replace") if fmt else ""
+    return make_decoder(schema.name, "ros1" if encoding == "ros1" else "cdr", fmt, text)
+
+
+class McapRecording:
+    """An MCAP file opened for reading.
+
+    Raises:
+        RecordingError: The file is not an MCAP file.
+    """
+
+    format_name = "MCAP"
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.report = ReadReport()
+        self._file: BinaryIO = path.open("rb")
+        if self._file.read(len(MAGIC)) != MAGIC:
+            self._file.close()
+            msg = f"{path}: not an MCAP file (bad magic bytes)"
+            raise RecordingError(msg)
+        self._file.seek(0)
+        self._reader = SeekingReader(self._file)
+        self._summary = self._read_summary()
+        self._channels: dict[int, _ChannelInfo] | None = None
+
+    def _read_summary(self) -> Any:
+        try:
+            summary = self._reader.get_summary()
+        except Exception:
+            return None
+        if summary is None or not summary.chunk_indexes:
+            return None
+        return summary
+
+    def close(self) -> None:
+        """Close the file."""
+        self._file.close()
+
+    # -- topics ----------------------------------------------------------
+
+    def _channel_infos(self) -> dict[int, _ChannelInfo]:
+        if self._channels is not None:
+            return self._channels
+        if self._summary is not None:
+            summary = self._summary
+            counts = summary.statistics.channel_message_counts if summary.statistics else {}
+            infos = {
+                cid: _ChannelInfo(
+                    channel,
+                    summary.schemas.get(channel.schema_id),
+                    counts.get(cid, 0) if summary.statistics else None,
+                )
+                for cid, channel in summary.channels.items()
+            }
+            spans = self._index_spans(summary)
+            for cid, (first, last) in spans.items():
+                if cid in infos:
+                    infos[cid].first, infos[cid].last = first, last
+        else:
+            infos = self._scan_channels()
+        self._channels = infos
+        return infos
+
+    def _index_spans(self, summary: Any) -> dict[int, tuple[float, float]]:
+        """First and last log time per channel, from the message indexes (no decompression)."""
+        spans: dict[int, list[int]] = {}
+        for chunk_index in summary.chunk_indexes:
+            offsets = chunk_index.message_index_offsets
+            if not offsets:
+                continue
+            self._file.seek(min(offsets.values()))
+            block = self._file.read(chunk_index.message_index_length)
+            pos = 0
+            while pos + 9 <= len(block):
+                opcode, length = struct.unpack_from("<BQ", block, pos)
+                body = pos + 9
+                if opcode == Opcode.MESSAGE_INDEX and length >= 6:
+                    channel_id, records_length = struct.unpack_from("<HI", block, body)
+                    raw = block[body + 6 : body + 6 + records_length]
+                    if len(raw) >= 16:
+                        times = np.frombuffer(raw[: len(raw) // 16 * 16], dtype="<u8")[::2]
+                        lo, hi = int(times.min()), int(times.max())
+                        span = spans.setdefault(channel_id, [lo, hi])
+                        span[0], span[1] = min(span[0], lo), max(span[1], hi)
+                pos = body + length
+        return {cid: (lo / 1e9, hi / 1e9) for cid, (lo, hi) in spans.items()}
+
+    def _records(self) -> Iterator[Any]:
+        """Every record in file order, stopping (with a report) at damage."""
+        self._file.seek(0)
+        reader = StreamReader(self._file, skip_magic=False)
+        try:
+            yield from reader.records
+        except (McapError, EOFError, struct.error, ValueError, RuntimeError, OSError) as err:
+            self.report.damage = format_problem(err) or "the file ends in the middle of a record"
+        except Exception as err:
+            self.report.damage = format_problem(err)
+
+    def _scan_channels(self) -> dict[int, _ChannelInfo]:
+        schemas: dict[int, Schema] = {}
+        infos: dict[int, _ChannelInfo] = {}
+        for record in self._records():
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                infos[record.id] = _ChannelInfo(record, schemas.get(record.schema_id), 0)
+            elif isinstance(record, McapMessage) and record.channel_id in infos:
+                info = infos[record.channel_id]
+                t = record.log_time / 1e9
+                info.count = (info.count or 0) + 1
+                info.first = t if info.first is None else min(info.first, t)
+                info.last = t if info.last is None else max(info.last, t)
+        return infos
+
+    def topics(self) -> list[TopicStats]:
+        """Every topic with its types, counts and time span."""
+        by_topic: dict[str, list[_ChannelInfo]] = {}
+        for info in self._channel_infos().values():
+            by_topic.setdefault(info.channel.topic, []).append(info)
+        stats = []
+        for topic, infos in by_topic.items():
+            problems = []
+            for info in infos:
+                try:
+                    _decoder_for(info)
+                except DefinitionError as err:
+                    problems.append(str(err))
+            counts = [i.count for i in infos]
+            firsts = [i.first for i in infos if i.first is not None]
+            lasts = [i.last for i in infos if i.last is not None]
+            stats.append(
+                TopicStats(
+                    topic=topic,
+                    msgtypes=sorted({i.msgtype for i in infos}),
+                    count=None if None in counts else sum(c or 0 for c in counts),
+                    first=min(firsts) if firsts else None,
+                    last=max(lasts) if lasts else None,
+                    connections=len(infos),
+                    problem=problems[0] if len(problems) == len(infos) and problems else None,
+                )
+            )
+        return sorted(stats, key=lambda s: s.topic)
+
+    # -- messages --------------------------------------------------------
+
+    def messages(self, topics: Collection[str]) -> Iterator[Message]:
+        """Decode the messages of ``topics`` in file order; damage ends early."""
+        wanted = set(topics)
+        decoders: dict[int, Callable[[bytes | memoryview], Any] | None] = {}
+        infos = self._channel_infos()
+
+        def decoder(channel_id: int) -> Callable[[bytes | memoryview], Any] | None:
+            if channel_id not in decoders:
+                info = infos.get(channel_id)
+                if info is None:
+                    decoders[channel_id] = None
+                    return None
+                try:
+                    decoders[channel_id], note = _decoder_for(info)
+                    if note:
+                        self.report.notes[info.channel.topic] = f"{info.msgtype}: {note}"
+                except DefinitionError as err:
+                    self.report.skipped[info.channel.topic] = f"{info.msgtype}: {err}"
+                    decoders[channel_id] = None
+            return decoders[channel_id]
+
+        for channel_id, log_time, data in self._raw_messages(wanted):
+            decode = decoder(channel_id)
+            if decode is None:
+                continue
+            info = infos[channel_id]
+            try:
+                value = decode(data)
+            except Exception:
+                topic = info.channel.topic
+                self.report.undecodable[topic] = self.report.undecodable.get(topic, 0) + 1
+                continue
+            time = log_time / 1e9
+            self.report.saw(time)
+            yield Message(info.channel.topic, time, info.msgtype, value)
+
+    def _raw_messages(self, wanted: set[str]) -> Iterator[tuple[int, int, bytes]]:
+        if self._summary is None:
+            infos = self._channel_infos()
+            wanted_ids = {cid for cid, i in infos.items() if i.channel.topic in wanted}
+            for record in self._records():
+                if isinstance(record, McapMessage) and record.channel_id in wanted_ids:
+                    yield record.channel_id, record.log_time, record.data
+            return
+        iterator = self._reader.iter_messages(topics=list(wanted), log_time_order=False)
+        while True:
+            try:
+                _, channel, message = next(iterator)
+            except StopIteration:
+                return
+            except Exception as err:
+                self.report.damage = format_problem(err)
+                return
+            yield channel.id, message.log_time, message.data
+
+
+def message_count(stats: Iterable[TopicStats], topics: Collection[str]) -> int | None:
+    """Total messages on ``topics`` according to the index, None when unknown."""
+    total = 0
+    for s in stats:
+        if s.topic in topics:
+            if s.count is None:
+                return None
+            total += s.count
+    return total
+
+
+# --- Writing ---------------------------------------------------------------
+
+Profile = Literal["ros2", "ros1", "json"]
+
+
+def write_mcap(
+    path: Path,
+    messages: Iterable[tuple[str, str, int, dict[str, Any]]],
+    *,
+    profile: Profile,
+    registry: TypeRegistry | None = None,
+    chunk_size: int = 256 * 1024,
+) -> None:
+    """Write an MCAP file with the ``mcap`` writer.
+
+    Args:
+        path: Output file.
+        messages: ``(topic, msgtype, log_time_ns, fields)`` in time order;
+            ``fields`` are nested dicts with ROS field names.
+        profile: ``"ros2"`` (cdr + ros2msg), ``"ros1"`` (ros1 + ros1msg) or
+            ``"json"`` (json + jsonschema, schema named after the ROS type).
+        registry: Message types for the ROS profiles.
+        chunk_size: Chunk size in bytes (zstd compressed).
+    """
+    with path.open("wb") as stream:
+        writer = Writer(stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        writer.start(profile="" if profile == "json" else profile, library="lira simulator")
+        channels: dict[tuple[str, str], int] = {}
+        for topic, msgtype, log_time, fields in messages:
+            key = (topic, msgtype)
+            if key not in channels:
+                channels[key] = _register(writer, topic, msgtype, profile, registry)
+            if profile == "json":
+                data = json.dumps(fields).encode()
+            else:
+                assert registry is not None
+                data = registry.serialize(msgtype, fields)
+            writer.add_message(channels[key], log_time=log_time, data=data, publish_time=log_time)
+        writer.finish()  # type: ignore[no-untyped-call]
+
+
+def _register(
+    writer: Writer, topic: str, msgtype: str, profile: Profile, registry: TypeRegistry | None
+) -> int:
+    if profile == "json":
+        schema = json.dumps({"title": msgtype, "type": "object"}).encode()
+        schema_id = writer.register_schema(name=msgtype, encoding="jsonschema", data=schema)
+        return int(
+            writer.register_channel(topic=topic, message_encoding="json", schema_id=schema_id)
+        )
+    assert registry is not None
+    text, _ = registry.definition(msgtype)
+    name = registry.fullname(msgtype) if profile == "ros2" else ros_type_name(msgtype)
+    schema_id = writer.register_schema(
+        name=name, encoding="ros2msg" if profile == "ros2" else "ros1msg", data=text.encode()
+    )
+    return int(
+        writer.register_channel(
+            topic=topic,
+            message_encoding="cdr" if profile == "ros2" else "ros1",
+            schema_id=schema_id,
+        )
+    )

@@ -1,0 +1,312 @@
+"""ROS1 bags (format 2.0), uncompressed or with bz2/lz4 chunks.
+
+The only module that imports ``rosbags.rosbag1``. Messages are decoded with
+the definitions each connection carries. A bag that rosbags refuses to open
+because its index is missing or cut (a recorder that was killed leaves a
+``.bag.active``) is read record by record up to the damage.
+"""
+
+from __future__ import annotations
+
+import bz2
+import struct
+from collections.abc import Callable, Collection, Iterable, Iterator
+from dataclasses import dataclass
+from io import BytesIO
+from pathlib import Path
+from typing import Any, BinaryIO, Literal
+
+import lz4.frame
+from rosbags.rosbag1 import Reader, ReaderError, Writer
+
+from ..errors import RecordingError
+from .base import Message, ReadReport, TopicStats, format_problem, ros_type_name
+from .rostypes import DefinitionError, TypeRegistry, make_decoder
+
+MAGIC = b"#ROSBAG V2.0\n"
+
+_OP_MSG_DATA = 0x02
+_OP_CHUNK = 0x05
+_OP_CONNECTION = 0x07
+
+
+@dataclass
+class _Connection:
+    """One connection (publisher of one type on one topic)."""
+
+    key: Any
+    topic: str
+    msgtype: str
+    definition: str
+    count: int = 0
+    first: float | None = None
+    last: float | None = None
+
+    def saw(self, time: float) -> None:
+        self.count += 1
+        self.first = time if self.first is None else min(self.first, time)
+        self.last = time if self.last is None else max(self.last, time)
+
+
+class Rosbag1Recording:
+    """A ROS1 bag opened for reading.
+
+    Raises:
+        RecordingError: The file is not a ROS1 bag of format 2.0.
+    """
+
+    format_name = "ROS1 bag"
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.report = ReadReport()
+        with path.open("rb") as stream:
+            if stream.read(len(MAGIC)) != MAGIC:
+                msg = f"{path}: not a ROS1 bag of format 2.0 (bad magic line)"
+                raise RecordingError(msg)
+        self._reader: Any = None
+        self._open_problem: str | None = None
+        self._connections: dict[Any, _Connection] = {}
+        try:
+            reader = Reader(path)
+            reader.open()
+        except (ReaderError, OSError, struct.error, ValueError, KeyError) as err:
+            # No or damaged index: read the records themselves.
+            self._open_problem = format_problem(err)
+            self._scan_connections()
+        else:
+            self._reader = reader
+            for conn in reader.connections:
+                times = [entry.time for entry in reader.indexes.get(conn.id, [])]
+                self._connections[conn] = _Connection(
+                    conn,
+                    conn.topic,
+                    ros_type_name(conn.msgtype),
+                    conn.msgdef.data,
+                    len(times),
+                    min(times) / 1e9 if times else None,
+                    max(times) / 1e9 if times else None,
+                )
+
+    def close(self) -> None:
+        """Close the bag."""
+        if self._reader is not None:
+            self._reader.close()
+
+    def topics(self) -> list[TopicStats]:
+        """Every topic with its types, counts and time span."""
+        by_topic: dict[str, list[_Connection]] = {}
+        for conn in self._connections.values():
+            by_topic.setdefault(conn.topic, []).append(conn)
+        stats = []
+        for topic, conns in by_topic.items():
+            problems = []
+            for conn in conns:
+                try:
+                    make_decoder(conn.msgtype, "ros1", "msg", conn.definition)
+                except DefinitionError as err:
+                    problems.append(str(err))
+            firsts = [c.first for c in conns if c.first is not None]
+            lasts = [c.last for c in conns if c.last is not None]
+            stats.append(
+                TopicStats(
+                    topic=topic,
+                    msgtypes=sorted({c.msgtype for c in conns}),
+                    count=sum(c.count for c in conns),
+                    first=min(firsts) if firsts else None,
+                    last=max(lasts) if lasts else None,
+                    connections=len(conns),
+                    problem=problems[0] if problems and len(problems) == len(conns) else None,
+                )
+            )
+        return sorted(stats, key=lambda s: s.topic)
+
+    def messages(self, topics: Collection[str]) -> Iterator[Message]:
+        """Decode the messages of ``topics``; damage ends the iteration early."""
+        wanted = {key: conn for key, conn in self._connections.items() if conn.topic in topics}
+        decoders: dict[Any, Callable[[bytes | memoryview], Any] | None] = {}
+        for key, conn in wanted.items():
+            try:
+                decoders[key], note = make_decoder(conn.msgtype, "ros1", "msg", conn.definition)
+                if note:
+                    self.report.notes[conn.topic] = f"{conn.msgtype}: {note}"
+            except DefinitionError as err:
+                self.report.skipped[conn.topic] = f"{conn.msgtype}: {err}"
+                decoders[key] = None
+        for key, timestamp, raw in self._raw(list(wanted)):
+            decode = decoders.get(key)
+            if decode is None:
+                continue
+            conn = wanted[key]
+            try:
+                value = decode(raw)
+            except Exception:
+                self.report.undecodable[conn.topic] = self.report.undecodable.get(conn.topic, 0) + 1
+                continue
+            time = timestamp / 1e9
+            self.report.saw(time)
+            yield Message(conn.topic, time, conn.msgtype, value)
+        if self._open_problem is not None:
+            found = f"; then {self.report.damage}" if self.report.damage else ""
+            self.report.damage = f"the bag index is unusable ({self._open_problem}), records were read directly{found}"
+
+    def _raw(self, keys: list[Any]) -> Iterator[tuple[Any, int, bytes]]:
+        if not keys:
+            return
+        if self._reader is None:
+            wanted = set(keys)
+            for kind, payload in _scan_records(self.path, self.report):
+                if kind == "msg" and payload[0] in wanted:
+                    yield payload
+            return
+        # Chunks are read once each, in file order, skipping those without a
+        # wanted connection. (rosbags' own reader merges by time and re-reads a
+        # chunk for every switch between overlapping chunks.)
+        by_id = {key.id: key for key in keys}
+        with self.path.open("rb") as stream:
+            try:
+                for info in self._reader.chunk_infos:
+                    if by_id.keys().isdisjoint(info.connection_counts):
+                        continue
+                    stream.seek(info.pos)
+                    record = _read_record(stream)
+                    if record is None:
+                        msg = "the file ends where the index says a chunk starts"
+                        raise EOFError(msg)
+                    for kind, payload in _records(BytesIO(_chunk_data(*record))):
+                        if kind == "msg" and payload[0] in by_id:
+                            yield by_id[payload[0]], payload[1], payload[2]
+            except Exception as err:
+                self.report.damage = format_problem(err)
+
+    def _scan_connections(self) -> None:
+        for kind, payload in _scan_records(self.path, self.report):
+            if kind == "conn":
+                conn_id, topic, msgtype, definition = payload
+                self._connections.setdefault(
+                    conn_id, _Connection(conn_id, topic, ros_type_name(msgtype), definition)
+                )
+            else:
+                conn_id, timestamp, _ = payload
+                if conn_id in self._connections:
+                    self._connections[conn_id].saw(timestamp / 1e9)
+        # The scan's damage is reported again when messages are read.
+        self.report.damage = None
+
+
+def _read_header(data: bytes) -> dict[str, bytes]:
+    fields: dict[str, bytes] = {}
+    pos = 0
+    while pos + 4 <= len(data):
+        (length,) = struct.unpack_from("<I", data, pos)
+        pos += 4
+        name, _, value = data[pos : pos + length].partition(b"=")
+        fields[name.decode("ascii", errors="replace")] = value
+        pos += length
+    return fields
+
+
+def _read_record(stream: BinaryIO) -> tuple[dict[str, bytes], bytes] | None:
+    head = stream.read(4)
+    if not head:
+        return None
+    if len(head) < 4:
+        msg = "the file ends in the middle of a record"
+        raise EOFError(msg)
+    (header_length,) = struct.unpack("<I", head)
+    header = stream.read(header_length)
+    size = stream.read(4)
+    if len(header) < header_length or len(size) < 4:
+        msg = "the file ends in the middle of a record"
+        raise EOFError(msg)
+    (data_length,) = struct.unpack("<I", size)
+    data = stream.read(data_length)
+    if len(data) < data_length:
+        msg = "the file ends in the middle of a record"
+        raise EOFError(msg)
+    return _read_header(header), data
+
+
+def _chunk_data(header: dict[str, bytes], data: bytes) -> bytes:
+    """The records of a chunk, decompressed."""
+    compression = header.get("compression", b"none").decode()
+    if compression == "bz2":
+        return bz2.decompress(data)
+    if compression == "lz4":
+        return bytes(lz4.frame.decompress(data))
+    if compression != "none":
+        msg = f"unknown chunk compression {compression!r}"
+        raise ValueError(msg)
+    return data
+
+
+def _records(stream: BinaryIO) -> Iterator[tuple[str, Any]]:
+    while (record := _read_record(stream)) is not None:
+        header, data = record
+        op = header.get("op", b"\x00")[0]
+        if op == _OP_CHUNK:
+            yield from _records(BytesIO(_chunk_data(header, data)))
+        elif op == _OP_CONNECTION:
+            fields = _read_header(data)
+            (conn_id,) = struct.unpack("<I", header["conn"])
+            topic = header.get("topic", fields.get("topic", b"")).decode()
+            yield (
+                "conn",
+                (
+                    conn_id,
+                    topic,
+                    fields.get("type", b"").decode(),
+                    fields.get("message_definition", b"").decode(errors="replace"),
+                ),
+            )
+        elif op == _OP_MSG_DATA:
+            (conn_id,) = struct.unpack("<I", header["conn"])
+            sec, nsec = struct.unpack("<II", header["time"])
+            yield "msg", (conn_id, sec * 1_000_000_000 + nsec, data)
+
+
+def _scan_records(path: Path, report: ReadReport) -> Iterator[tuple[str, Any]]:
+    """Connections and messages of a bag in file order, ignoring its index."""
+    with path.open("rb") as stream:
+        stream.readline()
+        try:
+            yield from _records(stream)
+        except Exception as err:
+            report.damage = format_problem(err)
+
+
+# --- Writing ---------------------------------------------------------------
+
+Compression = Literal["none", "bz2", "lz4"]
+
+
+def write_rosbag1(
+    path: Path,
+    messages: Iterable[tuple[str, str, int, dict[str, Any]]],
+    *,
+    registry: TypeRegistry,
+    compression: Compression = "none",
+) -> None:
+    """Write a ROS1 bag with rosbags' writer.
+
+    Args:
+        path: Output ``.bag`` file (must not exist).
+        messages: ``(topic, msgtype, time_ns, fields)`` in time order.
+        registry: ROS1 message types.
+        compression: Chunk compression.
+    """
+    writer = Writer(path)
+    if compression != "none":
+        writer.set_compression(
+            Writer.CompressionFormat.BZ2 if compression == "bz2" else Writer.CompressionFormat.LZ4
+        )
+    with writer:
+        connections: dict[tuple[str, str], Any] = {}
+        for topic, msgtype, time_ns, fields in messages:
+            key = (topic, msgtype)
+            if key not in connections:
+                text, md5 = registry.definition(msgtype)
+                connections[key] = writer.add_connection(
+                    topic, registry.fullname(msgtype), msgdef=text, md5sum=md5
+                )
+            writer.write(connections[key], time_ns, registry.serialize(msgtype, fields))

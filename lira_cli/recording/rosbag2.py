@@ -1,0 +1,269 @@
+"""rosbag2 recordings: bag directories and bare ``.db3`` files.
+
+The only module that imports ``rosbags.rosbag2``. sqlite3 storage is read
+with rosbags' reader (which also undoes per-message zstd compression); mcap
+storage files are plain ROS2 MCAP files and go through
+:mod:`.mcap_file`, which reads damaged ones up to the damage. A directory
+without ``metadata.yaml`` (the recorder was killed before writing it) is read
+from the storage files it holds.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from collections.abc import Callable, Collection, Iterable, Iterator
+from pathlib import Path
+from typing import Any, Literal
+
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+
+from ..errors import RecordingError
+from .base import Message, ReadReport, Recording, TopicStats, format_problem, ros_type_name
+from .mcap_file import McapRecording
+from .rostypes import DefinitionError, DefinitionFormat, TypeRegistry, make_decoder
+
+SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def storage_files(directory: Path) -> list[Path]:
+    """The storage files (``.db3``, ``.mcap``) of a bag directory, in name order."""
+    return sorted(p for p in directory.iterdir() if p.suffix in (".db3", ".mcap") and p.is_file())
+
+
+class Sqlite3Recording:
+    """rosbag2 sqlite3 storage, as a directory with ``metadata.yaml`` or one ``.db3`` file.
+
+    Raises:
+        RecordingError: The bag cannot be opened.
+    """
+
+    format_name = "rosbag2 (sqlite3)"
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.report = ReadReport()
+        try:
+            self._reader: Any = Reader(path)
+            self._reader.open()
+        except Exception as err:
+            msg = f"{path}: cannot open the rosbag2 bag: {format_problem(err)}"
+            raise RecordingError(msg) from err
+        self._dbs = (
+            [path] if path.is_file() else [p for p in storage_files(path) if p.suffix == ".db3"]
+        )
+        #: Per-message or per-file zstd compression, which only the directory reader undoes.
+        self.compressed = bool(self._reader.compression_mode)
+
+    def close(self) -> None:
+        """Close the bag."""
+        self._reader.close()
+
+    def _spans(self) -> dict[str, tuple[int, int, int]]:
+        """Count, first and last timestamp (ns) per topic, straight from the sqlite index."""
+        spans: dict[str, list[int]] = {}
+        for db in self._dbs:
+            try:
+                with sqlite3.connect(f"file:{db}?immutable=1", uri=True) as conn:
+                    rows = conn.execute(
+                        "SELECT t.name, count(*), min(m.timestamp), max(m.timestamp) "
+                        "FROM messages m JOIN topics t ON m.topic_id = t.id GROUP BY t.name"
+                    ).fetchall()
+            except sqlite3.Error:
+                continue
+            for name, count, first, last in rows:
+                span = spans.setdefault(name, [0, first, last])
+                span[0] += count
+                span[1], span[2] = min(span[1], first), max(span[2], last)
+        return {name: (c, f, last) for name, (c, f, last) in spans.items()}
+
+    def topics(self) -> list[TopicStats]:
+        """Every topic with its types, counts and time span."""
+        spans = self._spans()
+        by_topic: dict[str, list[Any]] = {}
+        for conn in self._reader.connections:
+            by_topic.setdefault(conn.topic, []).append(conn)
+        stats = []
+        for topic, conns in by_topic.items():
+            problems = []
+            for conn in conns:
+                try:
+                    self._decoder(conn)
+                except DefinitionError as err:
+                    problems.append(str(err))
+            span = spans.get(topic)
+            stats.append(
+                TopicStats(
+                    topic=topic,
+                    msgtypes=sorted({ros_type_name(c.msgtype) for c in conns}),
+                    count=span[0] if span else sum(max(c.msgcount, 0) for c in conns),
+                    first=span[1] / 1e9 if span else None,
+                    last=span[2] / 1e9 if span else None,
+                    connections=len(conns),
+                    problem=problems[0] if problems and len(problems) == len(conns) else None,
+                )
+            )
+        return sorted(stats, key=lambda s: s.topic)
+
+    @staticmethod
+    def _decoder(conn: Any) -> tuple[Callable[[bytes | memoryview], Any], str | None]:
+        name = conn.msgdef.format.name
+        fmt: DefinitionFormat = "msg" if name == "MSG" else "idl" if name == "IDL" else ""
+        return make_decoder(conn.msgtype, "cdr", fmt, conn.msgdef.data)
+
+    def messages(self, topics: Collection[str]) -> Iterator[Message]:
+        """Decode the messages of ``topics``; damage ends the iteration early."""
+        wanted = [c for c in self._reader.connections if c.topic in topics]
+        decoders: dict[int, Callable[[bytes | memoryview], Any] | None] = {}
+        for conn in wanted:
+            try:
+                decoders[conn.id], note = self._decoder(conn)
+                if note:
+                    self.report.notes[conn.topic] = f"{ros_type_name(conn.msgtype)}: {note}"
+            except DefinitionError as err:
+                self.report.skipped[conn.topic] = f"{ros_type_name(conn.msgtype)}: {err}"
+                decoders[conn.id] = None
+        usable = [c for c in wanted if decoders[c.id] is not None]
+        if not usable:
+            return
+        iterator = self._reader.messages(connections=usable)
+        while True:
+            try:
+                conn, timestamp, raw = next(iterator)
+            except StopIteration:
+                return
+            except Exception as err:
+                self.report.damage = format_problem(err)
+                return
+            decode = decoders[conn.id]
+            assert decode is not None
+            try:
+                value = decode(raw)
+            except Exception:
+                self.report.undecodable[conn.topic] = self.report.undecodable.get(conn.topic, 0) + 1
+                continue
+            time = timestamp / 1e9
+            self.report.saw(time)
+            yield Message(conn.topic, time, ros_type_name(conn.msgtype), value)
+
+
+class SplitRecording:
+    """Several storage files of one bag read as one recording."""
+
+    def __init__(self, path: Path, parts: list[Recording], format_name: str) -> None:
+        self.path = path
+        self.format_name = format_name
+        self._parts = parts
+        self.report = ReadReport()
+
+    def close(self) -> None:
+        """Close every part."""
+        for part in self._parts:
+            part.close()
+
+    def topics(self) -> list[TopicStats]:
+        """Topics of all parts, merged by name."""
+        merged: dict[str, TopicStats] = {}
+        for part in self._parts:
+            for stats in part.topics():
+                have = merged.get(stats.topic)
+                if have is None:
+                    merged[stats.topic] = stats
+                    continue
+                have.msgtypes = sorted(set(have.msgtypes) | set(stats.msgtypes))
+                have.count = (
+                    None
+                    if None in (have.count, stats.count)
+                    else (have.count or 0) + (stats.count or 0)
+                )
+                have.first = _min(have.first, stats.first)
+                have.last = _max(have.last, stats.last)
+                have.problem = have.problem and stats.problem
+        return sorted(merged.values(), key=lambda s: s.topic)
+
+    def messages(self, topics: Collection[str]) -> Iterator[Message]:
+        """Messages of every part in turn; damage in one part ends the reading."""
+        for part in self._parts:
+            yield from part.messages(topics)
+            report = part.report
+            self.report.undecodable.update(report.undecodable)
+            self.report.skipped.update(report.skipped)
+            self.report.notes.update(report.notes)
+            if report.first_good is not None:
+                self.report.saw(report.first_good)
+            if report.last_good is not None:
+                self.report.saw(report.last_good)
+            if report.damage:
+                self.report.damage = f"{part.path.name}: {report.damage}"
+                return
+
+
+def _min(a: float | None, b: float | None) -> float | None:
+    return b if a is None else a if b is None else min(a, b)
+
+
+def _max(a: float | None, b: float | None) -> float | None:
+    return b if a is None else a if b is None else max(a, b)
+
+
+def open_bag_directory(path: Path) -> Recording:
+    """Open a rosbag2 directory (with or without ``metadata.yaml``).
+
+    Raises:
+        RecordingError: The directory holds no storage file lira can read.
+    """
+    files = storage_files(path)
+    if not files:
+        msg = (
+            f"{path}: a directory without .db3 or .mcap storage files is not a recording; "
+            "pass a rosbag2 bag directory, an .mcap, a .db3 or a ROS1 .bag"
+        )
+        raise RecordingError(msg)
+    has_metadata = (path / "metadata.yaml").is_file()
+    if all(f.suffix == ".mcap" for f in files):
+        parts: list[Recording] = [McapRecording(f) for f in files]
+        return parts[0] if len(parts) == 1 else SplitRecording(path, parts, "rosbag2 (mcap)")
+    if has_metadata:
+        whole = Sqlite3Recording(path)
+        if whole.compressed:
+            return whole
+        # Without compression the storage files are read on their own: rosbags'
+        # directory reader drops every message of a topic whose QoS in
+        # metadata.yaml differs from the one in the database.
+        whole.close()
+    sqlite_parts: list[Recording] = [Sqlite3Recording(f) for f in files if f.suffix == ".db3"]
+    return (
+        sqlite_parts[0]
+        if len(sqlite_parts) == 1
+        else SplitRecording(path, sqlite_parts, "rosbag2 (sqlite3)")
+    )
+
+
+# --- Writing ---------------------------------------------------------------
+
+
+def write_rosbag2(
+    path: Path,
+    messages: Iterable[tuple[str, str, int, dict[str, Any]]],
+    *,
+    registry: TypeRegistry,
+    storage: Literal["sqlite3", "mcap"] = "sqlite3",
+) -> None:
+    """Write a rosbag2 directory with rosbags' writer.
+
+    Args:
+        path: Output directory (must not exist).
+        messages: ``(topic, msgtype, time_ns, fields)`` in time order.
+        registry: ROS2 message types.
+        storage: Storage plugin.
+    """
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    with Writer(path, version=9, storage_plugin=plugin) as writer:
+        connections: dict[tuple[str, str], Any] = {}
+        for topic, msgtype, time_ns, fields in messages:
+            key = (topic, msgtype)
+            if key not in connections:
+                text, rihs = registry.definition(msgtype)
+                connections[key] = writer.add_connection(
+                    topic, registry.fullname(msgtype), msgdef=text, rihs01=rihs
+                )
+            writer.write(connections[key], time_ns, registry.serialize(msgtype, fields))
