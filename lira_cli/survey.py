@@ -1,0 +1,199 @@
+"""What a recording holds and which role lira would give each topic and TF frame."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .errors import LiraError
+from .inventory import Inventory, ProgressCallback, take_inventory, usable_kind
+from .roles import (
+    RoleSpec,
+    Source,
+    resolve_base,
+    resolve_ee,
+    resolve_frames,
+    resolve_gripper,
+    robot_frames,
+)
+
+
+@dataclass
+class TopicRow:
+    """One topic of the survey."""
+
+    topic: str
+    types: list[str]
+    count: int | None
+    rate: float | None
+    first: float | None
+    last: float | None
+    connections: int
+    role: str
+    problem: str | None
+
+
+@dataclass
+class FrameRow:
+    """One TF frame of the survey."""
+
+    frame: str
+    parent: str | None
+    static: bool | None
+    samples: int
+    role: str
+
+
+@dataclass
+class Survey:
+    """A recording described for ``lira topics``."""
+
+    path: Path
+    format_name: str
+    start: float | None
+    end: float | None
+    topics: list[TopicRow]
+    frames: list[FrameRow]
+    roles: dict[str, Any]
+    problems: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    def as_json(self) -> dict[str, Any]:
+        """A plain-JSON form, for ``--json``."""
+        return {
+            "path": str(self.path),
+            "format": self.format_name,
+            "start": self.start,
+            "duration": None if self.start is None or self.end is None else self.end - self.start,
+            "topics": [vars(t) for t in self.topics],
+            "tf_frames": [vars(f) for f in self.frames],
+            "roles": self.roles,
+            "problems": self.problems,
+            "warnings": self.warnings,
+        }
+
+
+def survey(path: Path, spec: RoleSpec, progress: ProgressCallback | None = None) -> Survey:
+    """Read a recording and say what lira would do with each part.
+
+    A role that cannot be resolved is a problem of the survey, not an error:
+    ``lira topics`` is how a user finds out which flag to give.
+
+    Raises:
+        UsageError, RecordingError: The path is missing or not a recording.
+    """
+    inv = take_inventory(path, progress=progress)
+    problems: list[str] = []
+    roles: dict[str, Any] = {"ee": None, "gripper": None, "base": None, "frames": {}}
+    topic_roles: dict[str, str] = {}
+    frame_roles: dict[str, str] = {}
+
+    def attempt(what: str, call: Any) -> Any:
+        try:
+            return call()
+        except LiraError as err:
+            problems.append(f"{what}: {err.message}")
+            return None
+
+    gripper = attempt("gripper", lambda: resolve_gripper(inv, spec))
+    if gripper is not None:
+        roles["gripper"] = gripper
+        series = inv.grippers[gripper]
+        detail = (
+            "+".join(series.joints)
+            if series.joints
+            else ("closed flag" if series.binary else "width")
+        )
+        topic_roles[gripper] = f"gripper ({detail})"
+    ee: Source | None = attempt("end-effector", lambda: resolve_ee(inv, spec))
+    base = None
+    if ee is not None:
+        roles["ee"] = str(ee)
+        _mark(ee, "end-effector", topic_roles, frame_roles)
+        base = attempt("base", lambda: resolve_base(inv, spec, ee))
+    if ee is not None and base is not None:
+        roles["base"] = base
+        frame_roles[base] = "base (a candidate)"
+        found = attempt("frames", lambda: resolve_frames(inv, spec, ee, base))
+        if found is not None:
+            frames, tip, skipped = found
+            for name, source in frames.items():
+                roles["frames"][name] = str(source)
+                _mark(source, f"frame {name}", topic_roles, frame_roles)
+            for frame in robot_frames(inv, base, tip):
+                frame_roles.setdefault(frame, "robot")
+            for name, reason in skipped.items():
+                frame_roles.setdefault(name, f"not a candidate: {reason}")
+            for ancestor in inv.tf.ancestors(base):
+                frame_roles.setdefault(ancestor, "above the base")
+    return Survey(
+        path=path,
+        format_name=inv.format_name,
+        start=inv.span[0] if inv.span else None,
+        end=inv.span[1] if inv.span else None,
+        topics=[_topic_row(inv, stats, topic_roles) for stats in inv.topics],
+        frames=[_frame_row(inv, frame, frame_roles) for frame in inv.tf.frames],
+        roles=roles,
+        problems=problems,
+        warnings=_reading_notes(inv),
+    )
+
+
+def _mark(
+    source: Source, role: str, topic_roles: dict[str, str], frame_roles: dict[str, str]
+) -> None:
+    (frame_roles if source.kind == "tf" else topic_roles)[source.name] = role
+
+
+def _topic_row(inv: Inventory, stats: Any, topic_roles: dict[str, str]) -> TopicRow:
+    kind = usable_kind(stats)
+    problem = stats.problem or inv.report.skipped.get(stats.topic)
+    if stats.topic in topic_roles:
+        role = topic_roles[stats.topic]
+    elif kind == "tf":
+        role = "TF"
+    elif problem:
+        role = "skipped"
+    elif kind in ("pose", "joints", "width", "bool"):
+        role = "-"
+    else:
+        role = "not used"
+    return TopicRow(
+        topic=stats.topic,
+        types=stats.msgtypes,
+        count=stats.count,
+        rate=stats.rate,
+        first=stats.first,
+        last=stats.last,
+        connections=stats.connections,
+        role=role,
+        problem=problem,
+    )
+
+
+def _frame_row(inv: Inventory, frame: str, frame_roles: dict[str, str]) -> FrameRow:
+    edge = inv.tf.edges.get(frame)
+    return FrameRow(
+        frame=frame,
+        parent=edge.parent if edge else None,
+        static=edge.track.static if edge else None,
+        samples=edge.count if edge else 0,
+        role=frame_roles.get(frame, "-"),
+    )
+
+
+def _reading_notes(inv: Inventory) -> list[str]:
+    notes = list(inv.warnings)
+    report = inv.report
+    if report.damage:
+        span = ""
+        if report.first_good is not None and report.last_good is not None:
+            span = f"; recovered {report.last_good - report.first_good:.2f} s of messages"
+        notes.append(f"the recording is damaged ({report.damage}); read up to the damage{span}")
+    notes.extend(
+        f"{count} messages of {topic} could not be decoded"
+        for topic, count in report.undecodable.items()
+    )
+    notes.extend(f"{topic}: {note}" for topic, note in report.notes.items())
+    return notes
