@@ -1,0 +1,289 @@
+"""The task model written by ``lira learn``: a public contract, versioned by ``schema_version``.
+
+Positions are metres, orientations unit quaternions ``[x, y, z, w]``, all
+in the task's ``base_frame`` unless a field says otherwise. Times are seconds
+from the start of the demonstration they belong to. Nothing is ever deleted:
+a candidate that is ruled out stays in the model with ``status:
+"eliminated"`` and the ``reason``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from . import __version__
+from .errors import ModelError, UsageError
+
+SCHEMA_VERSION: Literal[1] = 1
+
+Action = Literal["grasp", "release", "none"]
+Reason = Literal["variance", "manipulated", "manipulation-prior", "degenerate-pair", "feedback"]
+Vector3 = tuple[float, float, float]
+Quaternion = tuple[float, float, float, float]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Pose(_Model):
+    """A pose: position (m) and orientation (unit quaternion x y z w)."""
+
+    position: Vector3
+    orientation: Quaternion
+
+
+class Event(_Model):
+    """A gripper event: ``grasp`` when it closes, ``release`` when it opens."""
+
+    time: float = Field(description="Seconds from the start of the demonstration.")
+    kind: Literal["grasp", "release"]
+
+
+class DemoRoles(_Model):
+    """Where each role of a demonstration came from."""
+
+    ee: str = Field(description="End-effector source: a topic, or tf:FRAME.")
+    gripper: str = Field(description="Gripper topic.")
+    frames: dict[str, str] = Field(
+        description="Candidate frame name to its source (topic or tf:FRAME)."
+    )
+
+
+class DemoSegment(_Model):
+    """One movement primitive of one demonstration, with what was observed at its end."""
+
+    index: int = Field(ge=1)
+    start: float = Field(description="Seconds from the start of the demonstration.")
+    end: float = Field(description="Seconds from the start of the demonstration.")
+    action_at_end: Action
+    gripper_closed: bool
+    ee_goal: Pose = Field(
+        description="End-effector pose in the base frame at the end of the segment."
+    )
+    frame_poses: dict[str, Pose] = Field(
+        description="Pose of every candidate frame (the base excepted) in the base frame at the end."
+    )
+    manipulated: list[str] = Field(
+        default_factory=list,
+        description="Frames that moved rigidly with the closed gripper throughout the segment.",
+    )
+
+
+class Demonstration(_Model):
+    """A recording used as a demonstration."""
+
+    source: str = Field(description="Path of the recording, as given on the command line.")
+    sha256: str
+    format: str = Field(description="Container format of the recording.")
+    start_time: float = Field(
+        description="Start of the demonstration, seconds since the Unix epoch."
+    )
+    duration: float = Field(ge=0, description="Seconds.")
+    roles: DemoRoles
+    events: list[Event]
+    segments: list[DemoSegment]
+
+
+class Candidate(_Model):
+    """A hypothesis for a segment's goal: fixed relative to one frame, or to a pair of frames."""
+
+    frames: list[str] = Field(
+        min_length=1,
+        max_length=2,
+        description=(
+            "One frame name, or two for a pair frame (origin at the first, x towards the second, "
+            "z closest to the base's z)."
+        ),
+    )
+    relative_goal: Pose = Field(
+        description=(
+            "Mean goal in the candidate's frame. For a pair, position x is a proportion of the "
+            "distance between the two frames, y and z are metres."
+        )
+    )
+    variance: float | None = Field(
+        description="Trace of the covariance of the relative goal positions over demonstrations (m²); "
+        "null with one demonstration."
+    )
+    rotation_spread: float | None = Field(
+        description="RMS geodesic angle (rad) of the relative orientations about their mean; "
+        "null with one demonstration."
+    )
+    status: Literal["valid", "eliminated"]
+    reason: Reason | None = None
+
+
+class Prior(_Model):
+    """A prior that fired in a segment."""
+
+    name: Literal["manipulated", "manipulation-prior"]
+    frames: list[str]
+    detail: str
+
+
+class Segment(_Model):
+    """A movement primitive of the task and its goal candidates."""
+
+    index: int = Field(ge=1)
+    action_at_end: Action
+    gripper_closed: bool = Field(description="The gripper is held closed during the segment.")
+    duration: float = Field(ge=0, description="Mean duration over the demonstrations, seconds.")
+    priors: list[Prior] = Field(default_factory=list)
+    candidates: list[Candidate]
+
+    def valid(self) -> list[Candidate]:
+        """The candidates still valid, in model order."""
+        return [c for c in self.candidates if c.status == "valid"]
+
+
+class Parameters(_Model):
+    """The thresholds the model was learned with."""
+
+    closed_below: float | None = Field(
+        description="Gripper width (m) below which it counts as closed (--closed-below); null when "
+        "events are found by width_change or the gripper is a Bool."
+    )
+    open_above: float | None = Field(
+        description="Gripper width (m) above which it counts as open (--open-above); null as closed_below."
+    )
+    width_change: float | None = Field(
+        description="Automatic detection: a closing is a fall of this much (m) below the widest the "
+        "gripper has been since the last event, an opening a rise above the narrowest; null with "
+        "absolute thresholds or a Bool gripper."
+    )
+    min_dwell: float = Field(ge=0, description="Seconds a gripper state must last to count.")
+    min_displacement: float = Field(
+        ge=0, description="A trailing segment moving less (m) is dropped."
+    )
+    manipulation_distance: float = Field(gt=0, description="m.")
+    variance_tolerance: float = Field(ge=0, description="m², above the segment's minimum variance.")
+    max_gap: float = Field(
+        gt=0, description="Longest stretch without samples bridged by interpolation, s."
+    )
+    pairs: bool = Field(description="Pair-frame candidates were added (--pairs).")
+
+
+class Answer(_Model):
+    """The teacher's answer to one question."""
+
+    kind: Literal["yes", "no", "push", "move", "skip"]
+    direction: Vector3 | None = Field(default=None, description="Push direction in the base frame.")
+    position: Vector3 | None = Field(default=None, description="Position moved to, base frame, m.")
+
+
+class HistoryEntry(_Model):
+    """One answer of the teacher, as applied to the model."""
+
+    timestamp: str = Field(description="ISO 8601, UTC.")
+    scene: str = Field(description="The scene file or recording the question was asked in.")
+    segment: int = Field(ge=1)
+    feedback: Literal["label", "push", "move"]
+    proposed: list[list[str]] = Field(
+        description="Candidates of the proposed group, each its frame names."
+    )
+    answer: Answer
+    eliminated: list[list[str]] = Field(description="Candidates this answer eliminated.")
+
+
+class TaskModel(_Model):
+    """A task learned by lira."""
+
+    schema_version: Literal[1] = SCHEMA_VERSION
+    lira_version: str = __version__
+    base_frame: str = Field(description="Frame every pose of the model is expressed in.")
+    frames: list[str] = Field(description="Candidate frame names; the base frame first.")
+    parameters: Parameters
+    demonstrations: list[Demonstration] = Field(min_length=1)
+    segments: list[Segment]
+    history: list[HistoryEntry] = Field(default_factory=list)
+
+
+def model_schema() -> dict[str, Any]:
+    """JSON Schema of the task model."""
+    schema = TaskModel.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "lira task model"
+    return schema
+
+
+def _field_path(loc: tuple[int | str, ...]) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def validation_lines(err: ValidationError) -> list[str]:
+    """One line per field error: ``segments[0].candidates[1].status: Input should be ...``."""
+    return [f"{_field_path(e['loc'])}: {e['msg']}" for e in err.errors()]
+
+
+def load_model(path: Path) -> TaskModel:
+    """Read and validate a task file.
+
+    Raises:
+        UsageError: The file does not exist.
+        ModelError: Not JSON, a newer schema version, or invalid fields (listed one per line).
+    """
+    if not path.is_file():
+        msg = f"{path}: no such task file; create one with 'lira learn DEMO -o {path}'"
+        raise UsageError(msg)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        msg = f"{path}: not a lira task file: not valid JSON ({err})"
+        raise ModelError(msg) from err
+    if not isinstance(data, dict):
+        msg = f"{path}: not a lira task file: expected a JSON object"
+        raise ModelError(msg)
+    version = data.get("schema_version")
+    if isinstance(version, int) and version > SCHEMA_VERSION:
+        msg = (
+            f"{path}: written by a newer lira (schema_version {version}); this lira {__version__} "
+            f"reads schema_version {SCHEMA_VERSION}: upgrade lira"
+        )
+        raise ModelError(msg)
+    try:
+        return TaskModel.model_validate(data)
+    except ValidationError as err:
+        lines = validation_lines(err)
+        msg = f"{path}: not a valid lira task file ({len(lines)} error{'s' if len(lines) != 1 else ''})"
+        raise ModelError(msg, lines) from err
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename.
+
+    A reader never sees a half-written file, and a failure leaves any
+    existing file untouched.
+    """
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path()
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as stream:
+            stream.write(text)
+            stream.flush()
+            os.fsync(stream.fileno())
+        if path.exists():
+            os.chmod(tmp, path.stat().st_mode & 0o777)
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def save_model(model: TaskModel, path: Path) -> None:
+    """Write a task model atomically, as indented JSON."""
+    write_atomic(path, model.model_dump_json(indent=2) + "\n")
