@@ -1,0 +1,13 @@
+"""The ``lira`` command: a thin layer that parses flags, calls the core and renders."""
+
+from __future__ import annotations
+
+from .commands import app
+
+
+def main() -> None:
+    """Entry point of the ``lira`` console script."""
+    app()
+
+
+__all__ = ["app", "main"]

@@ -1,0 +1,280 @@
+"""``lira learn``, ``lira topics``, ``lira inspect``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from .. import __version__
+from ..demo import Settings
+from ..errors import UsageError
+from ..learn import learn as learn_task
+from ..model import load_model, save_model
+from ..roles import RoleSpec
+from ..survey import survey
+from .group import LiraGroup
+from .output import note_line, read_progress, stdout_console, warning_line
+from .render import model_summary, render_model, render_survey
+
+app = typer.Typer(
+    cls=LiraGroup,
+    name="lira",
+    help=(
+        "Learn pick-and-place goals from a few demonstrations and ask the teacher where "
+        "they are ambiguous (LIRA, CoRL 2020). Add --traceback to any command to see the stack of an error."
+    ),
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+ROLES = "Roles"
+LEARNING = "Learning thresholds"
+
+EeOption = Annotated[
+    Optional[str],  # noqa: UP045 - typer needs Optional on Python 3.10
+    typer.Option(
+        "--ee",
+        help="End-effector pose: a PoseStamped/TransformStamped/Odometry/FrankaState topic, or tf:FRAME.",
+        rich_help_panel=ROLES,
+        show_default=False,
+    ),
+]
+GripperOption = Annotated[
+    Optional[str],  # noqa: UP045
+    typer.Option(
+        "--gripper",
+        help="Gripper topic: sensor_msgs/JointState (finger joints summed), std_msgs Float32/Float64 (width) or Bool (true = closed).",
+        rich_help_panel=ROLES,
+        show_default=False,
+    ),
+]
+FrameOption = Annotated[
+    Optional[list[str]],  # noqa: UP045
+    typer.Option(
+        "--frame",
+        help="A candidate frame: TOPIC, NAME=TOPIC or tf:FRAME (repeatable). Default: every object pose topic and non-robot TF frame.",
+        rich_help_panel=ROLES,
+        show_default=False,
+    ),
+]
+BaseOption = Annotated[
+    Optional[str],  # noqa: UP045
+    typer.Option(
+        "--base",
+        help="Frame the robot is commanded in; every pose is expressed in it. Default: the end-effector source's frame.",
+        rich_help_panel=ROLES,
+        show_default=False,
+    ),
+]
+
+
+def _spec(
+    ee: str | None, gripper: str | None, frame: list[str] | None, base: str | None
+) -> RoleSpec:
+    return RoleSpec(ee=ee, gripper=gripper, frames=list(frame or []), base=base)
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", help="Print the version and exit.", is_eager=True)
+    ] = False,
+    show_traceback: Annotated[
+        bool,
+        typer.Option(
+            "--traceback", help="Show the stack trace of an error (works anywhere on the line)."
+        ),
+    ] = False,
+) -> None:
+    if version:
+        typer.echo(f"lira {__version__}")
+        raise typer.Exit(0)
+
+
+@app.command()
+def learn(
+    demos: Annotated[
+        list[Path],
+        typer.Argument(
+            help="Demonstrations: MCAP files, ROS1 .bag files, rosbag2 directories or .db3 files.",
+            show_default=False,
+        ),
+    ],
+    output: Annotated[
+        Optional[Path],  # noqa: UP045
+        typer.Option(
+            "--output",
+            "-o",
+            help="Task file to write. Default: task.json, or the --into file.",
+            show_default=False,
+        ),
+    ] = None,
+    into: Annotated[
+        Optional[Path],  # noqa: UP045
+        typer.Option(
+            "--into",
+            help="Add the demonstrations to this task file (feedback is kept).",
+            show_default=False,
+        ),
+    ] = None,
+    ee: EeOption = None,
+    gripper: GripperOption = None,
+    frame: FrameOption = None,
+    base: BaseOption = None,
+    closed_below: Annotated[
+        Optional[float],  # noqa: UP045
+        typer.Option(
+            help="Width (m) below which the gripper is closed. Default: 1/3 up the observed range.",
+            rich_help_panel=LEARNING,
+            show_default=False,
+        ),
+    ] = None,
+    open_above: Annotated[
+        Optional[float],  # noqa: UP045
+        typer.Option(
+            help="Width (m) above which the gripper is open. Default: 2/3 up the observed range.",
+            rich_help_panel=LEARNING,
+            show_default=False,
+        ),
+    ] = None,
+    min_dwell: Annotated[
+        float,
+        typer.Option(
+            min=0,
+            help="Seconds a gripper state must last to count as an event.",
+            rich_help_panel=LEARNING,
+        ),
+    ] = Settings.min_dwell,
+    min_displacement: Annotated[
+        float,
+        typer.Option(
+            min=0,
+            help="A trailing segment whose end-effector moves less (m) is dropped.",
+            rich_help_panel=LEARNING,
+        ),
+    ] = Settings.min_displacement,
+    manipulation_distance: Annotated[
+        float,
+        typer.Option(
+            help="A frame within this distance (m) of its start pose relative to the closed gripper is being carried.",
+            rich_help_panel=LEARNING,
+        ),
+    ] = Settings.manipulation_distance,
+    variance_tolerance: Annotated[
+        float,
+        typer.Option(
+            min=0,
+            help="Keep candidates within this much (m²) of the segment's lowest variance.",
+            rich_help_panel=LEARNING,
+        ),
+    ] = Settings.variance_tolerance,
+    max_gap: Annotated[
+        float,
+        typer.Option(
+            help="Longest stretch without samples (s) that interpolation may bridge.",
+            rich_help_panel=LEARNING,
+        ),
+    ] = Settings.max_gap,
+    pairs: Annotated[
+        bool,
+        typer.Option(
+            "--pairs",
+            help="Also consider goals relative to every pair of frames (Appendix A).",
+            rich_help_panel=LEARNING,
+        ),
+    ] = False,
+    force: Annotated[
+        bool,
+        typer.Option("--force", help="Replace an output file that holds the teacher's feedback."),
+    ] = False,
+) -> None:
+    """Learn a task model from demonstrations and write it as JSON."""
+    for flag, value in (("--manipulation-distance", manipulation_distance), ("--max-gap", max_gap)):
+        if value <= 0:
+            msg = f"{flag} must be greater than 0, got {value:g}"
+            raise UsageError(msg)
+    target = output or into or Path("task.json")
+    model_in = load_model(into) if into is not None else None
+    if model_in is None and not force and target.is_file():
+        _refuse_to_discard_feedback(target)
+    settings = Settings(
+        closed_below=closed_below,
+        open_above=open_above,
+        min_dwell=min_dwell,
+        min_displacement=min_displacement,
+        manipulation_distance=manipulation_distance,
+        variance_tolerance=variance_tolerance,
+        max_gap=max_gap,
+        pairs=pairs,
+    )
+    with read_progress() as progress:
+        model = learn_task(
+            demos,
+            _spec(ee, gripper, frame, base),
+            settings,
+            into=model_in,
+            warn=warning_line,
+            progress=progress,
+        )
+    save_model(model, target)
+    resolved = sum(1 for s in model.segments if len(s.valid()) == 1)
+    note_line(
+        f"wrote {target}: {len(model.segments)} segments from {len(model.demonstrations)} "
+        f"demonstration{'s' if len(model.demonstrations) != 1 else ''}, {resolved} resolved, "
+        f"frames {', '.join(model.frames)}; see 'lira inspect {target}'"
+    )
+
+
+def _refuse_to_discard_feedback(target: Path) -> None:
+    try:
+        existing = load_model(target)
+    except Exception:
+        return
+    if existing.history:
+        msg = (
+            f"{target} holds {len(existing.history)} answers of the teacher that learning anew would "
+            f"discard; add demonstrations with --into {target}, write elsewhere with -o, or pass --force"
+        )
+        raise UsageError(msg)
+
+
+@app.command()
+def topics(
+    recordings: Annotated[
+        list[Path], typer.Argument(help="Recordings to describe.", show_default=False)
+    ],
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON for programs.")] = False,
+    ee: EeOption = None,
+    gripper: GripperOption = None,
+    frame: FrameOption = None,
+    base: BaseOption = None,
+) -> None:
+    """Show the topics and TF frames of recordings and the role lira gives each."""
+    spec = _spec(ee, gripper, frame, base)
+    with read_progress() as progress:
+        surveys = [survey(path, spec, progress(path)) for path in recordings]
+    if as_json:
+        typer.echo(json.dumps({"recordings": [s.as_json() for s in surveys]}, indent=2))
+        return
+    console = stdout_console()
+    for s in surveys:
+        render_survey(console, s)
+
+
+@app.command()
+def inspect(
+    task: Annotated[Path, typer.Argument(help="Task file.")] = Path("task.json"),
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print a JSON summary for programs.")
+    ] = False,
+) -> None:
+    """Show what a task model has learned: per segment, valid and eliminated candidates."""
+    model = load_model(task)
+    if as_json:
+        typer.echo(json.dumps(model_summary(model, task), indent=2))
+        return
+    render_model(stdout_console(), model, task)

@@ -1,0 +1,102 @@
+"""Typer's group with lira's error handling around every command."""
+
+from __future__ import annotations
+
+import os
+import sys
+import traceback
+from collections.abc import Sequence
+from typing import Any
+
+import typer
+from typer.core import TyperGroup
+
+from ..errors import LiraError
+from .output import error_line
+
+_TRACEBACK_FLAG = "--traceback"
+
+
+def _wants_traceback(args: Sequence[str]) -> bool:
+    before_separator = list(args[: list(args).index("--")] if "--" in args else args)
+    return _TRACEBACK_FLAG in before_separator or os.environ.get("LIRA_TRACEBACK", "") not in (
+        "",
+        "0",
+    )
+
+
+class LiraGroup(TyperGroup):
+    """Typer's group with lira's error handling around every command.
+
+    Errors of the core (:class:`~lira_cli.errors.LiraError`) become one line
+    on stderr and the exit code of their class; ``--traceback`` (anywhere on
+    the command line, or ``LIRA_TRACEBACK=1``) shows the stack as well.
+    """
+
+    def main(  # type: ignore[override]
+        self,
+        args: Sequence[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> Any:
+        """Run a command; turn every failure into one line on stderr and an exit code."""
+        argv = list(sys.argv[1:] if args is None else args)
+        show_traceback = _wants_traceback(argv)
+        if "--" in argv:
+            cut = argv.index("--")
+            argv = [a for a in argv[:cut] if a != _TRACEBACK_FLAG] + argv[cut:]
+        else:
+            argv = [a for a in argv if a != _TRACEBACK_FLAG]
+        code = _run(self, argv, prog_name or "lira", complete_var, show_traceback, extra)
+        if standalone_mode:
+            sys.exit(code)
+        return code
+
+
+def _run(
+    group: LiraGroup,
+    argv: list[str],
+    prog_name: str,
+    complete_var: str | None,
+    show_traceback: bool,
+    extra: dict[str, Any],
+) -> int:
+    try:
+        result = TyperGroup.main(
+            group,
+            args=argv,
+            prog_name=prog_name,
+            complete_var=complete_var,
+            standalone_mode=False,
+            **extra,
+        )
+    except LiraError as err:
+        if show_traceback:
+            traceback.print_exc()
+        error_line(err.message, err.details)
+        return err.exit_code
+    except (typer.Exit, typer.Abort, KeyboardInterrupt, EOFError) as err:
+        exit_code = getattr(err, "exit_code", None)
+        return int(exit_code) if exit_code is not None else 130
+    except Exception as err:
+        if type(err).__name__ == "NoArgsIsHelpError":
+            ctx = getattr(err, "ctx", None)
+            typer.echo(ctx.get_help() if ctx is not None else err)
+            return 0
+        if hasattr(err, "format_message") and hasattr(err, "exit_code"):
+            # The parser's usage errors (unknown option, bad value).
+            if show_traceback:
+                traceback.print_exc()
+            ctx = getattr(err, "ctx", None)
+            where = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+            error_line(f"{err.format_message()}{where}")
+            return int(err.exit_code)
+        if show_traceback:
+            traceback.print_exc()
+        error_line(
+            f"internal error: {type(err).__name__}: {err}; rerun with --traceback and report it"
+        )
+        return 1
+    return int(result) if isinstance(result, int) else 0

@@ -1,0 +1,89 @@
+"""Where the CLI writes: tables on stdout, diagnostics and progress on stderr."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from ..inventory import ProgressCallback
+
+PROGRAM = "lira"
+
+
+#: Width of tables written to a pipe or file, where nothing wraps them.
+PIPE_WIDTH = 200
+
+
+def stdout_console() -> Console:
+    """A console on the current stdout (tests swap it); wide when it is not a terminal."""
+    terminal = sys.stdout.isatty()
+    return Console(file=sys.stdout, highlight=False, width=None if terminal else PIPE_WIDTH)
+
+
+def stderr_console() -> Console:
+    """A console on the current stderr."""
+    return Console(file=sys.stderr, highlight=False)
+
+
+def error_line(message: str, details: Sequence[str] = ()) -> None:
+    """``lira: error: message`` on stderr, then any detail lines (a table, field errors)."""
+    stream = sys.stderr
+    stream.write(f"{PROGRAM}: error: {message}\n")
+    for line in details:
+        stream.write(f"  {line}\n")
+    stream.flush()
+
+
+def warning_line(message: str) -> None:
+    """``lira: warning: message`` on stderr."""
+    sys.stderr.write(f"{PROGRAM}: warning: {message}\n")
+    sys.stderr.flush()
+
+
+def note_line(message: str) -> None:
+    """``lira: message`` on stderr (informational)."""
+    sys.stderr.write(f"{PROGRAM}: {message}\n")
+    sys.stderr.flush()
+
+
+class ReadProgress:
+    """A progress bar per recording on stderr, shown only on a terminal."""
+
+    def __init__(self, progress: Progress | None) -> None:
+        self._progress = progress
+
+    def __call__(self, path: Path) -> ProgressCallback | None:
+        progress = self._progress
+        if progress is None:
+            return None
+        task = progress.add_task(f"reading {path.name}", total=None)
+
+        def update(done: int, total: int | None) -> None:
+            progress.update(task, completed=done, total=total)
+
+        return update
+
+
+@contextmanager
+def read_progress() -> Iterator[ReadProgress]:
+    """Progress bars (messages read of the topics lira uses) while recordings are read."""
+    console = stderr_console()
+    if not console.is_terminal:
+        yield ReadProgress(None)
+        return
+    progress = Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("messages"),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+    )
+    with progress:
+        yield ReadProgress(progress)

@@ -1,0 +1,202 @@
+"""Rich tables and JSON summaries of surveys and task models."""
+
+from __future__ import annotations
+
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+from ..model import Candidate, Segment, TaskModel
+from ..survey import Survey
+
+
+def candidate_name(frames: list[str]) -> str:
+    """``box1`` or ``left+right`` for a pair."""
+    return "+".join(frames)
+
+
+def _fmt(value: float | None, digits: int = 3) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def _utc(seconds: float | None) -> str:
+    if seconds is None:
+        return "-"
+    return datetime.fromtimestamp(seconds, tz=timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+
+
+def render_survey(console: Console, survey: Survey) -> None:
+    """Topics, TF frames and roles of one recording."""
+    duration = (
+        f"{survey.end - survey.start:.2f} s from {_utc(survey.start)}"
+        if survey.start is not None and survey.end is not None
+        else "unknown span"
+    )
+    console.print(f"[bold]{survey.path}[/bold]  {survey.format_name}, {duration}")
+    table = Table(show_edge=False, pad_edge=False)
+    for column in ("topic", "type", "count", "rate Hz", "span s", "role"):
+        table.add_column(
+            column, justify="right" if column in ("count", "rate Hz", "span s") else "left"
+        )
+    for row in survey.topics:
+        span = None if row.first is None or row.last is None else row.last - row.first
+        role = row.role if not row.problem else f"{row.role}: {row.problem}"
+        conns = f" ({row.connections} connections)" if row.connections > 1 else ""
+        table.add_row(
+            row.topic + conns,
+            ", ".join(row.types),
+            "-" if row.count is None else str(row.count),
+            _fmt(row.rate, 1),
+            _fmt(span, 2),
+            role,
+        )
+    console.print(table)
+    if survey.frames:
+        frames = Table(show_edge=False, pad_edge=False, title="TF frames", title_justify="left")
+        for column in ("frame", "parent", "kind", "samples", "role"):
+            frames.add_column(column, justify="right" if column == "samples" else "left")
+        for f in survey.frames:
+            kind = "-" if f.static is None else ("static" if f.static else "dynamic")
+            frames.add_row(f.frame, f.parent or "(root)", kind, str(f.samples), f.role)
+        console.print(frames)
+    roles = survey.roles
+    console.print(
+        f"roles: end-effector [bold]{roles['ee'] or '?'}[/bold], gripper [bold]{roles['gripper'] or '?'}[/bold], "
+        f"base [bold]{roles['base'] or '?'}[/bold], frames: "
+        + (", ".join(f"{n} ({s})" for n, s in roles["frames"].items()) or "none")
+    )
+    for problem in survey.problems:
+        console.print(f"[yellow]not found[/yellow] {problem}", markup=True, highlight=False)
+    for warning in survey.warnings:
+        console.print(f"[yellow]note[/yellow] {warning}")
+    console.print()
+
+
+def _valid_table(segment: Segment) -> Table:
+    table = Table(show_edge=False, pad_edge=False)
+    for column in ("candidate", "goal in frame x y z", "variance m²", "rot. spread rad"):
+        table.add_column(column, justify="left" if column == "candidate" else "right")
+    for c in segment.valid():
+        table.add_row(
+            candidate_name(c.frames), _goal(c), _fmt(c.variance, 6), _fmt(c.rotation_spread, 3)
+        )
+    return table
+
+
+def _goal(c: Candidate) -> str:
+    x, y, z = c.relative_goal.position
+    if len(c.frames) == 2:
+        return f"{x:.2f}·|ab| {y:+.3f} {z:+.3f}"
+    return f"{x:+.3f} {y:+.3f} {z:+.3f}"
+
+
+def render_model(console: Console, model: TaskModel, path: Path) -> None:
+    """Per segment: the action, valid candidates with variance, priors, and eliminations with reasons."""
+    console.print(
+        f"[bold]{path}[/bold]  base frame [bold]{model.base_frame}[/bold], "
+        f"{len(model.demonstrations)} demonstration{'s' if len(model.demonstrations) != 1 else ''}, "
+        f"{len(model.segments)} segments"
+    )
+    console.print("frames: " + ", ".join(model.frames))
+    for demo in model.demonstrations:
+        events = ", ".join(f"{e.kind} at {e.time:.2f} s" for e in demo.events)
+        console.print(
+            f"  demonstration {demo.source} ({demo.format}, {demo.duration:.2f} s): {events}"
+        )
+    for segment in model.segments:
+        valid = segment.valid()
+        state = "gripper closed" if segment.gripper_closed else "gripper open"
+        verdict = (
+            "[green]resolved[/green]"
+            if len(valid) == 1
+            else (
+                "[red]no valid candidate[/red]"
+                if not valid
+                else f"[yellow]{len(valid)} candidates[/yellow]"
+            )
+        )
+        console.print()
+        console.print(
+            f"[bold]segment {segment.index}[/bold]: ends with {segment.action_at_end} ({state}, "
+            f"{segment.duration:.2f} s), {verdict}"
+        )
+        for prior in segment.priors:
+            console.print(f"  prior {prior.name}: {prior.detail}")
+        if valid:
+            console.print(_valid_table(segment))
+        eliminated = [c for c in segment.candidates if c.status == "eliminated"]
+        if eliminated:
+            by_reason: dict[str, list[str]] = {}
+            for c in eliminated:
+                by_reason.setdefault(c.reason or "?", []).append(candidate_name(c.frames))
+            for reason, names in by_reason.items():
+                console.print(f"  eliminated ({reason}): {', '.join(names)}")
+    if model.history:
+        console.print()
+        table = Table(title="history", title_justify="left", show_edge=False, pad_edge=False)
+        for column in ("time", "scene", "segment", "proposed", "answer", "eliminated"):
+            table.add_column(column)
+        for entry in model.history:
+            answer: str = entry.answer.kind
+            if entry.answer.direction is not None:
+                answer += " " + " ".join(f"{v:+.2f}" for v in entry.answer.direction)
+            if entry.answer.position is not None:
+                answer += " " + " ".join(f"{v:.3f}" for v in entry.answer.position)
+            table.add_row(
+                entry.timestamp,
+                entry.scene,
+                str(entry.segment),
+                ", ".join(candidate_name(c) for c in entry.proposed),
+                answer,
+                ", ".join(candidate_name(c) for c in entry.eliminated) or "-",
+            )
+        console.print(table)
+
+
+def model_summary(model: TaskModel, path: Path) -> dict[str, Any]:
+    """Machine-readable summary for ``lira inspect --json``."""
+    return {
+        "task": str(path),
+        "schema_version": model.schema_version,
+        "base_frame": model.base_frame,
+        "frames": model.frames,
+        "parameters": model.parameters.model_dump(),
+        "demonstrations": [
+            {
+                "source": d.source,
+                "format": d.format,
+                "duration": d.duration,
+                "events": [e.model_dump() for e in d.events],
+            }
+            for d in model.demonstrations
+        ],
+        "segments": [
+            {
+                "index": s.index,
+                "action_at_end": s.action_at_end,
+                "gripper_closed": s.gripper_closed,
+                "resolved": len(s.valid()) == 1,
+                "priors": [p.model_dump() for p in s.priors],
+                "valid": [
+                    {
+                        "frames": c.frames,
+                        "name": candidate_name(c.frames),
+                        "relative_goal": c.relative_goal.model_dump(),
+                        "variance": c.variance,
+                        "rotation_spread": c.rotation_spread,
+                    }
+                    for c in s.valid()
+                ],
+                "eliminated": [
+                    {"frames": c.frames, "name": candidate_name(c.frames), "reason": c.reason}
+                    for c in s.candidates
+                    if c.status == "eliminated"
+                ],
+            }
+            for s in model.segments
+        ],
+        "history": [h.model_dump() for h in model.history],
+    }
