@@ -10,7 +10,7 @@ from .base import Message, ReadReport, Recording, TopicStats
 from .mcap_file import MAGIC as MCAP_MAGIC
 from .mcap_file import McapRecording
 from .rosbag1 import Rosbag1Recording
-from .rosbag2 import SQLITE_MAGIC, Sqlite3Recording, open_bag_directory, storage_files
+from .rosbag2 import SQLITE_MAGIC, RosbagsRecording, open_bag_directory
 
 __all__ = [
     "Message",
@@ -51,17 +51,15 @@ def open_recording(path: Path) -> Recording:
                 f"{path}: an SQLite file must end in .db3 to be read as rosbag2 storage; rename it"
             )
             raise RecordingError(msg)
-        return Sqlite3Recording(path)
+        return RosbagsRecording(path)
     msg = f"{path}: not a recording lira can read; expected {_SUPPORTED}"
     raise RecordingError(msg)
 
 
 def fingerprint(path: Path) -> str:
-    """SHA-256 of a recording file, or of a bag directory's storage files in name order."""
+    """SHA-256 of a recording file, or of every file of a bag directory in name order."""
     digest = hashlib.sha256()
-    files = [path] if path.is_file() else [*storage_files(path)]
-    if path.is_dir() and (path / "metadata.yaml").is_file():
-        files.insert(0, path / "metadata.yaml")
+    files = [path] if path.is_file() else sorted(p for p in path.iterdir() if p.is_file())
     for file in files:
         with file.open("rb") as stream:
             while block := stream.read(1 << 20):

@@ -8,6 +8,7 @@ recorder that was killed) or with a damaged chunk is read up to the damage.
 
 from __future__ import annotations
 
+import io
 import json
 import struct
 from collections.abc import Callable, Collection, Iterable, Iterator
@@ -16,16 +17,17 @@ from pathlib import Path
 from typing import Any, BinaryIO, Literal
 
 import numpy as np
-from mcap.exceptions import McapError
+import zstandard
+from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.reader import SeekingReader
 from mcap.records import Channel, Schema
 from mcap.records import Message as McapMessage
-from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from ..errors import RecordingError
 from .base import Message, ReadReport, TopicStats, format_problem, ros_type_name
+from .partial import decompress_prefix
 from .rostypes import DefinitionError, DefinitionFormat, TypeRegistry, make_decoder
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -98,7 +100,7 @@ class McapRecording:
     def _read_summary(self) -> Any:
         try:
             summary = self._reader.get_summary()
-        except Exception:
+        except Exception:  # noqa: BLE001 - a cut file ends in garbage; it is then read linearly
             return None
         if summary is None or not summary.chunk_indexes:
             return None
@@ -158,14 +160,17 @@ class McapRecording:
         return {cid: (lo / 1e9, hi / 1e9) for cid, (lo, hi) in spans.items()}
 
     def _records(self) -> Iterator[Any]:
-        """Every record in file order, stopping (with a report) at damage."""
-        self._file.seek(0)
-        reader = StreamReader(self._file, skip_magic=False)
+        """Schema, channel and message records in file order, up to any damage.
+
+        The file is walked record by record (no summary is needed). A chunk cut
+        short by the end of the file, as a killed recorder leaves its last one,
+        still gives the messages of its complete compression blocks.
+        """
         try:
-            yield from reader.records
-        except (McapError, EOFError, struct.error, ValueError, RuntimeError, OSError) as err:
-            self.report.damage = format_problem(err) or "the file ends in the middle of a record"
-        except Exception as err:
+            yield from _walk(self._file)
+        except _DamageError as err:
+            self.report.damage = str(err)
+        except Exception as err:  # noqa: BLE001 - decompressors raise their own types on bad chunks
             self.report.damage = format_problem(err)
 
     def _scan_channels(self) -> dict[int, _ChannelInfo]:
@@ -243,7 +248,7 @@ class McapRecording:
             info = infos[channel_id]
             try:
                 value = decode(data)
-            except Exception:
+            except Exception:  # noqa: BLE001 - one corrupt message must not stop the others
                 topic = info.channel.topic
                 self.report.undecodable[topic] = self.report.undecodable.get(topic, 0) + 1
                 continue
@@ -265,10 +270,88 @@ class McapRecording:
                 _, channel, message = next(iterator)
             except StopIteration:
                 return
-            except Exception as err:
+            except Exception as err:  # noqa: BLE001 - corrupt chunks raise decompressor or struct errors
                 self.report.damage = format_problem(err)
                 return
             yield channel.id, message.log_time, message.data
+
+
+class _DamageError(Exception):
+    """Where and how a file stops making sense."""
+
+
+_LINEAR_RECORDS = frozenset({Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE})
+
+
+def _parse(opcode: int, body: bytes) -> Any:
+    stream = ReadDataStream(io.BytesIO(body))
+    if opcode == Opcode.SCHEMA:
+        return Schema.read(stream)
+    if opcode == Opcode.CHANNEL:
+        return Channel.read(stream)
+    return McapMessage.read(stream, len(body))
+
+
+def _inner_records(data: bytes) -> Iterator[Any]:
+    """Records packed in (the decompressed part of) a chunk; a cut last record is dropped."""
+    pos = 0
+    while pos + 9 <= len(data):
+        opcode, length = struct.unpack_from("<BQ", data, pos)
+        end = pos + 9 + length
+        if end > len(data):
+            return
+        if opcode in _LINEAR_RECORDS:
+            yield _parse(opcode, data[pos + 9 : end])
+        pos = end
+
+
+def _walk(stream: BinaryIO) -> Iterator[Any]:
+    """Every schema, channel and message record of an MCAP stream, chunks opened."""
+    stream.seek(len(MAGIC))
+    while True:
+        offset = stream.tell()
+        head = stream.read(9)
+        if not head:
+            msg = "the file ends without a footer"
+            raise _DamageError(msg)
+        if len(head) < 9:
+            msg = f"the file ends in the middle of a record at byte {offset}"
+            raise _DamageError(msg)
+        opcode, length = struct.unpack("<BQ", head)
+        if opcode == Opcode.FOOTER:
+            return
+        body = stream.read(length)
+        cut = len(body) < length
+        if opcode == Opcode.CHUNK:
+            # start, end, uncompressed size and CRC, then the compression name and the records.
+            (name_length,) = struct.unpack_from("<I", body, 28) if len(body) >= 32 else (None,)
+            if name_length is None or len(body) < 32 + name_length + 8:
+                raise _DamageError(f"the file ends in the middle of a chunk at byte {offset}")
+            compression = body[32 : 32 + name_length].decode()
+            records = body[32 + name_length + 8 :]
+            data = (
+                decompress_prefix(records, compression)
+                if cut
+                else _decompress(records, compression, body)
+            )
+            yield from _inner_records(data)
+            if cut:
+                raise _DamageError(f"the file ends in the middle of a chunk at byte {offset}")
+        elif cut:
+            raise _DamageError(f"the file ends in the middle of a record at byte {offset}")
+        elif opcode in _LINEAR_RECORDS:
+            yield _parse(opcode, body)
+
+
+def _decompress(records: bytes, compression: str, body: bytes) -> bytes:
+    (uncompressed_size,) = struct.unpack_from("<Q", body, 16)
+    if compression == "":
+        return records
+    if compression == "zstd":
+        return bytes(
+            zstandard.ZstdDecompressor().decompress(records, max_output_size=uncompressed_size)
+        )
+    return decompress_prefix(records, compression)
 
 
 def message_count(stats: Iterable[TopicStats], topics: Collection[str]) -> int | None:

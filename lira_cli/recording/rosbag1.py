@@ -21,6 +21,7 @@ from rosbags.rosbag1 import Reader, ReaderError, Writer
 
 from ..errors import RecordingError
 from .base import Message, ReadReport, TopicStats, format_problem, ros_type_name
+from .partial import decompress_prefix
 from .rostypes import DefinitionError, TypeRegistry, make_decoder
 
 MAGIC = b"#ROSBAG V2.0\n"
@@ -72,7 +73,12 @@ class Rosbag1Recording:
             reader.open()
         except (ReaderError, OSError, struct.error, ValueError, KeyError) as err:
             # No or damaged index: read the records themselves.
-            self._open_problem = format_problem(err)
+            not_indexed = "not indexed" in str(err)
+            self._open_problem = (
+                "it has no index (the recorder did not close it)"
+                if not_indexed
+                else "its index is cut or damaged"
+            )
             self._scan_connections()
         else:
             self._reader = reader
@@ -140,15 +146,15 @@ class Rosbag1Recording:
             conn = wanted[key]
             try:
                 value = decode(raw)
-            except Exception:
+            except Exception:  # noqa: BLE001 - one corrupt message must not stop the others
                 self.report.undecodable[conn.topic] = self.report.undecodable.get(conn.topic, 0) + 1
                 continue
             time = timestamp / 1e9
             self.report.saw(time)
             yield Message(conn.topic, time, conn.msgtype, value)
         if self._open_problem is not None:
-            found = f"; then {self.report.damage}" if self.report.damage else ""
-            self.report.damage = f"the bag index is unusable ({self._open_problem}), records were read directly{found}"
+            found = f", and {self.report.damage}" if self.report.damage else ""
+            self.report.damage = f"{self._open_problem}: read record by record{found}"
 
     def _raw(self, keys: list[Any]) -> Iterator[tuple[Any, int, bytes]]:
         if not keys:
@@ -176,7 +182,7 @@ class Rosbag1Recording:
                     for kind, payload in _records(BytesIO(_chunk_data(*record))):
                         if kind == "msg" and payload[0] in by_id:
                             yield by_id[payload[0]], payload[1], payload[2]
-            except Exception as err:
+            except Exception as err:  # noqa: BLE001 - bz2, lz4 and struct each raise their own on damage
                 self.report.damage = format_problem(err)
 
     def _scan_connections(self) -> None:
@@ -206,30 +212,31 @@ def _read_header(data: bytes) -> dict[str, bytes]:
     return fields
 
 
-def _read_record(stream: BinaryIO) -> tuple[dict[str, bytes], bytes] | None:
+_CUT = "the file ends in the middle of a record"
+
+
+def _read_record(stream: BinaryIO) -> tuple[dict[str, bytes], bytes, bool] | None:
+    """The next record: its header fields, its data and whether the data is complete."""
     head = stream.read(4)
     if not head:
         return None
     if len(head) < 4:
-        msg = "the file ends in the middle of a record"
-        raise EOFError(msg)
+        raise EOFError(_CUT)
     (header_length,) = struct.unpack("<I", head)
     header = stream.read(header_length)
     size = stream.read(4)
     if len(header) < header_length or len(size) < 4:
-        msg = "the file ends in the middle of a record"
-        raise EOFError(msg)
+        raise EOFError(_CUT)
     (data_length,) = struct.unpack("<I", size)
     data = stream.read(data_length)
-    if len(data) < data_length:
-        msg = "the file ends in the middle of a record"
-        raise EOFError(msg)
-    return _read_header(header), data
+    return _read_header(header), data, len(data) == data_length
 
 
-def _chunk_data(header: dict[str, bytes], data: bytes) -> bytes:
-    """The records of a chunk, decompressed."""
+def _chunk_data(header: dict[str, bytes], data: bytes, complete: bool = True) -> bytes:
+    """The records of a chunk, decompressed (as far as a cut chunk allows)."""
     compression = header.get("compression", b"none").decode()
+    if not complete:
+        return decompress_prefix(data, compression)
     if compression == "bz2":
         return bz2.decompress(data)
     if compression == "lz4":
@@ -241,11 +248,15 @@ def _chunk_data(header: dict[str, bytes], data: bytes) -> bytes:
 
 
 def _records(stream: BinaryIO) -> Iterator[tuple[str, Any]]:
+    """Connections and messages in stream order; a chunk cut by the end of the file gives
+    the messages of its complete compression blocks before the damage is raised."""
     while (record := _read_record(stream)) is not None:
-        header, data = record
+        header, data, complete = record
         op = header.get("op", b"\x00")[0]
         if op == _OP_CHUNK:
-            yield from _records(BytesIO(_chunk_data(header, data)))
+            yield from _records(BytesIO(_chunk_data(header, data, complete)))
+        elif not complete:
+            raise EOFError(_CUT)
         elif op == _OP_CONNECTION:
             fields = _read_header(data)
             (conn_id,) = struct.unpack("<I", header["conn"])
@@ -263,6 +274,8 @@ def _records(stream: BinaryIO) -> Iterator[tuple[str, Any]]:
             (conn_id,) = struct.unpack("<I", header["conn"])
             sec, nsec = struct.unpack("<II", header["time"])
             yield "msg", (conn_id, sec * 1_000_000_000 + nsec, data)
+        if not complete:
+            raise EOFError("the file ends in the middle of a chunk")
 
 
 def _scan_records(path: Path, report: ReadReport) -> Iterator[tuple[str, Any]]:
@@ -271,7 +284,7 @@ def _scan_records(path: Path, report: ReadReport) -> Iterator[tuple[str, Any]]:
         stream.readline()
         try:
             yield from _records(stream)
-        except Exception as err:
+        except Exception as err:  # noqa: BLE001 - bz2, lz4 and struct each raise their own on damage
             report.damage = format_problem(err)
 
 

@@ -15,7 +15,7 @@ from collections.abc import Callable, Collection, Iterable, Iterator
 from pathlib import Path
 from typing import Any, Literal
 
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
 
 from ..errors import RecordingError
 from .base import Message, ReadReport, Recording, TopicStats, format_problem, ros_type_name
@@ -30,14 +30,12 @@ def storage_files(directory: Path) -> list[Path]:
     return sorted(p for p in directory.iterdir() if p.suffix in (".db3", ".mcap") and p.is_file())
 
 
-class Sqlite3Recording:
-    """rosbag2 sqlite3 storage, as a directory with ``metadata.yaml`` or one ``.db3`` file.
+class RosbagsRecording:
+    """A rosbag2 bag read with rosbags' reader: a directory with ``metadata.yaml`` or one ``.db3``.
 
     Raises:
         RecordingError: The bag cannot be opened.
     """
-
-    format_name = "rosbag2 (sqlite3)"
 
     def __init__(self, path: Path) -> None:
         self.path = path
@@ -45,12 +43,13 @@ class Sqlite3Recording:
         try:
             self._reader: Any = Reader(path)
             self._reader.open()
-        except Exception as err:
+        except Exception as err:  # rosbags, apsw and yaml raise their own types
             msg = f"{path}: cannot open the rosbag2 bag: {format_problem(err)}"
             raise RecordingError(msg) from err
-        self._dbs = (
-            [path] if path.is_file() else [p for p in storage_files(path) if p.suffix == ".db3"]
-        )
+        files = [path] if path.is_file() else storage_files(path)
+        self._dbs = [p for p in files if p.suffix == ".db3"]
+        names = [path.name] if path.is_file() else [p.name for p in path.iterdir()]
+        self.format_name = f"rosbag2 ({'sqlite3' if any('.db3' in n for n in names) else 'mcap'})"
         #: Per-message or per-file zstd compression, which only the directory reader undoes.
         self.compressed = bool(self._reader.compression_mode)
 
@@ -131,14 +130,14 @@ class Sqlite3Recording:
                 conn, timestamp, raw = next(iterator)
             except StopIteration:
                 return
-            except Exception as err:
+            except Exception as err:  # noqa: BLE001 - sqlite and zstd raise their own types on damage
                 self.report.damage = format_problem(err)
                 return
             decode = decoders[conn.id]
             assert decode is not None
             try:
                 value = decode(raw)
-            except Exception:
+            except Exception:  # noqa: BLE001 - one corrupt message must not stop the others
                 self.report.undecodable[conn.topic] = self.report.undecodable.get(conn.topic, 0) + 1
                 continue
             time = timestamp / 1e9
@@ -211,31 +210,38 @@ def open_bag_directory(path: Path) -> Recording:
     Raises:
         RecordingError: The directory holds no storage file lira can read.
     """
+    problem = None
+    if (path / "metadata.yaml").is_file():
+        try:
+            whole = RosbagsRecording(path)
+        except RecordingError as err:
+            # A killed recorder leaves storage that rosbags refuses; read the files themselves.
+            problem = err
+        else:
+            if whole.compressed:
+                # Per-message or per-file zstd: only rosbags' directory reader undoes it.
+                return whole
+            # Otherwise the storage files are read on their own: rosbags' directory
+            # reader drops every message of a topic whose QoS in metadata.yaml
+            # differs from the one in the database, and MCAP files are read up to
+            # any damage by the MCAP adapter.
+            whole.close()
     files = storage_files(path)
     if not files:
+        if problem is not None:
+            raise problem
         msg = (
             f"{path}: a directory without .db3 or .mcap storage files is not a recording; "
             "pass a rosbag2 bag directory, an .mcap, a .db3 or a ROS1 .bag"
         )
         raise RecordingError(msg)
-    has_metadata = (path / "metadata.yaml").is_file()
-    if all(f.suffix == ".mcap" for f in files):
-        parts: list[Recording] = [McapRecording(f) for f in files]
-        return parts[0] if len(parts) == 1 else SplitRecording(path, parts, "rosbag2 (mcap)")
-    if has_metadata:
-        whole = Sqlite3Recording(path)
-        if whole.compressed:
-            return whole
-        # Without compression the storage files are read on their own: rosbags'
-        # directory reader drops every message of a topic whose QoS in
-        # metadata.yaml differs from the one in the database.
-        whole.close()
-    sqlite_parts: list[Recording] = [Sqlite3Recording(f) for f in files if f.suffix == ".db3"]
-    return (
-        sqlite_parts[0]
-        if len(sqlite_parts) == 1
-        else SplitRecording(path, sqlite_parts, "rosbag2 (sqlite3)")
-    )
+    parts: list[Recording] = [
+        McapRecording(f) if f.suffix == ".mcap" else RosbagsRecording(f) for f in files
+    ]
+    if len(parts) == 1:
+        return parts[0]
+    kinds = sorted({"sqlite3" if f.suffix == ".db3" else "mcap" for f in files})
+    return SplitRecording(path, parts, f"rosbag2 ({', '.join(kinds)})")
 
 
 # --- Writing ---------------------------------------------------------------
@@ -247,6 +253,7 @@ def write_rosbag2(
     *,
     registry: TypeRegistry,
     storage: Literal["sqlite3", "mcap"] = "sqlite3",
+    compression: Literal["none", "message", "file"] = "none",
 ) -> None:
     """Write a rosbag2 directory with rosbags' writer.
 
@@ -255,9 +262,14 @@ def write_rosbag2(
         messages: ``(topic, msgtype, time_ns, fields)`` in time order.
         registry: ROS2 message types.
         storage: Storage plugin.
+        compression: zstd compression of every message or of every storage file.
     """
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
-    with Writer(path, version=9, storage_plugin=plugin) as writer:
+    writer = Writer(path, version=9, storage_plugin=plugin)
+    if compression != "none":
+        mode = CompressionMode.MESSAGE if compression == "message" else CompressionMode.FILE
+        writer.set_compression(mode, CompressionFormat.ZSTD)
+    with writer:
         connections: dict[tuple[str, str], Any] = {}
         for topic, msgtype, time_ns, fields in messages:
             key = (topic, msgtype)
