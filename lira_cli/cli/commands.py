@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -35,7 +35,7 @@ ROLES = "Roles"
 LEARNING = "Learning thresholds"
 
 EeOption = Annotated[
-    Optional[str],  # noqa: UP045 - typer needs Optional on Python 3.10
+    str | None,
     typer.Option(
         "--ee",
         help="End-effector pose: a PoseStamped/TransformStamped/Odometry/FrankaState topic, or tf:FRAME.",
@@ -44,7 +44,7 @@ EeOption = Annotated[
     ),
 ]
 GripperOption = Annotated[
-    Optional[str],  # noqa: UP045
+    str | None,
     typer.Option(
         "--gripper",
         help="Gripper topic: sensor_msgs/JointState (finger joints summed), std_msgs Float32/Float64 (width) or Bool (true = closed).",
@@ -53,7 +53,7 @@ GripperOption = Annotated[
     ),
 ]
 FrameOption = Annotated[
-    Optional[list[str]],  # noqa: UP045
+    list[str] | None,
     typer.Option(
         "--frame",
         help="A candidate frame: TOPIC, NAME=TOPIC or tf:FRAME (repeatable). Default: every object pose topic and non-robot TF frame.",
@@ -62,7 +62,7 @@ FrameOption = Annotated[
     ),
 ]
 BaseOption = Annotated[
-    Optional[str],  # noqa: UP045
+    str | None,
     typer.Option(
         "--base",
         help="Frame the robot is commanded in; every pose is expressed in it. Default: the end-effector source's frame.",
@@ -78,10 +78,19 @@ def _spec(
     return RoleSpec(ee=ee, gripper=gripper, frames=list(frame or []), base=base)
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"lira {__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
 def _root(
     version: Annotated[
-        bool, typer.Option("--version", help="Print the version and exit.", is_eager=True)
+        bool,
+        typer.Option(
+            "--version", help="Print the version and exit.", is_eager=True, callback=_print_version
+        ),
     ] = False,
     show_traceback: Annotated[
         bool,
@@ -90,9 +99,7 @@ def _root(
         ),
     ] = False,
 ) -> None:
-    if version:
-        typer.echo(f"lira {__version__}")
-        raise typer.Exit(0)
+    """Learn pick-and-place goals and resolve their ambiguity interactively."""
 
 
 @app.command()
@@ -105,7 +112,7 @@ def learn(
         ),
     ],
     output: Annotated[
-        Optional[Path],  # noqa: UP045
+        Path | None,
         typer.Option(
             "--output",
             "-o",
@@ -114,7 +121,7 @@ def learn(
         ),
     ] = None,
     into: Annotated[
-        Optional[Path],  # noqa: UP045
+        Path | None,
         typer.Option(
             "--into",
             help="Add the demonstrations to this task file (feedback is kept).",
@@ -126,17 +133,17 @@ def learn(
     frame: FrameOption = None,
     base: BaseOption = None,
     closed_below: Annotated[
-        Optional[float],  # noqa: UP045
+        float | None,
         typer.Option(
-            help="Width (m) below which the gripper is closed. Default: 1/3 up the observed range.",
+            help="Absolute width (m) below which the gripper is closed; give with --open-above. Default: automatic (a fall of 15% of the observed width range below the widest since the last event).",
             rich_help_panel=LEARNING,
             show_default=False,
         ),
     ] = None,
     open_above: Annotated[
-        Optional[float],  # noqa: UP045
+        float | None,
         typer.Option(
-            help="Width (m) above which the gripper is open. Default: 2/3 up the observed range.",
+            help="Absolute width (m) above which the gripper is open; give with --closed-below.",
             rich_help_panel=LEARNING,
             show_default=False,
         ),
@@ -232,7 +239,7 @@ def learn(
 def _refuse_to_discard_feedback(target: Path) -> None:
     try:
         existing = load_model(target)
-    except Exception:
+    except Exception:  # noqa: BLE001 - an unreadable file holds no feedback to protect
         return
     if existing.history:
         msg = (

@@ -80,7 +80,7 @@ def _run(
     except (typer.Exit, typer.Abort, KeyboardInterrupt, EOFError) as err:
         exit_code = getattr(err, "exit_code", None)
         return int(exit_code) if exit_code is not None else 130
-    except Exception as err:
+    except Exception as err:  # noqa: BLE001 - the last resort: any failure becomes one line, not a traceback
         if type(err).__name__ == "NoArgsIsHelpError":
             ctx = getattr(err, "ctx", None)
             typer.echo(ctx.get_help() if ctx is not None else err)

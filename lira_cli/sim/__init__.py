@@ -14,7 +14,15 @@ from .conventions import Msg
 from .franka_msgs import ROS1_TYPES, ROS2_TYPES
 
 Container = Literal[
-    "bag", "bag-lz4", "bag-bz2", "mcap", "mcap-ros1", "mcap-json", "rosbag2", "rosbag2-mcap"
+    "bag",
+    "bag-lz4",
+    "bag-bz2",
+    "mcap",
+    "mcap-ros1",
+    "mcap-json",
+    "rosbag2",
+    "rosbag2-mcap",
+    "rosbag2-zstd",
 ]
 
 
@@ -30,8 +38,8 @@ def write_recording(path: Path, messages: Sequence[Msg], container: Container) -
         path: ``.bag``, ``.mcap`` or a rosbag2 directory (must not exist).
         messages: ``(topic, msgtype, time_ns, fields)`` in time order.
         container: ``bag`` (ROS1; ``-lz4``/``-bz2`` chunk compression), ``mcap``
-            (ROS2 profile), ``mcap-ros1``, ``mcap-json``, ``rosbag2`` (sqlite3)
-            or ``rosbag2-mcap``.
+            (ROS2 profile), ``mcap-ros1``, ``mcap-json``, ``rosbag2`` (sqlite3),
+            ``rosbag2-zstd`` (sqlite3, every message zstd-compressed) or ``rosbag2-mcap``.
     """
     if container.startswith("bag"):
         compression = container.partition("-")[2] or "none"
@@ -48,4 +56,5 @@ def write_recording(path: Path, messages: Sequence[Msg], container: Container) -
             messages,
             registry=registry(2),
             storage="mcap" if container == "rosbag2-mcap" else "sqlite3",
+            compression="message" if container == "rosbag2-zstd" else "none",
         )

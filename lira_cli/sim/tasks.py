@@ -157,7 +157,7 @@ FRUIT = Task(
     name="fruit",
     title="sort a cucumber into crate_4 and an apple into crate_1 (four crates)",
     base="fr3_link0",
-    container="rosbag2",
+    container="rosbag2-zstd",
     suffix="",
     demos=[_fruit_layout(CRATES, (0.45, -0.20, 0.4), (0.60, -0.10))],
     scenes={
@@ -174,7 +174,9 @@ FRUIT = Task(
     },
     answer=[["cucumber"], ["crate_4"], ["apple"], ["crate_1"]],
     perform=_fruit_script,
-    record=lambda tl: ros2_tf(tl, arm="fr3", objects="mocap_topics"),
+    record=lambda tl: ros2_tf(
+        tl, arm="fr3", objects="mocap_topics", tf_rate=25.0, object_rate=25.0
+    ),
 )
 
 
