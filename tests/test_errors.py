@@ -1,0 +1,399 @@
+"""Bad input: one clear line on stderr, the right exit code, no traceback, nothing half-written."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lira_cli.sim.conventions import Msg, franka_ros1
+from lira_cli.sim.motion import Teacher
+from lira_cli.sim.tasks import HOME, grasp_in
+
+from .conftest import (
+    CONVENTIONS,
+    START,
+    Lira,
+    box_layout,
+    load,
+    on_top_of,
+    pick_place,
+    write,
+)
+
+
+def demo_messages(seed: int = 1) -> list[Msg]:
+    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
+    return franka_ros1(pick_place(layout, "box", on_top_of(layout, "target"), seed=seed))
+
+
+def assert_clean_failure(result: object, code: int, *fragments: str) -> str:
+    stderr: str = result.stderr  # type: ignore[attr-defined]
+    assert result.exit_code == code, stderr  # type: ignore[attr-defined]
+    # Warnings may come first; then exactly one error line (detail lines are indented).
+    errors = [line for line in stderr.splitlines() if line.startswith("lira: error: ")]
+    assert len(errors) == 1, stderr
+    assert all(line.startswith(("lira: ", "  ")) for line in stderr.splitlines()), stderr
+    assert "Traceback" not in stderr
+    for fragment in fragments:
+        assert fragment in stderr, stderr
+    return stderr
+
+
+@pytest.mark.parametrize("command", ["learn", "topics"])
+def test_a_path_that_does_not_exist(lira: Lira, chdir_tmp: Path, command: str) -> None:
+    result = lira(command, "missing.bag")
+
+    stderr = assert_clean_failure(result, 2, "missing.bag", "no such file")
+    assert len(stderr.strip().splitlines()) == 1
+    assert not (chdir_tmp / "task.json").exists()
+
+
+def test_a_file_that_is_not_a_recording(lira: Lira, chdir_tmp: Path) -> None:
+    (chdir_tmp / "notes.bag").write_text("these are my notes, not a bag\n")
+    (chdir_tmp / "empty.mcap").write_bytes(b"")
+
+    assert_clean_failure(
+        lira("learn", "notes.bag"), 1, "notes.bag", "not a recording lira can read"
+    )
+    assert_clean_failure(lira("topics", "empty.mcap"), 1, "empty.mcap", "empty")
+    assert not (chdir_tmp / "task.json").exists()
+
+
+def test_an_mcap_with_a_bag_magic_line_that_lies(lira: Lira, chdir_tmp: Path) -> None:
+    (chdir_tmp / "fake.bag").write_bytes(b"#ROSBAG V1.2\nold format")
+
+    assert_clean_failure(lira("learn", "fake.bag"), 1, "fake.bag", "format 2.0")
+
+
+def test_no_gripper_events(lira: Lira, tmp_path: Path) -> None:
+    layout = box_layout(box=(0.45, -0.15, 0.3))
+    teacher = Teacher(START, HOME, layout, np.random.default_rng(0))
+    teacher.move(layout["box"] @ np.diag([1.0, -1.0, -1.0, 1.0]))
+    teacher.hold(1.0)
+    demo = write(tmp_path / "still.bag", franka_ros1(teacher.timeline()), "bag")
+
+    result = lira("learn", demo, "-o", tmp_path / "task.json")
+
+    assert_clean_failure(result, 1, str(demo), "no gripper events")
+    assert not (tmp_path / "task.json").exists()
+
+
+def test_no_end_effector_lists_what_was_found(lira: Lira, tmp_path: Path) -> None:
+    messages = [m for m in demo_messages() if m[1] != "franka_msgs/FrankaState"]
+    demo = write(tmp_path / "noee.bag", messages, "bag")
+
+    assert_clean_failure(
+        lira("learn", demo, "-o", tmp_path / "t.json"),
+        1,
+        "no end-effector found",
+        "--ee",
+        "/vrpn_client_node/box/pose",
+    )
+
+
+def test_an_ambiguous_end_effector_names_the_candidates_and_the_flag(
+    lira: Lira, tmp_path: Path
+) -> None:
+    messages = demo_messages()
+    second = [
+        ("/arm2/franka_states", *m[1:]) for m in messages if m[1] == "franka_msgs/FrankaState"
+    ]
+    demo = write(tmp_path / "two.bag", sorted(messages + second, key=lambda m: m[2]), "bag")
+
+    assert_clean_failure(
+        lira("learn", demo, "-o", tmp_path / "t.json"),
+        1,
+        "/arm2/franka_states",
+        "/franka_state_controller/franka_states",
+        "--ee",
+    )
+    task = tmp_path / "t.json"
+    result = lira("learn", demo, "-o", task, "--ee", "/arm2/franka_states")
+    assert result.exit_code == 0, result.stderr
+
+
+def test_a_frame_never_seen(lira: Lira, tmp_path: Path) -> None:
+    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+
+    assert_clean_failure(
+        lira("learn", demo, "--frame", "tf:shelf", "-o", tmp_path / "t.json"),
+        1,
+        "tf:shelf",
+        "no TF frame 'shelf'",
+    )
+    assert_clean_failure(
+        lira("learn", demo, "--frame", "/mocap/shelf", "-o", tmp_path / "t.json"),
+        1,
+        "/mocap/shelf",
+        "no such topic",
+    )
+
+
+def _seen_only_early(messages: list[Msg]) -> list[Msg]:
+    t0 = messages[0][2]
+    kept = []
+    for m in messages:
+        if m[0] == "/vrpn_client_node/target/pose" and m[2] > t0 + 300_000_000:
+            continue
+        if (
+            m[1] in ("franka_msgs/FrankaState", "sensor_msgs/JointState")
+            and m[2] < t0 + 1_500_000_000
+        ):
+            continue
+        kept.append(m)
+    return kept
+
+
+def test_a_frame_seen_only_outside_the_demonstration(lira: Lira, tmp_path: Path) -> None:
+    demo = write(tmp_path / "d.bag", _seen_only_early(demo_messages()), "bag")
+    out = tmp_path / "t.json"
+
+    assert_clean_failure(
+        lira(
+            "learn",
+            demo,
+            "-o",
+            out,
+            "--frame",
+            "/vrpn_client_node/target/pose",
+            "--frame",
+            "/vrpn_client_node/box/pose",
+        ),
+        1,
+        "frame 'target'",
+        "outside the demonstration",
+    )
+    assert not out.exists()
+    # Found automatically, it is left out with a warning instead.
+    result = lira("learn", demo, "-o", out)
+    assert result.exit_code == 0, result.stderr
+    assert "frame 'target'" in result.stderr
+    assert "not a candidate" in result.stderr
+    assert load(out)["frames"] == ["panda_link0", "box"]
+
+
+def _corrupt_target(messages: list[Msg], keep: callable, edit: callable) -> list[Msg]:  # type: ignore[valid-type]
+    out = []
+    for topic, msgtype, t, fields in messages:
+        copied = fields
+        if topic == "/vrpn_client_node/target/pose" and not keep(t):
+            copied = json.loads(json.dumps(fields))
+            edit(copied["pose"])
+        out.append((topic, msgtype, t, copied))
+    return out
+
+
+def test_nan_poses_are_dropped_with_a_warning(lira: Lira, tmp_path: Path) -> None:
+    messages = demo_messages()
+    t0 = messages[0][2]
+
+    def nan(p: dict) -> None:
+        p["position"]["x"] = float("nan")
+
+    sparse = _corrupt_target(messages, lambda t: (t - t0) // 10_000_000 % 10 != 3, nan)
+    demo = write(tmp_path / "nan.bag", sparse, "bag")
+    out = tmp_path / "t.json"
+    result = lira("learn", demo, "-o", out)
+    assert result.exit_code == 0, result.stderr
+    assert "dropped" in result.stderr
+    assert "NaN" in result.stderr
+    assert "/vrpn_client_node/target/pose" in result.stderr
+
+    # NaN around the release: no pose of the target at a segment boundary.
+    release = t0 + 9_000_000_000
+    blind = _corrupt_target(messages, lambda t: abs(t - release) > 1_500_000_000, nan)
+    demo = write(tmp_path / "blind.bag", blind, "bag")
+    stderr = assert_clean_failure(
+        lira("learn", demo, "-o", out, "--force"), 1, "frame 'target'", "--max-gap"
+    )
+    assert "no sample between" in stderr
+
+
+def test_non_unit_quaternions_are_normalised_with_a_warning(lira: Lira, tmp_path: Path) -> None:
+    def stretch(p: dict) -> None:
+        for k in "xyzw":
+            p["orientation"][k] *= 1.2
+
+    demo = write(
+        tmp_path / "q.bag", _corrupt_target(demo_messages(), lambda t: False, stretch), "bag"
+    )
+    out = tmp_path / "t.json"
+
+    result = lira("learn", demo, "-o", out)
+
+    assert result.exit_code == 0, result.stderr
+    assert "normalised" in result.stderr
+    assert "/vrpn_client_node/target/pose" in result.stderr
+    target = next(c for c in load(out)["segments"][1]["candidates"] if c["frames"] == ["target"])
+    assert np.linalg.norm(target["relative_goal"]["orientation"]) == pytest.approx(1.0)
+
+
+def test_demonstrations_that_disagree_show_their_events(lira: Lira, tmp_path: Path) -> None:
+    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
+    good = write(tmp_path / "good.bag", demo_messages(), "bag")
+    teacher = Teacher(START, HOME, layout, np.random.default_rng(4))
+    teacher.pick("box", grasp_in(0.02), 0.05)
+    teacher.hold(1.0)
+    partial = write(tmp_path / "partial.bag", franka_ros1(teacher.timeline()), "bag")
+    out = tmp_path / "t.json"
+
+    stderr = assert_clean_failure(lira("learn", good, partial, "-o", out), 1, "disagree")
+
+    lines = stderr.splitlines()
+    assert any(str(good) in line and "grasp" in line and "release" in line for line in lines)
+    assert any(str(partial) in line and "grasp" in line and "release" not in line for line in lines)
+    assert not out.exists()
+
+
+def test_an_invalid_task_file_lists_errors_field_by_field(lira: Lira, tmp_path: Path) -> None:
+    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    data = load(task)
+    data["segments"][0]["candidates"][0]["status"] = "maybe"
+    data["segments"][1]["duration"] = "long"
+    task.write_text(json.dumps(data))
+
+    stderr = assert_clean_failure(lira("inspect", task), 1, str(task), "2 errors")
+
+    assert "segments[0].candidates[0].status" in stderr
+    assert "segments[1].duration" in stderr
+
+
+def test_a_task_file_from_a_newer_lira(lira: Lira, tmp_path: Path) -> None:
+    task = tmp_path / "task.json"
+    task.write_text(json.dumps({"schema_version": 7}))
+
+    assert_clean_failure(lira("inspect", task), 1, "newer lira", "schema_version 7", "upgrade")
+
+
+def test_a_task_file_that_is_not_json(lira: Lira, tmp_path: Path) -> None:
+    task = tmp_path / "task.json"
+    task.write_text("{not json")
+
+    assert_clean_failure(lira("inspect", task), 1, "not valid JSON")
+    assert_clean_failure(lira("learn", "--into", task, tmp_path / "x.bag"), 1, "not valid JSON")
+
+
+def test_a_failed_learn_leaves_an_existing_task_untouched(lira: Lira, tmp_path: Path) -> None:
+    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    before = task.read_bytes()
+    (tmp_path / "bad.bag").write_text("nope")
+
+    result = lira("learn", tmp_path / "bad.bag", "-o", task, "--force")
+
+    assert result.exit_code == 1
+    assert task.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.bag", "d.bag", "task.json"]
+
+
+def test_learning_anew_over_feedback_needs_force(lira: Lira, tmp_path: Path) -> None:
+    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    data = load(task)
+    data["history"] = [
+        {
+            "timestamp": "2026-12-13T00:00:00+00:00",
+            "scene": "s.json",
+            "segment": 2,
+            "feedback": "label",
+            "proposed": [["panda_link0"]],
+            "answer": {"kind": "no"},
+            "eliminated": [["panda_link0"]],
+        }
+    ]
+    task.write_text(json.dumps(data))
+
+    assert_clean_failure(
+        lira("learn", demo, "-o", task), 2, "1 answers of the teacher", "--into", "--force"
+    )
+    assert lira("learn", demo, "-o", task, "--force").exit_code == 0
+
+
+def test_usage_errors(lira: Lira, tmp_path: Path) -> None:
+    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+
+    assert_clean_failure(lira("learn", demo, "--bogus"), 2, "--bogus")
+    assert_clean_failure(
+        lira("learn", demo, "--closed-below", "0.05"),
+        2,
+        "--closed-below and --open-above go together",
+    )
+    assert_clean_failure(
+        lira("learn", demo, "--closed-below", "0.07", "--open-above", "0.05"),
+        2,
+        "must not be below",
+    )
+    assert_clean_failure(lira("learn", demo, "--max-gap", "0"), 2, "--max-gap")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    assert_clean_failure(
+        lira("learn", "--into", task, demo, "--min-dwell", "0.5"), 2, "--min-dwell", "learn anew"
+    )
+
+
+def test_traceback_flag_shows_the_stack(lira: Lira, chdir_tmp: Path) -> None:
+    (chdir_tmp / "notes.bag").write_text("nope")
+
+    result = lira("learn", "notes.bag", "--traceback")
+
+    assert result.exit_code == 1
+    assert "Traceback" in result.stderr
+    assert "lira: error: notes.bag: not a recording" in result.stderr
+
+
+def test_the_installed_command_and_python_m(tmp_path: Path) -> None:
+    demo = write(
+        tmp_path / "d.mcap",
+        CONVENTIONS["ros2_tf"](
+            pick_place(
+                box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, 0.0)),
+                "box",
+                on_top_of(box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, 0.0)), "target"),
+            )
+        ),
+        "mcap",
+    )
+    script = Path(sys.executable).with_name("lira")
+    assert script.exists(), "the lira console script is not installed next to this Python"
+    env = dict(os.environ, COLUMNS="120")
+
+    learned = subprocess.run(
+        [str(script), "learn", str(demo), "-o", str(tmp_path / "t.json")],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+    )
+    assert learned.returncode == 0, learned.stderr
+    assert load(tmp_path / "t.json")["segments"][0]["action_at_end"] == "grasp"
+
+    missing = subprocess.run(
+        [str(script), "inspect", str(tmp_path / "none.json")],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+    )
+    assert missing.returncode == 2
+    assert missing.stderr.startswith("lira: error: ")
+    assert "Traceback" not in missing.stderr
+
+    module = subprocess.run(
+        [sys.executable, "-m", "lira_cli", "inspect", str(tmp_path / "t.json"), "--json"],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+    )
+    assert module.returncode == 0, module.stderr
+    assert json.loads(module.stdout)["segments"][0]["valid"][0]["name"] == "box"

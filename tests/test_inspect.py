@@ -1,0 +1,56 @@
+"""``lira inspect``: what was learned, per segment, for people and for programs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .conftest import SAMPLES, Lira
+
+
+def learned(lira: Lira, tmp_path: Path) -> Path:
+    out = tmp_path / "task.json"
+    result = lira(
+        "learn", SAMPLES / "boxes" / "demo1.bag", SAMPLES / "boxes" / "demo2.bag", "-o", out
+    )
+    assert result.exit_code == 0, result.stderr
+    return out
+
+
+def test_inspect_shows_actions_candidates_priors_and_reasons(lira: Lira, tmp_path: Path) -> None:
+    result = lira("inspect", learned(lira, tmp_path))
+
+    assert result.exit_code == 0, result.stderr
+    out = result.stdout
+    assert "base frame panda_link0" in out
+    assert "segment 1: ends with grasp" in out
+    assert "prior manipulation-prior: the grasp is of box_black, carried in segment 2" in out
+    assert "segment 2: ends with release" in out
+    assert "prior manipulated: box_black moved with the closed gripper" in out
+    assert "eliminated (variance): panda_link0" in out
+    assert "eliminated (manipulated): box_black" in out
+    assert "box_green" in out
+    assert "box_orange" in out
+
+
+def test_inspect_json_summarises_each_segment(lira: Lira, tmp_path: Path) -> None:
+    summary = lira.json("inspect", learned(lira, tmp_path))
+
+    assert summary["base_frame"] == "panda_link0"
+    first, second = summary["segments"]
+    assert first["resolved"] is True
+    assert [c["name"] for c in first["valid"]] == ["box_black"]
+    assert [p["name"] for p in first["priors"]] == ["manipulation-prior"]
+    assert second["resolved"] is False
+    assert [c["name"] for c in second["valid"]] == ["box_green", "box_orange"]
+    assert {c["name"]: c["reason"] for c in second["eliminated"]} == {
+        "panda_link0": "variance",
+        "box_black": "manipulated",
+    }
+    assert summary["history"] == []
+
+
+def test_inspect_defaults_to_task_json(lira: Lira, tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    learned(lira, tmp_path)
+    monkeypatch.chdir(tmp_path)
+
+    assert lira("inspect").exit_code == 0

@@ -1,0 +1,264 @@
+"""``lira learn``: from recordings on disk to the segments and candidates a person expects."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lira_cli.sim import Container
+
+from .conftest import (
+    CONVENTIONS,
+    START,
+    Lira,
+    box_layout,
+    load,
+    on_top_of,
+    pick_place,
+    segment_candidates,
+    valid,
+    write,
+)
+
+# Every convention in every container it is recorded in by real setups.
+MATRIX: list[tuple[str, Container, str]] = [
+    ("franka_ros1", "bag", ".bag"),
+    ("franka_ros1", "bag-lz4", ".bag"),
+    ("franka_ros1", "bag-bz2", ".bag"),
+    ("franka_ros1", "mcap-ros1", ".mcap"),
+    ("ros2_tf", "mcap", ".mcap"),
+    ("ros2_tf", "mcap-json", ".mcap"),
+    ("ros2_tf", "rosbag2", ""),
+    ("ros2_tf", "rosbag2-mcap", ""),
+    ("ros2_tf", "rosbag2-zstd", ""),
+    ("ros2_mocap", "rosbag2", ""),
+    ("ros2_apriltag", "mcap", ".mcap"),
+]
+
+
+def one_box(
+    tmp_path: Path, convention: str, container: Container, suffix: str, seed: int = 1
+) -> Path:
+    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
+    timeline = pick_place(layout, "box", on_top_of(layout, "target"), seed=seed)
+    return write(tmp_path / f"demo{suffix}", CONVENTIONS[convention](timeline), container)
+
+
+@pytest.mark.parametrize(("convention", "container", "suffix"), MATRIX)
+def test_one_box_pick_and_place_gives_grasp_then_release(
+    tmp_path: Path, lira: Lira, convention: str, container: Container, suffix: str
+) -> None:
+    demo = one_box(tmp_path, convention, container, suffix)
+    out = tmp_path / "task.json"
+
+    result = lira("learn", demo, "-o", out)
+
+    assert result.exit_code == 0, result.stderr
+    task = load(out)
+    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
+    assert [s["gripper_closed"] for s in task["segments"]] == [False, True]
+    # Segment 1: the manipulation prior keeps only the box that is carried next.
+    assert valid(task, 1) == ["box"]
+    assert {r for s, r in segment_candidates(task, 1).values() if s == "eliminated"} == {
+        "manipulation-prior"
+    }
+    # Segment 2: the carried box cannot be the goal of the segment that carries it.
+    assert segment_candidates(task, 2)["box"] == ("eliminated", "manipulated")
+    assert "target" in valid(task, 2)
+    assert task["segments"][1]["priors"][0]["frames"] == ["box"]
+    assert task["history"] == []
+    assert task["schema_version"] == 1
+
+
+def test_franka_defaults_pick_the_arm_base_and_the_gripper_topic(
+    tmp_path: Path, lira: Lira
+) -> None:
+    task = load_learned(lira, one_box(tmp_path, "franka_ros1", "bag", ".bag"), tmp_path)
+
+    assert task["base_frame"] == "panda_link0"
+    roles = task["demonstrations"][0]["roles"]
+    assert roles["ee"] == "/franka_state_controller/franka_states"
+    # /joint_states carries the fingers too; the gripper's own topic wins.
+    assert roles["gripper"] == "/franka_gripper/joint_states"
+    assert roles["frames"] == {
+        "box": "/vrpn_client_node/box/pose",
+        "target": "/vrpn_client_node/target/pose",
+    }
+    assert task["frames"] == ["panda_link0", "box", "target"]
+
+
+def test_ros2_tf_defaults_exclude_the_robot_and_keep_objects(tmp_path: Path, lira: Lira) -> None:
+    task = load_learned(lira, one_box(tmp_path, "ros2_tf", "mcap", ".mcap"), tmp_path)
+
+    assert task["demonstrations"][0]["roles"]["ee"] == "tf:panda_hand_tcp"
+    assert task["base_frame"] == "panda_link0"
+    # No link, finger or hand frame, and not the mocap world above the base.
+    assert task["frames"] == ["panda_link0", "box", "target"]
+
+
+def test_goals_are_the_end_effector_pose_at_each_event(tmp_path: Path, lira: Lira) -> None:
+    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
+    place = on_top_of(layout, "target")
+    timeline = pick_place(layout, "box", place, seed=3)
+    task = load_learned(
+        lira, write(tmp_path / "d.mcap", CONVENTIONS["ros2_tf"](timeline), "mcap"), tmp_path
+    )
+
+    place_goal = next(
+        c for c in task["segments"][1]["candidates"] if c["frames"] == ["panda_link0"]
+    )
+    # Within the teacher's few millimetres of the intended place pose.
+    assert np.allclose(place_goal["relative_goal"]["position"], place[:3, 3], atol=0.01)
+    target_goal = next(c for c in task["segments"][1]["candidates"] if c["frames"] == ["target"])
+    assert np.allclose(target_goal["relative_goal"]["position"], [0.0, 0.0, 0.03], atol=0.01)
+
+
+def three_demos(tmp_path: Path, container: Container = "bag", suffix: str = ".bag") -> list[Path]:
+    rng = np.random.default_rng(7)
+    paths = []
+    for i in range(3):
+        spots = rng.uniform([0.35, -0.3, -0.5], [0.7, 0.3, 0.5], size=(4, 3))
+        layout = box_layout(
+            box=tuple(spots[0]), target=tuple(spots[1]), left=tuple(spots[2]), right=tuple(spots[3])
+        )
+        timeline = pick_place(
+            layout, "box", on_top_of(layout, "target"), seed=10 + i, start=START + 100 * i
+        )
+        paths.append(
+            write(tmp_path / f"demo{i}{suffix}", CONVENTIONS["franka_ros1"](timeline), container)
+        )
+    return paths
+
+
+def test_three_demonstrations_leave_only_the_target_valid_for_the_place(
+    tmp_path: Path, lira: Lira
+) -> None:
+    demos = three_demos(tmp_path)
+    out = tmp_path / "task.json"
+
+    result = lira("learn", *demos, "-o", out)
+
+    assert result.exit_code == 0, result.stderr
+    task = load(out)
+    assert valid(task, 2) == ["target"]
+    place = segment_candidates(task, 2)
+    assert place["panda_link0"] == ("eliminated", "variance")
+    assert place["left"] == ("eliminated", "variance")
+    assert place["right"] == ("eliminated", "variance")
+    assert place["box"] == ("eliminated", "manipulated")
+    target = next(c for c in task["segments"][1]["candidates"] if c["frames"] == ["target"])
+    # Three demonstrations placed within a few millimetres: a small variance, not null.
+    assert 0 < target["variance"] < 1e-4
+    assert target["rotation_spread"] is not None
+    assert [d["source"] for d in task["demonstrations"]] == [str(p) for p in demos]
+    assert all(len(d["sha256"]) == 64 for d in task["demonstrations"])
+
+
+def test_variance_is_null_with_one_demonstration(tmp_path: Path, lira: Lira) -> None:
+    task = load_learned(lira, one_box(tmp_path, "franka_ros1", "bag", ".bag"), tmp_path)
+
+    for segment in task["segments"]:
+        assert all(
+            c["variance"] is None and c["rotation_spread"] is None for c in segment["candidates"]
+        )
+
+
+def test_into_adds_demonstrations_and_recomputes_variance(tmp_path: Path, lira: Lira) -> None:
+    demos = three_demos(tmp_path)
+    out = tmp_path / "task.json"
+    assert lira("learn", demos[0], "-o", out).exit_code == 0
+    assert valid(load(out), 2) == ["panda_link0", "left", "right", "target"]
+
+    result = lira("learn", "--into", out, demos[1], demos[2])
+
+    assert result.exit_code == 0, result.stderr
+    task = load(out)
+    assert len(task["demonstrations"]) == 3
+    assert valid(task, 2) == ["target"]
+
+
+def test_into_keeps_eliminations_made_by_feedback(tmp_path: Path, lira: Lira) -> None:
+    demos = three_demos(tmp_path)
+    out = tmp_path / "task.json"
+    assert lira("learn", demos[0], "-o", out).exit_code == 0
+    task = load(out)
+    # As a query answer would: the teacher ruled out 'left' for segment 2.
+    left = next(c for c in task["segments"][1]["candidates"] if c["frames"] == ["left"])
+    left.update(status="eliminated", reason="feedback")
+    out.write_text(__import__("json").dumps(task))
+
+    assert lira("learn", "--into", out, demos[1]).exit_code == 0
+
+    assert segment_candidates(load(out), 2)["left"] == ("eliminated", "feedback")
+
+
+def test_a_trailing_move_becomes_a_segment_unless_it_is_too_small(
+    tmp_path: Path, lira: Lira
+) -> None:
+    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
+    timeline = pick_place(layout, "box", on_top_of(layout, "target"), retreat=0.15)
+    demo = write(tmp_path / "retreat.bag", CONVENTIONS["franka_ros1"](timeline), "bag")
+
+    task = load_learned(lira, demo, tmp_path)
+    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release", "none"]
+
+    task = load_learned(lira, demo, tmp_path, "--min-displacement", "0.2")
+    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
+
+
+def test_objects_of_different_widths_are_all_grasps(tmp_path: Path, lira: Lira) -> None:
+    demo = Path(__file__).resolve().parents[1] / "sample_data" / "fruit" / "demo1"
+
+    task = load_learned(lira, demo, tmp_path)
+
+    # A 4 cm cucumber and a 6.5 cm apple with an 8 cm gripper: four events.
+    assert [e["kind"] for e in task["demonstrations"][0]["events"]] == [
+        "grasp",
+        "release",
+        "grasp",
+        "release",
+    ]
+    assert task["parameters"]["width_change"] > 0
+    assert task["parameters"]["closed_below"] is None
+
+
+def test_absolute_thresholds_are_used_when_given(tmp_path: Path, lira: Lira) -> None:
+    demo = one_box(tmp_path, "franka_ros1", "bag", ".bag")
+
+    task = load_learned(lira, demo, tmp_path, "--closed-below", "0.06", "--open-above", "0.07")
+
+    assert task["parameters"]["closed_below"] == 0.06
+    assert task["parameters"]["open_above"] == 0.07
+    assert task["parameters"]["width_change"] is None
+    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
+
+
+def test_explicit_roles_read_only_what_they_name(tmp_path: Path, lira: Lira) -> None:
+    demo = one_box(tmp_path, "franka_ros1", "bag", ".bag")
+
+    task = load_learned(
+        lira,
+        demo,
+        tmp_path,
+        "--ee",
+        "/franka_state_controller/franka_states",
+        "--gripper",
+        "/joint_states",
+        "--frame",
+        "goal=/vrpn_client_node/target/pose",
+        "--frame",
+        "vrpn_client_node/box/pose",
+    )
+
+    assert task["frames"] == ["panda_link0", "goal", "box"]
+    assert task["demonstrations"][0]["roles"]["gripper"] == "/joint_states"
+    assert valid(task, 1) == ["box"]
+
+
+def load_learned(lira: Lira, demo: Path, tmp_path: Path, *flags: str) -> dict:
+    out = tmp_path / "task.json"
+    result = lira("learn", demo, "-o", out, "--force", *flags)
+    assert result.exit_code == 0, result.stderr
+    return load(out)

@@ -1,0 +1,87 @@
+"""The task model as a public contract: schema generated from the models, files that validate."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jsonschema
+
+from lira_cli.schemas import SCHEMAS, render
+
+from .conftest import ROOT, SAMPLES, Lira, load
+
+
+def test_the_committed_schemas_match_the_models() -> None:
+    for name in SCHEMAS:
+        committed = (ROOT / "schemas" / name).read_text(encoding="utf-8")
+        assert committed == render(name), (
+            f"schemas/{name} is stale: run python -m lira_cli.schemas schemas"
+        )
+
+
+def test_a_learned_task_validates_against_the_schema(lira: Lira, tmp_path: Path) -> None:
+    out = tmp_path / "task.json"
+    assert (
+        lira(
+            "learn", SAMPLES / "boxes" / "demo1.bag", SAMPLES / "boxes" / "demo2.bag", "-o", out
+        ).exit_code
+        == 0
+    )
+    schema = json.loads((ROOT / "schemas" / "task.schema.json").read_text())
+
+    jsonschema.validate(load(out), schema)
+
+
+def test_the_contract_fields_are_spelled_as_documented(lira: Lira, tmp_path: Path) -> None:
+    out = tmp_path / "task.json"
+    assert lira("learn", SAMPLES / "cup" / "demo1.mcap", "-o", out).exit_code == 0
+    task = load(out)
+
+    assert {
+        "schema_version",
+        "base_frame",
+        "frames",
+        "parameters",
+        "demonstrations",
+        "segments",
+        "history",
+    } <= set(task)
+    demo = task["demonstrations"][0]
+    assert {"source", "sha256", "duration", "events"} <= set(demo)
+    assert set(demo["events"][0]) == {"time", "kind"}
+    segment = task["segments"][0]
+    assert {"index", "action_at_end", "gripper_closed", "duration", "candidates"} <= set(segment)
+    candidate = segment["candidates"][0]
+    assert {"frames", "relative_goal", "variance", "rotation_spread", "status", "reason"} <= set(
+        candidate
+    )
+    assert set(candidate["relative_goal"]) == {"position", "orientation"}
+    assert segment["index"] == 1
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    import os
+
+    from lira_cli.model import write_atomic
+
+    target = tmp_path / "task.json"
+    target.write_text("old")
+
+    def disk_full(fd: int) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", disk_full)
+    try:
+        write_atomic(target, "new")
+    except OSError:
+        pass
+    else:  # pragma: no cover
+        raise AssertionError("the failure was swallowed")
+    assert target.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["task.json"]
+
+    monkeypatch.undo()
+    write_atomic(target, "new")
+    assert target.read_text() == "new"
+    assert [p.name for p in tmp_path.iterdir()] == ["task.json"]

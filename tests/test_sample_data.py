@@ -1,0 +1,67 @@
+"""The bundled sample data: every task learns what sample_data/README.md says it should."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from lira_cli.sim.__main__ import generate
+from lira_cli.sim.tasks import TASKS
+
+from .conftest import SAMPLES, Lira, load, segment_candidates, valid
+
+
+def demos(task: str) -> list[Path]:
+    return sorted(p for p in (SAMPLES / task).iterdir() if p.name.startswith("demo"))
+
+
+@pytest.mark.parametrize("name", sorted(TASKS))
+def test_each_sample_is_small_and_learns_its_answer(lira: Lira, tmp_path: Path, name: str) -> None:
+    task_def = TASKS[name]
+    for path in demos(name):
+        size = (
+            sum(p.stat().st_size for p in path.rglob("*")) if path.is_dir() else path.stat().st_size
+        )
+        assert size < 1_000_000, path
+    out = tmp_path / "task.json"
+    flags = ["--pairs"] if name == "cucumber_box" else []
+
+    result = lira("learn", *demos(name), "-o", out, *flags)
+
+    assert result.exit_code == 0, result.stderr
+    task = load(out)
+    assert [s["action_at_end"] for s in task["segments"]][: len(task_def.answer)] == [
+        "grasp" if i % 2 == 0 else "release" for i in range(len(task_def.answer))
+    ]
+    for index, answer in enumerate(task_def.answer, start=1):
+        # The true candidate is always still valid after learning.
+        assert "+".join(answer) in valid(task, index), (index, valid(task, index))
+        if index % 2 == 1:  # grasps: the manipulation prior leaves nothing else
+            assert valid(task, index) == answer
+
+
+def test_box_stacking_keeps_both_stacked_boxes_and_drops_the_base(
+    lira: Lira, tmp_path: Path
+) -> None:
+    out = tmp_path / "task.json"
+    assert lira("learn", *demos("boxes"), "-o", out).exit_code == 0
+
+    task = load(out)
+    assert valid(task, 2) == ["box_green", "box_orange"]
+    assert segment_candidates(task, 2)["panda_link0"] == ("eliminated", "variance")
+
+
+def test_the_simulator_makes_the_same_samples_again(lira: Lira, tmp_path: Path) -> None:
+    generate(TASKS["cup"], tmp_path, seed=2020)
+    shipped, fresh = SAMPLES / "cup", tmp_path / "cup"
+
+    assert sorted(p.name for p in (fresh / "scenes").iterdir()) == sorted(
+        p.name for p in (shipped / "scenes").iterdir()
+    )
+    for scene in (shipped / "scenes").glob("*.json"):
+        assert (fresh / "scenes" / scene.name).read_text() == scene.read_text()
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    assert lira("learn", shipped / "demo1.mcap", "-o", a).exit_code == 0
+    assert lira("learn", fresh / "demo1.mcap", "-o", b).exit_code == 0
+    assert load(a)["segments"] == load(b)["segments"]
