@@ -79,8 +79,8 @@ def normalize_quaternions(quats: npt.ArrayLike) -> tuple[FloatArray, FloatArray]
 
 
 def canonical_quaternions(quats: FloatArray) -> FloatArray:
-    """Flip the sign of quaternions with ``w < 0`` (the same rotation)."""
-    return np.where(quats[:, 3:4] < 0.0, -quats, quats)
+    """Flip the sign of quaternions with ``w < 0`` (the same rotation); no negative zeros."""
+    return np.where(quats[:, 3:4] < 0.0, -quats, quats) + 0.0
 
 
 def transforms_from_pq(positions: npt.ArrayLike, quats: npt.ArrayLike) -> FloatArray:

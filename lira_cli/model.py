@@ -205,12 +205,58 @@ class TaskModel(_Model):
     history: list[HistoryEntry] = Field(default_factory=list)
 
 
+class SceneFile(_Model):
+    """A new scene for ``lira query``: the pose of every frame in the base frame."""
+
+    base_frame: str = Field(description="Must be the task's base frame.")
+    frames: dict[str, Pose] = Field(description="Frame name to its pose in the base frame.")
+
+
+class PlanSegment(_Model):
+    """One resolved (or skipped) segment of a plan."""
+
+    index: int = Field(ge=1)
+    action_at_end: Action
+    status: Literal["resolved", "unresolved"]
+    goal: Pose | None = Field(
+        description="End-effector goal in the base frame; null when unresolved."
+    )
+    frames: list[list[str]] = Field(
+        description="The candidates the goal depends on (each its frame names); empty when unresolved."
+    )
+    asked: bool = Field(description="The teacher was asked about this segment.")
+
+
+class Plan(_Model):
+    """What a controller would execute in a scene: per segment, a goal and the action at its end."""
+
+    schema_version: Literal[1] = SCHEMA_VERSION
+    task: str = Field(description="The task file the plan was made from.")
+    scene: str = Field(description="The scene file or recording.")
+    base_frame: str
+    segments: list[PlanSegment]
+
+
+def _schema(model: type[BaseModel], title: str) -> dict[str, Any]:
+    schema = model.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = title
+    return schema
+
+
 def model_schema() -> dict[str, Any]:
     """JSON Schema of the task model."""
-    schema = TaskModel.model_json_schema()
-    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
-    schema["title"] = "lira task model"
-    return schema
+    return _schema(TaskModel, "lira task model")
+
+
+def scene_schema() -> dict[str, Any]:
+    """JSON Schema of a scene file."""
+    return _schema(SceneFile, "lira scene")
+
+
+def plan_schema() -> dict[str, Any]:
+    """JSON Schema of a plan written by ``lira query --plan``."""
+    return _schema(Plan, "lira plan")
 
 
 def _field_path(loc: tuple[int | str, ...]) -> str:

@@ -12,11 +12,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .model import model_schema
+from .model import model_schema, plan_schema, scene_schema
 
 #: File name to the function that generates its schema.
 SCHEMAS: dict[str, Callable[[], dict[str, Any]]] = {
     "task.schema.json": model_schema,
+    "scene.schema.json": scene_schema,
+    "plan.schema.json": plan_schema,
 }
 
 

@@ -1,0 +1,139 @@
+"""A new scene: where every frame is, in the base frame, read from a JSON file or a recording."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydantic import ValidationError
+
+from .demo import FrameTrack
+from .errors import LiraError, RoleError, SceneError, UsageError
+from .geometry import FloatArray, normalize_quaternions, transforms_from_pq
+from .inventory import take_inventory
+from .model import SceneFile, validation_lines
+from .roles import RoleSpec, Source, resolve_base, resolve_ee, resolve_frames
+
+
+@dataclass
+class Scene:
+    """Frame poses of one scene.
+
+    Attributes:
+        source: The file as given.
+        base_frame: Frame the poses are in.
+        frames: Frame name to its ``(4, 4)`` pose in the base frame.
+        notes: What the reader had to fix or leave out, for warnings.
+    """
+
+    source: str
+    base_frame: str
+    frames: dict[str, FloatArray]
+    notes: list[str] = field(default_factory=list)
+
+
+def is_scene_file(path: Path) -> bool:
+    """A JSON scene file (rather than a recording)."""
+    if not path.is_file():
+        return False
+    if path.suffix.lower() == ".json":
+        return True
+    with path.open("rb") as stream:
+        return stream.read(64).lstrip().startswith(b"{")
+
+
+def load_scene(path: Path, spec: RoleSpec, at: float | None = None, max_gap: float = 0.5) -> Scene:
+    """Read a scene from a JSON scene file or a recording.
+
+    Raises:
+        UsageError: The path does not exist.
+        SceneError, RecordingError, RoleError, DataError: The scene cannot be used.
+    """
+    if not path.exists():
+        msg = f"{path}: no such scene file or recording; check the path"
+        raise UsageError(msg)
+    if is_scene_file(path):
+        if at is not None:
+            msg = "--at applies to a recording, not to a JSON scene file"
+            raise UsageError(msg)
+        return scene_from_json(path)
+    return scene_from_recording(path, spec, at, max_gap)
+
+
+def scene_from_json(path: Path) -> Scene:
+    """Read and validate a JSON scene file (``schemas/scene.schema.json``)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        msg = f"{path}: not a scene file: not valid JSON ({err})"
+        raise SceneError(msg) from err
+    try:
+        scene = SceneFile.model_validate(data)
+    except ValidationError as err:
+        lines = validation_lines(err)
+        msg = f"{path}: not a valid scene file ({len(lines)} error{'s' if len(lines) != 1 else ''}); see schemas/scene.schema.json"
+        raise SceneError(msg, lines) from err
+    notes: list[str] = []
+    frames: dict[str, FloatArray] = {}
+    for name, pose in scene.frames.items():
+        position = np.array(pose.position, dtype=np.float64)
+        quat = np.array(pose.orientation, dtype=np.float64)
+        if not (np.isfinite(position).all() and np.isfinite(quat).all()):
+            msg = f"{path}: frame {name!r} has a NaN or infinite value; give finite numbers"
+            raise SceneError(msg)
+        unit, norms = normalize_quaternions(quat)
+        if norms[0] < 1e-6:
+            msg = f"{path}: frame {name!r} has a zero quaternion; orientations are [x, y, z, w] with norm 1"
+            raise SceneError(msg)
+        if abs(norms[0] - 1.0) > 1e-3:
+            notes.append(f"{path}: frame {name!r}: normalised its quaternion (norm {norms[0]:.4g})")
+        frames[name] = transforms_from_pq(position, unit)[0]
+    return Scene(str(path), scene.base_frame, frames, notes)
+
+
+def scene_from_recording(path: Path, spec: RoleSpec, at: float | None, max_gap: float) -> Scene:
+    """Frame poses from a recording: each frame's last pose, or its pose ``at`` seconds in."""
+    inventory = take_inventory(path)
+    notes = list(inventory.warnings)
+    try:
+        ee: Source | None = resolve_ee(inventory, spec)
+    except RoleError:
+        if not spec.base:
+            raise
+        ee = None  # a scene needs no end-effector once the base is named
+    base = resolve_base(inventory, spec, ee) if ee is not None else (spec.base or "").lstrip("/")
+    placeholder = ee or Source("tf", base)
+    sources, _, skipped = resolve_frames(inventory, spec, placeholder, base)
+    notes.extend(
+        f"{path}: frame {name!r} is not used: {reason}" for name, reason in skipped.items()
+    )
+    span = inventory.span
+    origin = span[0] if span else 0.0
+    if at is not None and span is not None and not 0.0 <= at <= span[1] - span[0]:
+        msg = f"{path}: --at {at:g} s is outside the recording (0 to {span[1] - span[0]:.2f} s)"
+        raise UsageError(msg)
+    frames: dict[str, FloatArray] = {}
+    for name, source in sources.items():
+        what = f"{path}: frame {name!r} ({source})"
+        track = (
+            FrameTrack(what, inventory.tf, base, tf_frame=source.name, origin=origin)
+            if source.kind == "tf"
+            else FrameTrack(
+                what, inventory.tf, base, series=inventory.poses[source.name], origin=origin
+            )
+        )
+        if at is not None:
+            time = origin + at
+        elif track.sample_times is not None and len(track.sample_times):
+            time = float(track.sample_times[-1])
+        else:
+            time = span[1] if span else 0.0
+        try:
+            frames[name] = track.transforms(np.array([time]), max_gap)[0]
+        except LiraError as err:
+            if spec.frames:
+                raise
+            notes.append(f"{err.message}; it is not in the scene")
+    return Scene(str(path), base, frames, notes)
