@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 
@@ -12,9 +12,12 @@ from .. import __version__
 from ..demo import Settings
 from ..errors import UsageError
 from ..learn import learn as learn_task
-from ..model import load_model, save_model
+from ..model import load_model, save_model, write_atomic
+from ..query import QuerySettings, Session
 from ..roles import RoleSpec
+from ..scene import load_scene
 from ..survey import survey
+from .frontends import JsonLines, TextPrompt, stdin_stdout
 from .group import LiraGroup
 from .output import note_line, read_progress, stdout_console, warning_line
 from .render import model_summary, render_model, render_survey
@@ -30,6 +33,9 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+
+Feedback = Literal["label", "push", "move"]
+Protocol = Literal["text", "jsonl"]
 
 ROLES = "Roles"
 LEARNING = "Learning thresholds"
@@ -285,3 +291,138 @@ def inspect(
         typer.echo(json.dumps(model_summary(model, task), indent=2))
         return
     render_model(stdout_console(), model, task)
+
+
+QUERY = "Query"
+
+
+@app.command()
+def query(
+    task: Annotated[Path, typer.Argument(help="Task file.")] = Path("task.json"),
+    scene: Annotated[
+        Path | None,
+        typer.Option(
+            "--scene",
+            help="The new scene: a JSON scene file (schemas/scene.schema.json) or a recording.",
+            show_default=False,
+        ),
+    ] = None,
+    feedback: Annotated[
+        Feedback,
+        typer.Option(
+            help="How the teacher answers: label (yes/no), push (a direction), move (a position).",
+            rich_help_panel=QUERY,
+        ),
+    ] = "label",
+    protocol: Annotated[
+        Protocol,
+        typer.Option(
+            help="text: a prompt for people; jsonl: one JSON object per line for programs.",
+            rich_help_panel=QUERY,
+        ),
+    ] = "text",
+    grouping_distance: Annotated[
+        float, typer.Option(help="Goals closer than this (m) are one group.", rich_help_panel=QUERY)
+    ] = 0.05,
+    grouping_angle: Annotated[
+        float | None,
+        typer.Option(
+            help="Also require orientations within this angle (rad) to group goals.",
+            rich_help_panel=QUERY,
+            show_default=False,
+        ),
+    ] = None,
+    move_tolerance: Annotated[
+        float | None,
+        typer.Option(
+            help="A move must end this close (m) to a group's goal. Default: twice the grouping distance.",
+            rich_help_panel=QUERY,
+            show_default=False,
+        ),
+    ] = None,
+    at: Annotated[
+        float | None,
+        typer.Option(
+            "--at",
+            help="Scene recording: the frames' poses this many seconds in. Default: each frame's last pose.",
+            show_default=False,
+        ),
+    ] = None,
+    ee: EeOption = None,
+    frame: FrameOption = None,
+    base: BaseOption = None,
+    no_map: Annotated[
+        bool, typer.Option("--no-map", help="Do not draw the top-down map in the text prompt.")
+    ] = False,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", help="Write the updated task here instead of over TASK.", show_default=False
+        ),
+    ] = None,
+    dry_run: Annotated[
+        bool, typer.Option("--dry-run", help="Ask, but write no task file.")
+    ] = False,
+    plan: Annotated[
+        Path | None,
+        typer.Option(
+            "--plan",
+            help="Write the resolved plan (goal, action, frames per segment) as JSON.",
+            show_default=False,
+        ),
+    ] = None,
+) -> None:
+    """Resolve the task's goals in a new scene, asking the teacher where they are ambiguous."""
+    if scene is None:
+        msg = "--scene is required: a JSON scene file or a recording of the new scene"
+        raise UsageError(msg)
+    for flag, value in (
+        ("--grouping-distance", grouping_distance),
+        ("--grouping-angle", grouping_angle),
+        ("--move-tolerance", move_tolerance),
+    ):
+        if value is not None and value <= 0:
+            msg = f"{flag} must be greater than 0, got {value:g}"
+            raise UsageError(msg)
+    model = load_model(task)
+    the_scene = load_scene(scene, _spec(ee, None, frame, base), at, model.parameters.max_gap)
+    for note in the_scene.notes:
+        warning_line(note)
+    settings = QuerySettings(grouping_distance, grouping_angle, feedback, move_tolerance)
+    session = Session(model, the_scene, settings)
+    for note in session.notes:
+        warning_line(note)
+    stdin, stdout = stdin_stdout()
+    jsonl = protocol == "jsonl"
+    front: JsonLines | TextPrompt = (
+        JsonLines(stdin, stdout) if jsonl else TextPrompt(stdin, stdout, not no_map)
+    )
+    done = front.run(session)
+    if done is None:
+        if isinstance(front, JsonLines):
+            front.emit({"event": "done", "questions": session.questions, "written": None})
+        note_line(f"stopped after {session.questions} question(s); nothing written")
+        raise typer.Exit(130)
+    target = out or task
+    changed = len(session.model.history) > len(model.history)
+    written = None
+    if not dry_run and (changed or out is not None):
+        save_model(session.model, target)
+        written = str(target)
+    if plan is not None:
+        write_atomic(plan, session.plan_document(str(task)).model_dump_json(indent=2) + "\n")
+    if isinstance(front, JsonLines):
+        front.emit({"event": "done", "questions": done.questions, "written": written})
+        return
+    unresolved = [p.index for p in session.plan if p.status == "unresolved"]
+    summary = f"{done.questions} question{'s' if done.questions != 1 else ''}"
+    if unresolved:
+        summary += f", segment{'s' if len(unresolved) > 1 else ''} {', '.join(map(str, unresolved))} left unresolved"
+    summary += (
+        f"; wrote {written}"
+        if written
+        else ("; --dry-run: nothing written" if dry_run else "; nothing new to write")
+    )
+    if plan is not None:
+        summary += f"; plan in {plan}"
+    note_line(summary)

@@ -1,0 +1,359 @@
+"""The two front ends of a query session: a text prompt and a JSON-lines protocol.
+
+Both only translate: events of :class:`~lira_cli.query.Session` out, answers
+in. Neither decides anything about the task.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Iterator
+from typing import Any, TextIO
+
+from pydantic import ValidationError
+from rich.console import Console
+
+from ..geometry import FloatArray
+from ..model import Answer, Pose
+from ..query import Ask, Done, Event, Invalid, Resolved, Session
+from .render import candidate_name
+
+
+class Quit:
+    """The teacher asked to stop (or the input ended)."""
+
+
+QUIT = Quit()
+Parsed = Answer | Quit | str  # an answer, the request to stop, or a hint about what was wrong
+
+_AXES = {
+    "+x": (1.0, 0.0, 0.0),
+    "-x": (-1.0, 0.0, 0.0),
+    "+y": (0.0, 1.0, 0.0),
+    "-y": (0.0, -1.0, 0.0),
+    "+z": (0.0, 0.0, 1.0),
+    "-z": (0.0, 0.0, -1.0),
+}
+
+TEXT_HELP = """answers:
+  y, yes            the proposed goal is right
+  n, no             it is wrong: propose another
+  push DX DY DZ     it is wrong, the right goal lies that way (base frame); or push +x, -x, +y, -y, +z, -z
+  move X Y Z        the right goal is there (base frame, metres)
+  skip              leave this segment unresolved (nothing is learned from it)
+  quit              stop; nothing is written
+  help              this list"""
+
+
+def _vector(words: list[str], what: str) -> tuple[float, float, float] | str:
+    if len(words) != 3:
+        return f"{what} needs three numbers X Y Z"
+    try:
+        values = tuple(float(w) for w in words)
+    except ValueError:
+        return f"{what} needs three numbers X Y Z, got {' '.join(words)!r}"
+    if not all(math.isfinite(v) for v in values):
+        return f"{what} needs finite numbers, got {' '.join(words)!r}"
+    return values[0], values[1], values[2]
+
+
+def parse_text_answer(line: str) -> Parsed:  # noqa: PLR0911 - one return per kind of answer
+    """An answer typed at the prompt.
+
+    Returns:
+        An :class:`Answer`, :data:`QUIT`, ``"help"``, or a hint about what was wrong.
+    """
+    words = line.strip().split()
+    if not words:
+        return "type an answer (y, n, push, move, skip, quit; help lists them)"
+    word = words[0].lower()
+    if word in ("y", "yes") and len(words) == 1:
+        return Answer(kind="yes")
+    if word in ("n", "no") and len(words) == 1:
+        return Answer(kind="no")
+    if word == "skip" and len(words) == 1:
+        return Answer(kind="skip")
+    if word in ("quit", "q") and len(words) == 1:
+        return QUIT
+    if word in ("help", "?") and len(words) == 1:
+        return "help"
+    if word == "push":
+        if len(words) == 2 and words[1].lower() in _AXES:
+            return Answer(kind="push", direction=_AXES[words[1].lower()])
+        vector = _vector(words[1:], "push")
+        if isinstance(vector, str):
+            return vector + " (or +x, -x, +y, -y, +z, -z)"
+        if math.hypot(*vector) == 0.0:
+            return "push needs a direction of non-zero length"
+        return Answer(kind="push", direction=vector)
+    if word == "move":
+        vector = _vector(words[1:], "move")
+        return vector if isinstance(vector, str) else Answer(kind="move", position=vector)
+    return f"unknown answer {line.strip()!r}; type help for the list"
+
+
+def parse_json_answer(line: str) -> Parsed:  # noqa: PLR0911 - one return per kind of mistake
+    """One line of the JSON-lines protocol: an :class:`Answer`, :data:`QUIT`, or an error message."""
+    try:
+        data = json.loads(line)
+    except json.JSONDecodeError as err:
+        return f"not valid JSON: {err.msg} at column {err.colno}"
+    if not isinstance(data, dict) or "answer" not in data:
+        return 'expected an object with an "answer" field, e.g. {"answer": "yes"}'
+    kind = data["answer"]
+    if kind == "quit":
+        return QUIT
+    extra = set(data) - {"answer", "direction", "position"}
+    if extra:
+        return f"unknown field(s) {', '.join(sorted(extra))}"
+    if kind == "push" and not _finite_triple(data.get("direction")):
+        return 'a push needs "direction": [dx, dy, dz] with three finite numbers'
+    if kind == "push" and math.hypot(*data["direction"]) == 0.0:
+        return "a push needs a direction of non-zero length"
+    if kind == "move" and not _finite_triple(data.get("position")):
+        return 'a move needs "position": [x, y, z] with three finite numbers'
+    try:
+        return Answer(kind=kind, direction=data.get("direction"), position=data.get("position"))
+    except ValidationError as err:
+        problem = err.errors()[0]
+        where = ".".join(str(p) for p in problem["loc"])
+        return f"{where}: {problem['msg']} (answers: yes, no, push, move, skip, quit)".replace(
+            "kind", "answer"
+        )
+
+
+def _finite_triple(value: Any) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == 3
+        and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in value
+        )
+    )
+
+
+def _pose_json(pose: Pose | None) -> dict[str, list[float]] | None:
+    if pose is None:
+        return None
+    return {"position": list(pose.position), "orientation": list(pose.orientation)}
+
+
+def event_json(event: Event, written: str | None = None) -> dict[str, Any]:
+    """The protocol's JSON object for one event."""
+    if isinstance(event, Ask):
+        return {
+            "event": "ask",
+            "segment": event.segment,
+            "action": event.action,
+            "goal": _pose_json(event.goal),
+            "group": event.group,
+            "groups_left": event.groups_left,
+            "feedback": event.feedback,
+        }
+    if isinstance(event, Resolved):
+        return {
+            "event": "resolved",
+            "segment": event.segment,
+            "group": event.group,
+            "goal": _pose_json(event.goal),
+            "asked": event.asked,
+        }
+    if isinstance(event, Invalid):
+        return {"event": "invalid", "message": event.message}
+    return {"event": "done", "questions": event.questions, "written": written}
+
+
+def _lines(stream: TextIO) -> Iterator[str]:
+    for line in stream:
+        yield line.rstrip("\n")
+
+
+class JsonLines:
+    """``--protocol jsonl``: one JSON object per line on stdout, one answer per line on stdin."""
+
+    def __init__(self, stdin: TextIO, stdout: TextIO) -> None:
+        self.stdout = stdout
+        self.answers = _lines(stdin)
+
+    def emit(self, payload: dict[str, Any]) -> None:
+        """Write one protocol line."""
+        self.stdout.write(json.dumps(payload) + "\n")
+        self.stdout.flush()
+
+    def run(self, session: Session) -> Done | None:
+        """Drive the session; None when the teacher quit (or the input ended)."""
+        events = session.start()
+        while True:
+            for event in events:
+                if isinstance(event, Done):
+                    return event
+                self.emit(event_json(event))
+            if session.pending is None:  # pragma: no cover - a session ends with Done
+                return None
+            answer: Parsed = QUIT
+            for line in self.answers:
+                if not line.strip():
+                    continue
+                answer = parse_json_answer(line)
+                break
+            if isinstance(answer, Quit):
+                return None
+            if isinstance(answer, str):
+                events = [Invalid(answer), session.pending]
+                continue
+            events = session.answer(answer)
+
+
+def render_map(session: Session, width: int = 61, height: int = 17) -> list[str]:
+    """A top-down (x forward, y left) view of the frames and the candidate goals."""
+    points: list[tuple[str, FloatArray]] = [("base", [0.0, 0.0])]  # type: ignore[list-item]
+    carried = session.carried
+    frames = [(name, pose[:2, 3]) for name, pose in session.poses.items() if name not in carried]
+    groups = session.groups
+    proposed = session.proposed
+    marks = []
+    for i, group in enumerate(groups):
+        mark = "*" if group is proposed else str(i + 1) if i < 9 else "+"
+        marks.append((mark, group.position[:2]))
+    everything = [p for _, p in points + frames + marks]
+    xs = [float(p[0]) for p in everything]
+    ys = [float(p[1]) for p in everything]
+    x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
+    span = max(x1 - x0, y1 - y0, 0.1) * 1.1
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    grid = [[" "] * width for _ in range(height)]
+
+    def place(x: float, y: float, text: str) -> None:
+        # Up on the page is +x (away from the robot); left is +y. A goal straight
+        # above a frame (a box on a box) goes in the nearest free cell beside it.
+        col = round((0.5 - (y - cy) / span) * (width - 1))
+        row = round((0.5 - (x - cx) / span) * (height - 1))
+        for dc in (0, 1, -1, 2, -2):
+            c = min(max(col + dc, 0), width - 1)
+            r = min(max(row, 0), height - 1)
+            if grid[r][c] == " ":
+                grid[r][c] = text
+                return
+        grid[min(max(row, 0), height - 1)][min(max(col, 0), width - 1)] = text
+
+    legend = []
+    place(0.0, 0.0, "B")
+    for i, (name, xy) in enumerate(frames):
+        letter = chr(ord("a") + i) if i < 26 else "?"
+        place(float(xy[0]), float(xy[1]), letter)
+        legend.append(f"{letter} {name}")
+    for mark, xy in marks:
+        place(float(xy[0]), float(xy[1]), mark)
+    border = "+" + "-" * width + "+"
+    lines = [border, *("|" + "".join(row) + "|" for row in grid), border]
+    lines.append(
+        f"top view, {span:.2f} m across; up = +x, left = +y; B base, * proposed goal, 1-9 other goals"
+    )
+    lines.append(
+        "  ".join(legend) + (f"  (in the gripper: {', '.join(carried)})" if carried else "")
+    )
+    return lines
+
+
+class TextPrompt:
+    """The default front end: a rich prompt on a terminal, plain lines otherwise."""
+
+    def __init__(self, stdin: TextIO, stdout: TextIO, show_map: bool = True) -> None:
+        self.stdin = stdin
+        self.terminal = stdin.isatty() and stdout.isatty()
+        self.console = Console(file=stdout, highlight=False, width=None if stdout.isatty() else 120)
+        self.show_map = show_map
+        self.answers = _lines(stdin)
+
+    def _read(self) -> str | None:
+        if self.terminal:
+            try:
+                return self.console.input("[bold]answer[/bold] \\[y/n/push/move/skip/quit/help]: ")
+            except EOFError:
+                return None
+        self.console.print("answer [y/n/push/move/skip/quit/help]: ", end="", markup=False)
+        line = next(self.answers, None)
+        self.console.print(line if line is not None else "")
+        return line
+
+    def show(self, event: Event, session: Session) -> None:
+        """Print one event."""
+        if isinstance(event, Resolved):
+            if event.group is None:
+                self.console.print(f"segment {event.segment}: skipped, left unresolved")
+                return
+            how = "after asking" if event.asked else "without a question"
+            assert event.goal is not None
+            x, y, z = event.goal.position
+            names = ", ".join(candidate_name(c) for c in event.group)
+            self.console.print(
+                f"segment {event.segment}: resolved {how}: goal {x:.3f} {y:.3f} {z:.3f} from {names}"
+            )
+        elif isinstance(event, Invalid):
+            self.console.print(f"[yellow]{event.message}[/yellow]")
+        elif isinstance(event, Ask):
+            x, y, z = event.goal.position
+            others = event.groups_left - 1
+            self.console.print()
+            self.console.print(
+                f"[bold]segment {event.segment}[/bold] (ends with {event.action}): is this the goal?"
+            )
+            self.console.print(
+                f"  proposed goal: x {x:.3f}  y {y:.3f}  z {z:.3f}  (in {session.model.base_frame})"
+            )
+            self.console.print(
+                f"  it depends on: {', '.join(candidate_name(c) for c in event.group)}"
+            )
+            self.console.print(
+                f"  {others} other group{'s' if others != 1 else ''} of candidates "
+                f"remain{'s' if others == 1 else ''}"
+            )
+            if self.show_map:
+                for line in render_map(session):
+                    self.console.print("  " + line, markup=False)
+
+    def run(self, session: Session) -> Done | None:
+        """Drive the session; None when the teacher quit (or the input ended)."""
+        events = session.start()
+        while True:
+            for event in events:
+                if isinstance(event, Done):
+                    return event
+                self.show(event, session)
+            if session.pending is None:  # pragma: no cover
+                return None
+            while True:
+                line = self._read()
+                if line is None:
+                    return None
+                answer = parse_text_answer(line)
+                if isinstance(answer, Quit):
+                    return None
+                if answer == "help":
+                    self.console.print(TEXT_HELP, markup=False)
+                    continue
+                if isinstance(answer, str):
+                    self.console.print(f"[yellow]{answer}[/yellow]")
+                    continue
+                break
+            events = session.answer(answer)
+
+
+def stdin_stdout() -> tuple[TextIO, TextIO]:
+    """The current standard streams (tests swap them)."""
+    return sys.stdin, sys.stdout
+
+
+__all__ = [
+    "QUIT",
+    "JsonLines",
+    "TextPrompt",
+    "event_json",
+    "parse_json_answer",
+    "parse_text_answer",
+    "render_map",
+    "stdin_stdout",
+]
