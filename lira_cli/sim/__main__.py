@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 from pathlib import Path
 
 from . import write_recording
@@ -19,7 +20,9 @@ START = 1_767_225_600.0  # 2026-01-01 00:00:00 UTC
 def generate(task: Task, out: Path, seed: int) -> list[Path]:
     """Write a task's demonstrations, scene files and one scene recording under ``out/task.name``."""
     folder = out / task.name
-    (folder / "scenes").mkdir(parents=True, exist_ok=True)
+    # The writers never overwrite: start the task's folder afresh.
+    shutil.rmtree(folder, ignore_errors=True)
+    (folder / "scenes").mkdir(parents=True)
     written = []
     for i, layout in enumerate(task.demos, start=1):
         path = folder / f"demo{i}{task.suffix}"

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..geometry import FloatArray, pair_frames, pq_from_transforms
 from . import Container
-from .conventions import Msg, franka_ros1, ros2_tf
+from .conventions import CAMERA_IN_BASE, OPTICAL_IN_CAMERA, Msg, franka_ros1, ros2_tf
 from .motion import Teacher, Timeline, pose, translate
 
 Layout = dict[str, FloatArray]
@@ -46,6 +46,8 @@ class Task:
         answer: Per segment, the candidate (frame names) the teacher means.
         perform: The teacher's script on a layout.
         record: Convention turning a timeline into messages.
+        fixed: Frames the convention adds that never move (a camera on its
+            mount), so that scene files name every frame a recording would.
     """
 
     name: str
@@ -58,7 +60,7 @@ class Task:
     answer: list[list[str]]
     perform: Callable[[Teacher, Layout], None]
     record: Callable[[Timeline], list[Msg]]
-    notes: dict[str, str] = field(default_factory=dict)
+    fixed: Layout = field(default_factory=dict)
 
     def timeline(self, layout: Layout, seed: int, start: float) -> Timeline:
         """Simulate one demonstration."""
@@ -78,7 +80,7 @@ class Task:
 def scene_json(task: Task, layout: Layout) -> dict[str, Any]:
     """A scene file: every frame's pose in the base frame."""
     frames = {}
-    for name, transform in layout.items():
+    for name, transform in {**layout, **task.fixed}.items():
         p, q = pq_from_transforms(transform[np.newaxis])
         frames[name] = {
             "position": [round(float(v), 6) for v in p[0]],
@@ -269,6 +271,10 @@ BETWEEN = Task(
     answer=[["cucumber"], ["box_left", "box_right"]],
     perform=_between_script,
     record=lambda tl: ros2_tf(tl, arm="panda", objects="apriltag", object_rate=15.0),
+    fixed={
+        "camera_link": CAMERA_IN_BASE,
+        "camera_color_optical_frame": CAMERA_IN_BASE @ OPTICAL_IN_CAMERA,
+    },
 )
 
 TASKS = {task.name: task for task in (CUP, FRUIT, BOXES, BETWEEN)}
