@@ -8,7 +8,7 @@ recording libraries.
 
 from __future__ import annotations
 
-from collections.abc import Collection, Iterator
+from collections.abc import Callable, Collection, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -44,6 +44,46 @@ class TopicStats:
             return None
         span = self.last - self.first
         return (self.count - 1) / span if span > 0 else None
+
+
+@dataclass(frozen=True)
+class ConnectionStats:
+    """What an index says of one connection (one publisher of one type on a topic)."""
+
+    topic: str
+    msgtype: str
+    count: int | None
+    first: float | None = None
+    last: float | None = None
+    problem: str | None = None
+
+
+def topics_from_connections(connections: Iterable[ConnectionStats]) -> list[TopicStats]:
+    """Connections merged per topic, sorted by topic name.
+
+    A topic's problem is reported only when none of its connections can be decoded.
+    """
+    by_topic: dict[str, list[ConnectionStats]] = {}
+    for conn in connections:
+        by_topic.setdefault(conn.topic, []).append(conn)
+    stats = []
+    for topic, conns in by_topic.items():
+        counts = [c.count for c in conns]
+        firsts = [c.first for c in conns if c.first is not None]
+        lasts = [c.last for c in conns if c.last is not None]
+        problems = [c.problem for c in conns if c.problem]
+        stats.append(
+            TopicStats(
+                topic=topic,
+                msgtypes=sorted({c.msgtype for c in conns}),
+                count=None if None in counts else sum(c or 0 for c in counts),
+                first=min(firsts) if firsts else None,
+                last=max(lasts) if lasts else None,
+                connections=len(conns),
+                problem=problems[0] if len(problems) == len(conns) else None,
+            )
+        )
+    return sorted(stats, key=lambda s: s.topic)
 
 
 @dataclass(frozen=True)
@@ -90,6 +130,69 @@ class ReadReport:
             self.first_good = time
         if self.last_good is None or time > self.last_good:
             self.last_good = time
+
+
+Decoder = Callable[[bytes | memoryview], Any]
+
+
+class DefinitionError(Exception):
+    """A message definition cannot be used; the message says why."""
+
+
+class Decoding:
+    """Decoders per connection; what goes wrong is recorded in a :class:`ReadReport`.
+
+    A connection whose definition cannot be used is skipped (``report.skipped``),
+    a message that does not decode is counted (``report.undecodable``): neither
+    stops the other connections.
+    """
+
+    def __init__(self, report: ReadReport) -> None:
+        self.report = report
+        self._decoders: dict[Any, Decoder | None] = {}
+
+    def decoder(
+        self, key: Any, topic: str, msgtype: str, build: Callable[[], tuple[Decoder, str | None]]
+    ) -> Decoder | None:
+        """The decoder of connection ``key``, built on first use; None when it cannot be."""
+        if key not in self._decoders:
+            try:
+                decoder, note = build()
+            except DefinitionError as err:
+                self.report.skipped[topic] = f"{msgtype}: {err}"
+                self._decoders[key] = None
+            else:
+                if note:
+                    self.report.notes[topic] = f"{msgtype}: {note}"
+                self._decoders[key] = decoder
+        return self._decoders[key]
+
+    def decode(
+        self, decoder: Decoder, raw: bytes | memoryview, topic: str, msgtype: str, time_ns: int
+    ) -> Message | None:
+        """One message, or None (counted) when its bytes do not decode."""
+        try:
+            value = decoder(raw)
+        except Exception:  # noqa: BLE001 - one corrupt message must not stop the others
+            self.report.undecodable[topic] = self.report.undecodable.get(topic, 0) + 1
+            return None
+        time = time_ns / 1e9
+        self.report.saw(time)
+        return Message(topic, time, msgtype, value)
+
+
+def write_messages(
+    messages: Iterable[tuple[str, str, int, dict[str, Any]]],
+    add_connection: Callable[[str, str], Any],
+    write: Callable[[Any, int, str, dict[str, Any]], None],
+) -> None:
+    """Feed ``(topic, msgtype, time_ns, fields)`` to a writer, adding each connection once."""
+    connections: dict[tuple[str, str], Any] = {}
+    for topic, msgtype, time_ns, fields in messages:
+        key = (topic, msgtype)
+        if key not in connections:
+            connections[key] = add_connection(topic, msgtype)
+        write(connections[key], time_ns, msgtype, fields)
 
 
 class Recording(Protocol):

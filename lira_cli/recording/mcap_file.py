@@ -13,6 +13,7 @@ import json
 import struct
 from collections.abc import Callable, Collection, Iterable, Iterator
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any, BinaryIO, Literal
 
@@ -26,9 +27,20 @@ from mcap.records import Message as McapMessage
 from mcap.writer import CompressionType, Writer
 
 from ..errors import RecordingError
-from .base import Message, ReadReport, TopicStats, format_problem, ros_type_name
+from .base import (
+    ConnectionStats,
+    Decoding,
+    DefinitionError,
+    Message,
+    ReadReport,
+    TopicStats,
+    format_problem,
+    ros_type_name,
+    topics_from_connections,
+    write_messages,
+)
 from .partial import decompress_prefix
-from .rostypes import DefinitionError, DefinitionFormat, TypeRegistry, make_decoder
+from .rostypes import DefinitionFormat, TypeRegistry, make_decoder
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -56,6 +68,14 @@ class _ChannelInfo:
         if self.schema is None or not self.schema.name:
             return "(no schema)"
         return ros_type_name(self.schema.name)
+
+
+def _problem(info: _ChannelInfo) -> str | None:
+    try:
+        _decoder_for(info)
+    except DefinitionError as err:
+        return str(err)
+    return None
 
 
 def _decoder_for(info: _ChannelInfo) -> tuple[Callable[[bytes | memoryview], Any], str | None]:
@@ -191,70 +211,29 @@ class McapRecording:
 
     def topics(self) -> list[TopicStats]:
         """Every topic with its types, counts and time span."""
-        by_topic: dict[str, list[_ChannelInfo]] = {}
-        for info in self._channel_infos().values():
-            by_topic.setdefault(info.channel.topic, []).append(info)
-        stats = []
-        for topic, infos in by_topic.items():
-            problems = []
-            for info in infos:
-                try:
-                    _decoder_for(info)
-                except DefinitionError as err:
-                    problems.append(str(err))
-            counts = [i.count for i in infos]
-            firsts = [i.first for i in infos if i.first is not None]
-            lasts = [i.last for i in infos if i.last is not None]
-            stats.append(
-                TopicStats(
-                    topic=topic,
-                    msgtypes=sorted({i.msgtype for i in infos}),
-                    count=None if None in counts else sum(c or 0 for c in counts),
-                    first=min(firsts) if firsts else None,
-                    last=max(lasts) if lasts else None,
-                    connections=len(infos),
-                    problem=problems[0] if len(problems) == len(infos) and problems else None,
-                )
+        return topics_from_connections(
+            ConnectionStats(
+                info.channel.topic, info.msgtype, info.count, info.first, info.last, _problem(info)
             )
-        return sorted(stats, key=lambda s: s.topic)
+            for info in self._channel_infos().values()
+        )
 
     # -- messages --------------------------------------------------------
 
     def messages(self, topics: Collection[str]) -> Iterator[Message]:
         """Decode the messages of ``topics`` in file order; damage ends early."""
-        wanted = set(topics)
-        decoders: dict[int, Callable[[bytes | memoryview], Any] | None] = {}
         infos = self._channel_infos()
-
-        def decoder(channel_id: int) -> Callable[[bytes | memoryview], Any] | None:
-            if channel_id not in decoders:
-                info = infos.get(channel_id)
-                if info is None:
-                    decoders[channel_id] = None
-                    return None
-                try:
-                    decoders[channel_id], note = _decoder_for(info)
-                    if note:
-                        self.report.notes[info.channel.topic] = f"{info.msgtype}: {note}"
-                except DefinitionError as err:
-                    self.report.skipped[info.channel.topic] = f"{info.msgtype}: {err}"
-                    decoders[channel_id] = None
-            return decoders[channel_id]
-
-        for channel_id, log_time, data in self._raw_messages(wanted):
-            decode = decoder(channel_id)
-            if decode is None:
+        decoding = Decoding(self.report)
+        for channel_id, log_time, data in self._raw_messages(set(topics)):
+            info = infos.get(channel_id)
+            if info is None:
                 continue
-            info = infos[channel_id]
-            try:
-                value = decode(data)
-            except Exception:  # noqa: BLE001 - one corrupt message must not stop the others
-                topic = info.channel.topic
-                self.report.undecodable[topic] = self.report.undecodable.get(topic, 0) + 1
-                continue
-            time = log_time / 1e9
-            self.report.saw(time)
-            yield Message(info.channel.topic, time, info.msgtype, value)
+            topic = info.channel.topic
+            decoder = decoding.decoder(channel_id, topic, info.msgtype, partial(_decoder_for, info))
+            if decoder is not None and (
+                message := decoding.decode(decoder, data, topic, info.msgtype, log_time)
+            ):
+                yield message
 
     def _raw_messages(self, wanted: set[str]) -> Iterator[tuple[int, int, bytes]]:
         if self._summary is None:
@@ -392,17 +371,20 @@ def write_mcap(
     with path.open("wb") as stream:
         writer = Writer(stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         writer.start(profile="" if profile == "json" else profile, library="lira simulator")
-        channels: dict[tuple[str, str], int] = {}
-        for topic, msgtype, log_time, fields in messages:
-            key = (topic, msgtype)
-            if key not in channels:
-                channels[key] = _register(writer, topic, msgtype, profile, registry)
+
+        def write(channel: int, log_time: int, msgtype: str, fields: dict[str, Any]) -> None:
             if profile == "json":
                 data = json.dumps(fields).encode()
             else:
                 assert registry is not None
                 data = registry.serialize(msgtype, fields)
-            writer.add_message(channels[key], log_time=log_time, data=data, publish_time=log_time)
+            writer.add_message(channel, log_time=log_time, data=data, publish_time=log_time)
+
+        write_messages(
+            messages,
+            lambda topic, msgtype: _register(writer, topic, msgtype, profile, registry),
+            write,
+        )
         writer.finish()  # type: ignore[no-untyped-call]
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import bz2
 import struct
-from collections.abc import Callable, Collection, Iterable, Iterator
+from collections.abc import Collection, Iterable, Iterator
 from dataclasses import dataclass
 from io import BytesIO
 from pathlib import Path
@@ -20,9 +20,21 @@ import lz4.frame
 from rosbags.rosbag1 import Reader, ReaderError, Writer
 
 from ..errors import RecordingError
-from .base import Message, ReadReport, TopicStats, format_problem, ros_type_name
+from .base import (
+    ConnectionStats,
+    Decoder,
+    Decoding,
+    DefinitionError,
+    Message,
+    ReadReport,
+    TopicStats,
+    format_problem,
+    ros_type_name,
+    topics_from_connections,
+    write_messages,
+)
 from .partial import decompress_prefix
-from .rostypes import DefinitionError, TypeRegistry, make_decoder
+from .rostypes import TypeRegistry, make_decoder
 
 MAGIC = b"#ROSBAG V2.0\n"
 
@@ -43,10 +55,22 @@ class _Connection:
     first: float | None = None
     last: float | None = None
 
+    def decoder(self) -> tuple[Decoder, str | None]:
+        """A decoder from the connection's own definition."""
+        return make_decoder(self.msgtype, "ros1", "msg", self.definition)
+
     def saw(self, time: float) -> None:
         self.count += 1
         self.first = time if self.first is None else min(self.first, time)
         self.last = time if self.last is None else max(self.last, time)
+
+
+def _problem(conn: _Connection) -> str | None:
+    try:
+        conn.decoder()
+    except DefinitionError as err:
+        return str(err)
+    return None
 
 
 class Rosbag1Recording:
@@ -101,57 +125,22 @@ class Rosbag1Recording:
 
     def topics(self) -> list[TopicStats]:
         """Every topic with its types, counts and time span."""
-        by_topic: dict[str, list[_Connection]] = {}
-        for conn in self._connections.values():
-            by_topic.setdefault(conn.topic, []).append(conn)
-        stats = []
-        for topic, conns in by_topic.items():
-            problems = []
-            for conn in conns:
-                try:
-                    make_decoder(conn.msgtype, "ros1", "msg", conn.definition)
-                except DefinitionError as err:
-                    problems.append(str(err))
-            firsts = [c.first for c in conns if c.first is not None]
-            lasts = [c.last for c in conns if c.last is not None]
-            stats.append(
-                TopicStats(
-                    topic=topic,
-                    msgtypes=sorted({c.msgtype for c in conns}),
-                    count=sum(c.count for c in conns),
-                    first=min(firsts) if firsts else None,
-                    last=max(lasts) if lasts else None,
-                    connections=len(conns),
-                    problem=problems[0] if problems and len(problems) == len(conns) else None,
-                )
-            )
-        return sorted(stats, key=lambda s: s.topic)
+        return topics_from_connections(
+            ConnectionStats(c.topic, c.msgtype, c.count, c.first, c.last, _problem(c))
+            for c in self._connections.values()
+        )
 
     def messages(self, topics: Collection[str]) -> Iterator[Message]:
         """Decode the messages of ``topics``; damage ends the iteration early."""
         wanted = {key: conn for key, conn in self._connections.items() if conn.topic in topics}
-        decoders: dict[Any, Callable[[bytes | memoryview], Any] | None] = {}
-        for key, conn in wanted.items():
-            try:
-                decoders[key], note = make_decoder(conn.msgtype, "ros1", "msg", conn.definition)
-                if note:
-                    self.report.notes[conn.topic] = f"{conn.msgtype}: {note}"
-            except DefinitionError as err:
-                self.report.skipped[conn.topic] = f"{conn.msgtype}: {err}"
-                decoders[key] = None
+        decoding = Decoding(self.report)
         for key, timestamp, raw in self._raw(list(wanted)):
-            decode = decoders.get(key)
-            if decode is None:
-                continue
             conn = wanted[key]
-            try:
-                value = decode(raw)
-            except Exception:  # noqa: BLE001 - one corrupt message must not stop the others
-                self.report.undecodable[conn.topic] = self.report.undecodable.get(conn.topic, 0) + 1
-                continue
-            time = timestamp / 1e9
-            self.report.saw(time)
-            yield Message(conn.topic, time, conn.msgtype, value)
+            decoder = decoding.decoder(key, conn.topic, conn.msgtype, conn.decoder)
+            if decoder is not None and (
+                message := decoding.decode(decoder, raw, conn.topic, conn.msgtype, timestamp)
+            ):
+                yield message
         if self._open_problem is not None:
             found = f", and {self.report.damage}" if self.report.damage else ""
             self.report.damage = f"{self._open_problem}: read record by record{found}"
@@ -314,12 +303,15 @@ def write_rosbag1(
             Writer.CompressionFormat.BZ2 if compression == "bz2" else Writer.CompressionFormat.LZ4
         )
     with writer:
-        connections: dict[tuple[str, str], Any] = {}
-        for topic, msgtype, time_ns, fields in messages:
-            key = (topic, msgtype)
-            if key not in connections:
-                text, md5 = registry.definition(msgtype)
-                connections[key] = writer.add_connection(
-                    topic, registry.fullname(msgtype), msgdef=text, md5sum=md5
-                )
-            writer.write(connections[key], time_ns, registry.serialize(msgtype, fields))
+
+        def add(topic: str, msgtype: str) -> Any:
+            text, md5 = registry.definition(msgtype)
+            return writer.add_connection(topic, registry.fullname(msgtype), msgdef=text, md5sum=md5)
+
+        write_messages(
+            messages,
+            add,
+            lambda conn, t, msgtype, fields: writer.write(
+                conn, t, registry.serialize(msgtype, fields)
+            ),
+        )

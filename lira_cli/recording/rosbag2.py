@@ -11,16 +11,30 @@ from the storage files it holds.
 from __future__ import annotations
 
 import sqlite3
-from collections.abc import Callable, Collection, Iterable, Iterator
+from collections.abc import Collection, Iterable, Iterator
+from functools import partial
 from pathlib import Path
 from typing import Any, Literal
 
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
 
 from ..errors import RecordingError
-from .base import Message, ReadReport, Recording, TopicStats, format_problem, ros_type_name
+from .base import (
+    ConnectionStats,
+    Decoder,
+    Decoding,
+    DefinitionError,
+    Message,
+    ReadReport,
+    Recording,
+    TopicStats,
+    format_problem,
+    ros_type_name,
+    topics_from_connections,
+    write_messages,
+)
 from .mcap_file import McapRecording
-from .rostypes import DefinitionError, DefinitionFormat, TypeRegistry, make_decoder
+from .rostypes import DefinitionFormat, TypeRegistry, make_decoder
 
 SQLITE_MAGIC = b"SQLite format 3\x00"
 
@@ -78,50 +92,27 @@ class RosbagsRecording:
     def topics(self) -> list[TopicStats]:
         """Every topic with its types, counts and time span."""
         spans = self._spans()
-        by_topic: dict[str, list[Any]] = {}
-        for conn in self._reader.connections:
-            by_topic.setdefault(conn.topic, []).append(conn)
-        stats = []
-        for topic, conns in by_topic.items():
-            problems = []
-            for conn in conns:
-                try:
-                    self._decoder(conn)
-                except DefinitionError as err:
-                    problems.append(str(err))
-            span = spans.get(topic)
-            stats.append(
-                TopicStats(
-                    topic=topic,
-                    msgtypes=sorted({ros_type_name(c.msgtype) for c in conns}),
-                    count=span[0] if span else sum(max(c.msgcount, 0) for c in conns),
-                    first=span[1] / 1e9 if span else None,
-                    last=span[2] / 1e9 if span else None,
-                    connections=len(conns),
-                    problem=problems[0] if problems and len(problems) == len(conns) else None,
-                )
+        topics = topics_from_connections(
+            ConnectionStats(
+                c.topic, ros_type_name(c.msgtype), max(c.msgcount, 0), problem=_problem(c)
             )
-        return sorted(stats, key=lambda s: s.topic)
-
-    @staticmethod
-    def _decoder(conn: Any) -> tuple[Callable[[bytes | memoryview], Any], str | None]:
-        name = conn.msgdef.format.name
-        fmt: DefinitionFormat = "msg" if name == "MSG" else "idl" if name == "IDL" else ""
-        return make_decoder(conn.msgtype, "cdr", fmt, conn.msgdef.data)
+            for c in self._reader.connections
+        )
+        for stats in topics:
+            if stats.topic in spans:
+                stats.count, first, last = spans[stats.topic]
+                stats.first, stats.last = first / 1e9, last / 1e9
+        return topics
 
     def messages(self, topics: Collection[str]) -> Iterator[Message]:
         """Decode the messages of ``topics``; damage ends the iteration early."""
-        wanted = [c for c in self._reader.connections if c.topic in topics]
-        decoders: dict[int, Callable[[bytes | memoryview], Any] | None] = {}
-        for conn in wanted:
-            try:
-                decoders[conn.id], note = self._decoder(conn)
-                if note:
-                    self.report.notes[conn.topic] = f"{ros_type_name(conn.msgtype)}: {note}"
-            except DefinitionError as err:
-                self.report.skipped[conn.topic] = f"{ros_type_name(conn.msgtype)}: {err}"
-                decoders[conn.id] = None
-        usable = [c for c in wanted if decoders[c.id] is not None]
+        decoding = Decoding(self.report)
+        usable = [
+            c
+            for c in self._reader.connections
+            if c.topic in topics
+            and decoding.decoder(c.id, c.topic, ros_type_name(c.msgtype), partial(_decoder, c))
+        ]
         if not usable:
             return
         iterator = self._reader.messages(connections=usable)
@@ -133,16 +124,26 @@ class RosbagsRecording:
             except Exception as err:  # noqa: BLE001 - sqlite and zstd raise their own types on damage
                 self.report.damage = format_problem(err)
                 return
-            decode = decoders[conn.id]
-            assert decode is not None
-            try:
-                value = decode(raw)
-            except Exception:  # noqa: BLE001 - one corrupt message must not stop the others
-                self.report.undecodable[conn.topic] = self.report.undecodable.get(conn.topic, 0) + 1
-                continue
-            time = timestamp / 1e9
-            self.report.saw(time)
-            yield Message(conn.topic, time, ros_type_name(conn.msgtype), value)
+            msgtype = ros_type_name(conn.msgtype)
+            decoder = decoding.decoder(conn.id, conn.topic, msgtype, partial(_decoder, conn))
+            if decoder is not None and (
+                message := decoding.decode(decoder, raw, conn.topic, msgtype, timestamp)
+            ):
+                yield message
+
+
+def _decoder(conn: Any) -> tuple[Decoder, str | None]:
+    name = conn.msgdef.format.name
+    fmt: DefinitionFormat = "msg" if name == "MSG" else "idl" if name == "IDL" else ""
+    return make_decoder(conn.msgtype, "cdr", fmt, conn.msgdef.data)
+
+
+def _problem(conn: Any) -> str | None:
+    try:
+        _decoder(conn)
+    except DefinitionError as err:
+        return str(err)
+    return None
 
 
 class SplitRecording:
@@ -270,12 +271,17 @@ def write_rosbag2(
         mode = CompressionMode.MESSAGE if compression == "message" else CompressionMode.FILE
         writer.set_compression(mode, CompressionFormat.ZSTD)
     with writer:
-        connections: dict[tuple[str, str], Any] = {}
-        for topic, msgtype, time_ns, fields in messages:
-            key = (topic, msgtype)
-            if key not in connections:
-                text, rihs = registry.definition(msgtype)
-                connections[key] = writer.add_connection(
-                    topic, registry.fullname(msgtype), msgdef=text, rihs01=rihs
-                )
-            writer.write(connections[key], time_ns, registry.serialize(msgtype, fields))
+
+        def add(topic: str, msgtype: str) -> Any:
+            text, rihs = registry.definition(msgtype)
+            return writer.add_connection(
+                topic, registry.fullname(msgtype), msgdef=text, rihs01=rihs
+            )
+
+        write_messages(
+            messages,
+            add,
+            lambda conn, t, msgtype, fields: writer.write(
+                conn, t, registry.serialize(msgtype, fields)
+            ),
+        )

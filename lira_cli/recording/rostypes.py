@@ -8,24 +8,18 @@ AnyReader refuses the whole bag in that case).
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from functools import lru_cache
 from typing import Any, Literal
 
 import numpy as np
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
-from .base import format_problem
+from .base import Decoder, DefinitionError, format_problem
 
-Decoder = Callable[[bytes | memoryview], Any]
 Encoding = Literal["cdr", "ros1"]
 DefinitionFormat = Literal["msg", "idl", ""]
 
 _IDL_SEPARATOR = "=" * 80 + "\n"
-
-
-class DefinitionError(Exception):
-    """A message definition cannot be used; the message says why."""
 
 
 def rosbags_type_name(msgtype: str) -> str:
