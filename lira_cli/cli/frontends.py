@@ -10,7 +10,7 @@ import json
 import math
 import sys
 from collections.abc import Iterator
-from typing import Any, TextIO
+from typing import Any, Protocol, TextIO
 
 from pydantic import ValidationError
 from rich.console import Console
@@ -171,6 +171,30 @@ def _lines(stream: TextIO) -> Iterator[str]:
         yield line.rstrip("\n")
 
 
+class FrontEnd(Protocol):
+    """Shows events and gets answers."""
+
+    def show(self, event: Event, session: Session) -> None:
+        """Present one event."""
+
+    def ask(self, session: Session) -> Answer | Quit:
+        """Get an answer to ``session.pending``."""
+
+
+def drive(session: Session, front: FrontEnd) -> Done | None:
+    """Run a session through a front end; None when the teacher quit (or the input ended)."""
+    events = session.start()
+    while True:
+        for event in events:
+            if isinstance(event, Done):
+                return event
+            front.show(event, session)
+        answer = front.ask(session)
+        if isinstance(answer, Quit):
+            return None
+        events = session.answer(answer)
+
+
 class JsonLines:
     """``--protocol jsonl``: one JSON object per line on stdout, one answer per line on stdin."""
 
@@ -183,28 +207,26 @@ class JsonLines:
         self.stdout.write(json.dumps(payload) + "\n")
         self.stdout.flush()
 
+    def show(self, event: Event, session: Session) -> None:
+        """Write one event as a protocol line."""
+        self.emit(event_json(event))
+
+    def ask(self, session: Session) -> Answer | Quit:
+        """The next usable answer; a malformed line is an ``invalid`` event and the same question."""
+        for line in self.answers:
+            if not line.strip():
+                continue
+            answer = parse_json_answer(line)
+            if not isinstance(answer, str):
+                return answer
+            self.show(Invalid(answer), session)
+            assert session.pending is not None
+            self.show(session.pending, session)
+        return QUIT
+
     def run(self, session: Session) -> Done | None:
         """Drive the session; None when the teacher quit (or the input ended)."""
-        events = session.start()
-        while True:
-            for event in events:
-                if isinstance(event, Done):
-                    return event
-                self.emit(event_json(event))
-            if session.pending is None:  # pragma: no cover - a session ends with Done
-                return None
-            answer: Parsed = QUIT
-            for line in self.answers:
-                if not line.strip():
-                    continue
-                answer = parse_json_answer(line)
-                break
-            if isinstance(answer, Quit):
-                return None
-            if isinstance(answer, str):
-                events = [Invalid(answer), session.pending]
-                continue
-            events = session.answer(answer)
+        return drive(session, self)
 
 
 def render_map(session: Session, width: int = 61, height: int = 17) -> list[str]:
@@ -315,31 +337,23 @@ class TextPrompt:
                 for line in render_map(session):
                     self.console.print("  " + line, markup=False)
 
+    def ask(self, session: Session) -> Answer | Quit:
+        """The next usable answer; a hint and a new prompt for anything else."""
+        while True:
+            line = self._read()
+            if line is None:
+                return QUIT
+            answer = parse_text_answer(line)
+            if not isinstance(answer, str):
+                return answer
+            if answer == "help":
+                self.console.print(TEXT_HELP, markup=False)
+            else:
+                self.console.print(f"[yellow]{answer}[/yellow]")
+
     def run(self, session: Session) -> Done | None:
         """Drive the session; None when the teacher quit (or the input ended)."""
-        events = session.start()
-        while True:
-            for event in events:
-                if isinstance(event, Done):
-                    return event
-                self.show(event, session)
-            if session.pending is None:  # pragma: no cover
-                return None
-            while True:
-                line = self._read()
-                if line is None:
-                    return None
-                answer = parse_text_answer(line)
-                if isinstance(answer, Quit):
-                    return None
-                if answer == "help":
-                    self.console.print(TEXT_HELP, markup=False)
-                    continue
-                if isinstance(answer, str):
-                    self.console.print(f"[yellow]{answer}[/yellow]")
-                    continue
-                break
-            events = session.answer(answer)
+        return drive(session, self)
 
 
 def stdin_stdout() -> tuple[TextIO, TextIO]:
