@@ -45,7 +45,21 @@ ERRORS_FIELDS = [
 
 ERRORS = "".join(f"bool {name}\n" for name in ERRORS_FIELDS)
 
-FRANKA_STATE = """std_msgs/Header header
+#: The closing fields that FrankaState and FrankaRobotState share.
+ROBOT_MODE = """uint8 ROBOT_MODE_OTHER=0
+uint8 ROBOT_MODE_IDLE=1
+uint8 ROBOT_MODE_MOVE=2
+uint8 ROBOT_MODE_GUIDING=3
+uint8 ROBOT_MODE_REFLEX=4
+uint8 ROBOT_MODE_USER_STOPPED=5
+uint8 ROBOT_MODE_AUTOMATIC_ERROR_RECOVERY=6
+uint8 robot_mode
+franka_msgs/Errors current_errors
+franka_msgs/Errors last_motion_errors
+"""
+
+FRANKA_STATE = (
+    """std_msgs/Header header
 float64[6] cartesian_collision
 float64[6] cartesian_contact
 float64[7] q
@@ -79,17 +93,9 @@ float64[16] F_T_EE
 float64[16] EE_T_K
 float64 time
 float64 control_command_success_rate
-uint8 ROBOT_MODE_OTHER=0
-uint8 ROBOT_MODE_IDLE=1
-uint8 ROBOT_MODE_MOVE=2
-uint8 ROBOT_MODE_GUIDING=3
-uint8 ROBOT_MODE_REFLEX=4
-uint8 ROBOT_MODE_USER_STOPPED=5
-uint8 ROBOT_MODE_AUTOMATIC_ERROR_RECOVERY=6
-uint8 robot_mode
-franka_msgs/Errors current_errors
-franka_msgs/Errors last_motion_errors
 """
+    + ROBOT_MODE
+)
 
 COLLISION_INDICATORS = """geometry_msgs/Vector3 is_cartesian_linear_collision
 geometry_msgs/Vector3 is_cartesian_angular_collision
@@ -106,7 +112,8 @@ float64[2] commanded_velocity
 float64[2] commanded_acceleration
 """
 
-FRANKA_ROBOT_STATE = """std_msgs/Header header
+FRANKA_ROBOT_STATE = (
+    """std_msgs/Header header
 franka_msgs/CollisionIndicators collision_indicators
 sensor_msgs/JointState measured_joint_state
 sensor_msgs/JointState desired_joint_state
@@ -130,17 +137,9 @@ geometry_msgs/TwistStamped o_dp_ee_c
 geometry_msgs/AccelStamped o_ddp_ee_c
 float64 time
 float64 control_command_success_rate
-uint8 ROBOT_MODE_OTHER=0
-uint8 ROBOT_MODE_IDLE=1
-uint8 ROBOT_MODE_MOVE=2
-uint8 ROBOT_MODE_GUIDING=3
-uint8 ROBOT_MODE_REFLEX=4
-uint8 ROBOT_MODE_USER_STOPPED=5
-uint8 ROBOT_MODE_AUTOMATIC_ERROR_RECOVERY=6
-uint8 robot_mode
-franka_msgs/Errors current_errors
-franka_msgs/Errors last_motion_errors
 """
+    + ROBOT_MODE
+)
 
 TF_MESSAGE = "geometry_msgs/TransformStamped[] transforms\n"
 
