@@ -262,3 +262,33 @@ def load_learned(lira: Lira, demo: Path, tmp_path: Path, *flags: str) -> dict:
     result = lira("learn", demo, "-o", out, "--force", *flags)
     assert result.exit_code == 0, result.stderr
     return load(out)
+
+
+def test_transform_stamped_ee_bool_gripper_and_odometry_frames(tmp_path: Path, lira: Lira) -> None:
+    from lira_cli.geometry import pq_from_transforms
+
+    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
+    timeline = pick_place(layout, "box", on_top_of(layout, "target"), seed=5)
+    messages = []
+    for i in range(0, len(timeline.times), 5):
+        t_ns = round(timeline.times[i] * 1e9)
+        header = {"stamp": {"sec": t_ns // 10**9, "nanosec": t_ns % 10**9}, "frame_id": "robot_base"}
+        p, q = pq_from_transforms(timeline.ee2base[i][np.newaxis])
+        transform = {"translation": dict(zip("xyz", p[0], strict=True)), "rotation": dict(zip("xyzw", q[0], strict=True))}
+        messages.append(("/tool_pose", "geometry_msgs/TransformStamped", t_ns, {"header": header, "child_frame_id": "tool", "transform": transform}))
+        messages.append(("/gripper/closed", "std_msgs/Bool", t_ns, {"data": bool(timeline.width[i] < 0.065)}))
+        for name in ("box", "target"):
+            p, q = pq_from_transforms(timeline.objects[name][i][np.newaxis])
+            pose = {"pose": {"position": dict(zip("xyz", p[0], strict=True)), "orientation": dict(zip("xyzw", q[0], strict=True))}}
+            messages.append((f"/tracker/{name}/odom", "nav_msgs/Odometry", t_ns, {"header": header, "child_frame_id": name, "pose": pose}))
+    demo = write(tmp_path / "other_types.mcap", messages, "mcap")
+
+    task = load_learned(lira, demo, tmp_path)
+
+    assert task["base_frame"] == "robot_base"
+    roles = task["demonstrations"][0]["roles"]
+    assert roles == {"ee": "/tool_pose", "gripper": "/gripper/closed", "frames": {"box": "/tracker/box/odom", "target": "/tracker/target/odom"}}
+    assert task["parameters"]["width_change"] is None
+    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
+    assert valid(task, 1) == ["box"]
+    assert segment_candidates(task, 2)["box"] == ("eliminated", "manipulated")
