@@ -139,6 +139,15 @@ class DefinitionError(Exception):
     """A message definition cannot be used; the message says why."""
 
 
+def definition_problem(build: Callable[[], object]) -> str | None:
+    """Why ``build`` cannot make a decoder, or None when it can."""
+    try:
+        build()
+    except DefinitionError as err:
+        return str(err)
+    return None
+
+
 class Decoding:
     """Decoders per connection; what goes wrong is recorded in a :class:`ReadReport`.
 

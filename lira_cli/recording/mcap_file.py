@@ -34,6 +34,7 @@ from .base import (
     Message,
     ReadReport,
     TopicStats,
+    definition_problem,
     format_problem,
     ros_type_name,
     topics_from_connections,
@@ -68,14 +69,6 @@ class _ChannelInfo:
         if self.schema is None or not self.schema.name:
             return "(no schema)"
         return ros_type_name(self.schema.name)
-
-
-def _problem(info: _ChannelInfo) -> str | None:
-    try:
-        _decoder_for(info)
-    except DefinitionError as err:
-        return str(err)
-    return None
 
 
 def _decoder_for(info: _ChannelInfo) -> tuple[Callable[[bytes | memoryview], Any], str | None]:
@@ -213,7 +206,12 @@ class McapRecording:
         """Every topic with its types, counts and time span."""
         return topics_from_connections(
             ConnectionStats(
-                info.channel.topic, info.msgtype, info.count, info.first, info.last, _problem(info)
+                info.channel.topic,
+                info.msgtype,
+                info.count,
+                info.first,
+                info.last,
+                definition_problem(partial(_decoder_for, info)),
             )
             for info in self._channel_infos().values()
         )

@@ -24,10 +24,10 @@ from .base import (
     ConnectionStats,
     Decoder,
     Decoding,
-    DefinitionError,
     Message,
     ReadReport,
     TopicStats,
+    definition_problem,
     format_problem,
     ros_type_name,
     topics_from_connections,
@@ -63,14 +63,6 @@ class _Connection:
         self.count += 1
         self.first = time if self.first is None else min(self.first, time)
         self.last = time if self.last is None else max(self.last, time)
-
-
-def _problem(conn: _Connection) -> str | None:
-    try:
-        conn.decoder()
-    except DefinitionError as err:
-        return str(err)
-    return None
 
 
 class Rosbag1Recording:
@@ -126,7 +118,9 @@ class Rosbag1Recording:
     def topics(self) -> list[TopicStats]:
         """Every topic with its types, counts and time span."""
         return topics_from_connections(
-            ConnectionStats(c.topic, c.msgtype, c.count, c.first, c.last, _problem(c))
+            ConnectionStats(
+                c.topic, c.msgtype, c.count, c.first, c.last, definition_problem(c.decoder)
+            )
             for c in self._connections.values()
         )
 

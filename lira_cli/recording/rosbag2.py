@@ -23,11 +23,11 @@ from .base import (
     ConnectionStats,
     Decoder,
     Decoding,
-    DefinitionError,
     Message,
     ReadReport,
     Recording,
     TopicStats,
+    definition_problem,
     format_problem,
     ros_type_name,
     topics_from_connections,
@@ -94,7 +94,10 @@ class RosbagsRecording:
         spans = self._spans()
         topics = topics_from_connections(
             ConnectionStats(
-                c.topic, ros_type_name(c.msgtype), max(c.msgcount, 0), problem=_problem(c)
+                c.topic,
+                ros_type_name(c.msgtype),
+                max(c.msgcount, 0),
+                problem=definition_problem(partial(_decoder, c)),
             )
             for c in self._reader.connections
         )
@@ -136,14 +139,6 @@ def _decoder(conn: Any) -> tuple[Decoder, str | None]:
     name = conn.msgdef.format.name
     fmt: DefinitionFormat = "msg" if name == "MSG" else "idl" if name == "IDL" else ""
     return make_decoder(conn.msgtype, "cdr", fmt, conn.msgdef.data)
-
-
-def _problem(conn: Any) -> str | None:
-    try:
-        _decoder(conn)
-    except DefinitionError as err:
-        return str(err)
-    return None
 
 
 class SplitRecording:
