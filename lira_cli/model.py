@@ -312,7 +312,11 @@ def write_atomic(path: Path, text: str) -> None:
     """
     path = Path(path)
     directory = path.parent if str(path.parent) else Path()
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    except OSError as err:
+        msg = f"{path}: cannot be written ({err.strerror or err}); check that {directory} exists and is writable"
+        raise UsageError(msg) from err
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as stream:
             stream.write(text)
@@ -325,8 +329,11 @@ def write_atomic(path: Path, text: str) -> None:
             os.umask(umask)
             os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(err, OSError):
+            msg = f"{path}: cannot be written ({err.strerror or err}); nothing was changed"
+            raise ModelError(msg) from err
         raise
 
 

@@ -272,22 +272,53 @@ def test_transform_stamped_ee_bool_gripper_and_odometry_frames(tmp_path: Path, l
     messages = []
     for i in range(0, len(timeline.times), 5):
         t_ns = round(timeline.times[i] * 1e9)
-        header = {"stamp": {"sec": t_ns // 10**9, "nanosec": t_ns % 10**9}, "frame_id": "robot_base"}
+        header = {
+            "stamp": {"sec": t_ns // 10**9, "nanosec": t_ns % 10**9},
+            "frame_id": "robot_base",
+        }
         p, q = pq_from_transforms(timeline.ee2base[i][np.newaxis])
-        transform = {"translation": dict(zip("xyz", p[0], strict=True)), "rotation": dict(zip("xyzw", q[0], strict=True))}
-        messages.append(("/tool_pose", "geometry_msgs/TransformStamped", t_ns, {"header": header, "child_frame_id": "tool", "transform": transform}))
-        messages.append(("/gripper/closed", "std_msgs/Bool", t_ns, {"data": bool(timeline.width[i] < 0.065)}))
+        transform = {
+            "translation": dict(zip("xyz", p[0], strict=True)),
+            "rotation": dict(zip("xyzw", q[0], strict=True)),
+        }
+        messages.append(
+            (
+                "/tool_pose",
+                "geometry_msgs/TransformStamped",
+                t_ns,
+                {"header": header, "child_frame_id": "tool", "transform": transform},
+            )
+        )
+        messages.append(
+            ("/gripper/closed", "std_msgs/Bool", t_ns, {"data": bool(timeline.width[i] < 0.065)})
+        )
         for name in ("box", "target"):
             p, q = pq_from_transforms(timeline.objects[name][i][np.newaxis])
-            pose = {"pose": {"position": dict(zip("xyz", p[0], strict=True)), "orientation": dict(zip("xyzw", q[0], strict=True))}}
-            messages.append((f"/tracker/{name}/odom", "nav_msgs/Odometry", t_ns, {"header": header, "child_frame_id": name, "pose": pose}))
+            pose = {
+                "pose": {
+                    "position": dict(zip("xyz", p[0], strict=True)),
+                    "orientation": dict(zip("xyzw", q[0], strict=True)),
+                }
+            }
+            messages.append(
+                (
+                    f"/tracker/{name}/odom",
+                    "nav_msgs/Odometry",
+                    t_ns,
+                    {"header": header, "child_frame_id": name, "pose": pose},
+                )
+            )
     demo = write(tmp_path / "other_types.mcap", messages, "mcap")
 
     task = load_learned(lira, demo, tmp_path)
 
     assert task["base_frame"] == "robot_base"
     roles = task["demonstrations"][0]["roles"]
-    assert roles == {"ee": "/tool_pose", "gripper": "/gripper/closed", "frames": {"box": "/tracker/box/odom", "target": "/tracker/target/odom"}}
+    assert roles == {
+        "ee": "/tool_pose",
+        "gripper": "/gripper/closed",
+        "frames": {"box": "/tracker/box/odom", "target": "/tracker/target/odom"},
+    }
     assert task["parameters"]["width_change"] is None
     assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
     assert valid(task, 1) == ["box"]

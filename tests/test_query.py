@@ -584,20 +584,29 @@ def test_the_text_prompt_asks_as_many_questions_as_the_session(
     task = copy(learned["fruit"], tmp_path)
     scene = SAMPLES / "fruit" / "scenes" / "crates_shuffled.json"
 
-    result = invoke(lira, ["query", task, "--scene", scene, "--feedback", mode, "--no-map"], "\n".join(lines) + "\n")
+    result = invoke(
+        lira,
+        ["query", task, "--scene", scene, "--feedback", mode, "--no-map"],
+        "\n".join(lines) + "\n",
+    )
 
     assert result.exit_code == 0, result.stderr
     assert f"{questions} questions; wrote {task}" in result.stderr
     assert result.stdout.count("is this the goal?") == questions
     assert "top view" not in result.stdout
     plan_frames = [p.frames for p in s.plan]
-    assert [c["frames"] for seg in load(task)["segments"] for c in seg["candidates"] if c["status"] == "valid"] == [
-        f for frames in plan_frames for f in frames
-    ]
+    assert [
+        c["frames"]
+        for seg in load(task)["segments"]
+        for c in seg["candidates"]
+        if c["status"] == "valid"
+    ] == [f for frames in plan_frames for f in frames]
 
 
 @pytest.mark.parametrize(("mode", "questions"), [("label", 8), ("push", 4), ("move", 2)])
-def test_a_program_speaks_the_jsonl_protocol(learned: dict[str, Path], tmp_path: Path, mode: str, questions: int) -> None:
+def test_a_program_speaks_the_jsonl_protocol(
+    learned: dict[str, Path], tmp_path: Path, mode: str, questions: int
+) -> None:
     import subprocess
     import sys
 
@@ -607,9 +616,23 @@ def test_a_program_speaks_the_jsonl_protocol(learned: dict[str, Path], tmp_path:
     goals = {p.index: np.array(p.goal.position) for p in s.plan}
     task = copy(learned["fruit"], tmp_path)
     scene = SAMPLES / "fruit" / "scenes" / "crates_shuffled.json"
-    command = [sys.executable, "-m", "lira_cli", "query", str(task), "--scene", str(scene), "--protocol", "jsonl", "--feedback", mode]
+    command = [
+        sys.executable,
+        "-m",
+        "lira_cli",
+        "query",
+        str(task),
+        "--scene",
+        str(scene),
+        "--protocol",
+        "jsonl",
+        "--feedback",
+        mode,
+    ]
 
-    with subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as proc:
+    with subprocess.Popen(
+        command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    ) as proc:
         assert proc.stdin is not None
         assert proc.stdout is not None
         events = []
@@ -625,7 +648,10 @@ def test_a_program_speaks_the_jsonl_protocol(learned: dict[str, Path], tmp_path:
             elif mode == "label":
                 reply = {"answer": "no"}
             elif mode == "push":
-                reply = {"answer": "push", "direction": (goal - np.array(event["goal"]["position"])).tolist()}
+                reply = {
+                    "answer": "push",
+                    "direction": (goal - np.array(event["goal"]["position"])).tolist(),
+                }
             else:
                 reply = {"answer": "move", "position": goal.tolist()}
             proc.stdin.write(json.dumps(reply) + "\n")

@@ -34,6 +34,14 @@ def open_recording(path: Path) -> Recording:
     if not path.exists():
         msg = f"{path}: no such file or directory; check the path"
         raise UsageError(msg)
+    try:
+        return _open(path)
+    except OSError as err:
+        msg = f"{path}: cannot be read ({err.strerror or err}); check its permissions"
+        raise RecordingError(msg) from err
+
+
+def _open(path: Path) -> Recording:
     if path.is_dir():
         return open_bag_directory(path)
     with path.open("rb") as stream:
