@@ -30,8 +30,6 @@ EE_TOPIC_HINT = re.compile(
 )
 #: Frames the robot is commanded in, searched from the root of the tree down.
 BASE_FRAME = re.compile(r"(_link0|^base_link|^base|_base_link|_base)$")
-#: Robot links and the frames attached to them (never candidate frames).
-ROBOT_LINK = re.compile(r"(_link\d+|finger\w*|_hand\w*|_EE|_K|_NE|_flange|_tcp)$")
 _ROBOT_LINK0 = re.compile(r"_link0$")
 #: Trailing topic components that say "pose" rather than naming the object.
 _POSE_SUFFIXES = frozenset(
@@ -242,7 +240,14 @@ def resolve_base(inv: Inventory, spec: RoleSpec, ee: Source) -> str:
 
 
 def robot_frames(inv: Inventory, base: str, tip: str | None) -> set[str]:
-    """TF frames that belong to the robot: the chain base -> EE and everything below it."""
+    """TF frames that belong to the robot.
+
+    The chain from the base to the end-effector and every frame below a frame
+    of that chain other than the base (links, fingers, ``panda_EE``,
+    ``panda_K``). When the end-effector is no TF frame (a FrankaState topic)
+    and no TF frame stands for it, an arm's base ``PREFIX_link0`` still names
+    its links: the frames under the base whose names start with ``PREFIX``.
+    """
     tree = inv.tf
     stop = {base, *tree.ancestors(base)}
     chain: set[str] = set()
@@ -252,16 +257,31 @@ def robot_frames(inv: Inventory, base: str, tip: str | None) -> set[str]:
             if frame in stop:
                 break
             chain.add(frame)
-    # Links named like a robot's also count when no EE frame ties them to the base.
-    chain |= {f for f in tree.frames if ROBOT_LINK.search(f) and f not in stop}
+    elif _ROBOT_LINK0.search(base):
+        prefix = base[: -len("link0")]
+        chain = {
+            f
+            for f in tree.frames
+            if f.startswith(prefix) and f not in stop and tree.is_descendant(f, base)
+        }
     return {f for f in tree.frames if f in chain or any(a in chain for a in tree.ancestors(f))}
+
+
+def ee_tip(inv: Inventory, ee: Source) -> str | None:
+    """The TF frame that stands for the end-effector, if the TF tree has one."""
+    if ee.kind == "tf":
+        return ee.name
+    child = inv.poses[ee.name].child_frame_id if ee.name in inv.poses else ""
+    if child and child in inv.tf:
+        return child
+    return next(iter(ee_frame_candidates(inv)), None)
 
 
 def resolve_frames(
     inv: Inventory, spec: RoleSpec, ee: Source, base: str
 ) -> tuple[dict[str, Source], str | None, dict[str, str]]:
     """Candidate frames by name, the robot's TF tip, and auto frames skipped with reasons."""
-    tip = ee.name if ee.kind == "tf" else next(iter(ee_frame_candidates(inv)), None)
+    tip = ee_tip(inv, ee)
     frames: dict[str, Source] = {}
     skipped: dict[str, str] = {}
     if spec.frames:
@@ -288,6 +308,10 @@ def resolve_frames(
             if name == base:
                 msg = f"{inv.path}: --frame {flag}: {name!r} is the base frame, which is always a candidate"
                 raise RoleError(msg)
+            unconnected = _unconnected(inv, source, base)
+            if unconnected:
+                msg = f"{inv.path}: --frame {flag}: {unconnected}; record the transform (e.g. on /tf_static) or choose --base"
+                raise RoleError(msg)
             if name in frames:
                 msg = f"{inv.path}: --frame {flag}: the name {name!r} is given twice; name them NAME=TOPIC"
                 raise RoleError(msg)
@@ -309,6 +333,10 @@ def resolve_frames(
         if name == base:
             skipped[name] = f"{topics[0]} is named like the base frame"
             continue
+        unconnected = _unconnected(inv, Source("topic", topics[0]), base)
+        if unconnected:
+            skipped[name] = f"{topics[0]}: {unconnected}"
+            continue
         frames[name] = Source("topic", topics[0])
     tree = inv.tf
     robot = robot_frames(inv, base, tip)
@@ -325,6 +353,14 @@ def resolve_frames(
             continue
         frames[frame] = Source("tf", frame)
     return frames, tip, skipped
+
+
+def _unconnected(inv: Inventory, source: Source, base: str) -> str | None:
+    """Why a frame's poses cannot be brought into the base frame, or None."""
+    parent = source.name if source.kind == "tf" else (inv.poses[source.name].frame_id or base)
+    if parent == base or inv.tf.connected(parent, base):
+        return None
+    return f"its poses are in {parent!r}, which the TF tree does not connect to {base!r}"
 
 
 def resolve_roles(inv: Inventory, spec: RoleSpec) -> Roles:
