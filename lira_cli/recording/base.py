@@ -115,6 +115,7 @@ class ReadReport:
         undecodable: Per topic, the number of messages that failed to decode.
         skipped: Per topic, why it was skipped (definition missing or unparseable).
         notes: Per topic, a remark on how it was decoded (standard definition used).
+        remarks: About the recording as a whole (a metadata file that could not be used).
     """
 
     damage: str | None = None
@@ -123,6 +124,7 @@ class ReadReport:
     undecodable: dict[str, int] = field(default_factory=dict)
     skipped: dict[str, str] = field(default_factory=dict)
     notes: dict[str, str] = field(default_factory=dict)
+    remarks: list[str] = field(default_factory=list)
 
     def saw(self, time: float) -> None:
         """Record that a message at ``time`` was read intact."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 import json
 import struct
+import zlib
 from collections.abc import Callable, Collection, Iterable, Iterator
 from dataclasses import dataclass
 from functools import partial
@@ -234,23 +235,20 @@ class McapRecording:
                 yield message
 
     def _raw_messages(self, wanted: set[str]) -> Iterator[tuple[int, int, bytes]]:
-        if self._summary is None:
-            infos = self._channel_infos()
-            wanted_ids = {cid for cid, i in infos.items() if i.channel.topic in wanted}
-            for record in self._records():
-                if isinstance(record, McapMessage) and record.channel_id in wanted_ids:
-                    yield record.channel_id, record.log_time, record.data
-            return
-        iterator = self._reader.iter_messages(topics=list(wanted), log_time_order=False)
-        while True:
-            try:
-                _, channel, message = next(iterator)
-            except StopIteration:
-                return
-            except Exception as err:  # noqa: BLE001 - corrupt chunks raise decompressor or struct errors
-                self.report.damage = format_problem(err)
-                return
-            yield channel.id, message.log_time, message.data
+        infos = self._channel_infos()
+        wanted_ids = {cid for cid, i in infos.items() if i.channel.topic in wanted}
+        records = self._records() if self._summary is None else self._indexed_records(wanted_ids)
+        for record in records:
+            if isinstance(record, McapMessage) and record.channel_id in wanted_ids:
+                yield record.channel_id, record.log_time, record.data
+
+    def _indexed_records(self, wanted_ids: set[int]) -> Iterator[McapMessage]:
+        try:
+            yield from _indexed(self._file, self._summary, wanted_ids)
+        except _DamageError as err:
+            self.report.damage = str(err)
+        except Exception as err:  # noqa: BLE001 - decompressors raise their own types on bad chunks
+            self.report.damage = format_problem(err)
 
 
 class _DamageError(Exception):
@@ -282,42 +280,78 @@ def _inner_records(data: bytes) -> Iterator[Any]:
         pos = end
 
 
+def _read_record(stream: BinaryIO) -> tuple[int, int, bytes, bool] | None:
+    """``(offset, opcode, body, complete)`` of the next record; None at the end of the file."""
+    offset = stream.tell()
+    head = stream.read(9)
+    if not head:
+        return None
+    if len(head) < 9:
+        msg = f"the file ends in the middle of a record at byte {offset}"
+        raise _DamageError(msg)
+    opcode, length = struct.unpack("<BQ", head)
+    body = stream.read(length)
+    return offset, opcode, body, len(body) == length
+
+
+def _chunk_records(offset: int, body: bytes, complete: bool) -> Iterator[Any]:
+    """The records of a chunk; a chunk cut by the end of the file gives its complete blocks."""
+    # start, end, uncompressed size and CRC, then the compression name and the records.
+    (name_length,) = struct.unpack_from("<I", body, 28) if len(body) >= 32 else (None,)
+    if name_length is None or len(body) < 32 + name_length + 8:
+        msg = f"the file ends in the middle of a chunk at byte {offset}"
+        raise _DamageError(msg)
+    compression = body[32 : 32 + name_length].decode()
+    records = body[32 + name_length + 8 :]
+    if complete:
+        data = _decompress(records, compression, body)
+        (crc,) = struct.unpack_from("<I", body, 24)
+        if crc and zlib.crc32(data) != crc:
+            msg = f"the chunk at byte {offset} is corrupt (its CRC does not match)"
+            raise _DamageError(msg)
+    else:
+        data = decompress_prefix(records, compression)
+    yield from _inner_records(data)
+    if not complete:
+        msg = f"the file ends in the middle of a chunk at byte {offset}"
+        raise _DamageError(msg)
+
+
 def _walk(stream: BinaryIO) -> Iterator[Any]:
     """Every schema, channel and message record of an MCAP stream, chunks opened."""
     stream.seek(len(MAGIC))
-    while True:
-        offset = stream.tell()
-        head = stream.read(9)
-        if not head:
-            msg = "the file ends without a footer"
-            raise _DamageError(msg)
-        if len(head) < 9:
-            msg = f"the file ends in the middle of a record at byte {offset}"
-            raise _DamageError(msg)
-        opcode, length = struct.unpack("<BQ", head)
+    while (record := _read_record(stream)) is not None:
+        offset, opcode, body, complete = record
         if opcode == Opcode.FOOTER:
             return
-        body = stream.read(length)
-        cut = len(body) < length
         if opcode == Opcode.CHUNK:
-            # start, end, uncompressed size and CRC, then the compression name and the records.
-            (name_length,) = struct.unpack_from("<I", body, 28) if len(body) >= 32 else (None,)
-            if name_length is None or len(body) < 32 + name_length + 8:
-                raise _DamageError(f"the file ends in the middle of a chunk at byte {offset}")
-            compression = body[32 : 32 + name_length].decode()
-            records = body[32 + name_length + 8 :]
-            data = (
-                decompress_prefix(records, compression)
-                if cut
-                else _decompress(records, compression, body)
-            )
-            yield from _inner_records(data)
-            if cut:
-                raise _DamageError(f"the file ends in the middle of a chunk at byte {offset}")
-        elif cut:
-            raise _DamageError(f"the file ends in the middle of a record at byte {offset}")
+            yield from _chunk_records(offset, body, complete)
+        elif not complete:
+            msg = f"the file ends in the middle of a record at byte {offset}"
+            raise _DamageError(msg)
         elif opcode in _LINEAR_RECORDS:
             yield _parse(opcode, body)
+    msg = "the file ends without a footer"
+    raise _DamageError(msg)
+
+
+def _indexed(stream: BinaryIO, summary: Any, wanted: set[int]) -> Iterator[McapMessage]:
+    """Messages of ``wanted`` channels, one indexed chunk at a time, in file order.
+
+    Chunks without a wanted channel are not read. (The mcap reader's own
+    unordered iteration decompresses every chunk before it yields a message.)
+    """
+    for chunk in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+        if chunk.message_index_offsets and wanted.isdisjoint(chunk.message_index_offsets):
+            continue
+        stream.seek(chunk.chunk_start_offset)
+        record = _read_record(stream)
+        if record is None or record[1] != Opcode.CHUNK:
+            msg = f"the index points to byte {chunk.chunk_start_offset}, where there is no chunk"
+            raise _DamageError(msg)
+        for message in _chunk_records(record[0], record[2], record[3]):
+            if isinstance(message, McapMessage) and message.channel_id in wanted:
+                yield message
 
 
 def _decompress(records: bytes, compression: str, body: bytes) -> bytes:

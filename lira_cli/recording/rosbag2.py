@@ -16,6 +16,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any, Literal
 
+import zstandard
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
 
 from ..errors import RecordingError
@@ -37,6 +38,7 @@ from .mcap_file import McapRecording
 from .rostypes import DefinitionFormat, TypeRegistry, make_decoder
 
 SQLITE_MAGIC = b"SQLite format 3\x00"
+ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 
 
 def storage_files(directory: Path) -> list[Path]:
@@ -127,6 +129,9 @@ class RosbagsRecording:
             except Exception as err:  # noqa: BLE001 - sqlite and zstd raise their own types on damage
                 self.report.damage = format_problem(err)
                 return
+            if not self.compressed and raw[:4] == ZSTD_MAGIC:
+                # Messages compressed per message, in a .db3 read without its metadata.yaml.
+                raw = zstandard.ZstdDecompressor().decompressobj().decompress(raw)
             msgtype = ros_type_name(conn.msgtype)
             decoder = decoding.decoder(conn.id, conn.topic, msgtype, partial(_decoder, conn))
             if decoder is not None and (
@@ -234,10 +239,17 @@ def open_bag_directory(path: Path) -> Recording:
     parts: list[Recording] = [
         McapRecording(f) if f.suffix == ".mcap" else RosbagsRecording(f) for f in files
     ]
-    if len(parts) == 1:
-        return parts[0]
     kinds = sorted({"sqlite3" if f.suffix == ".db3" else "mcap" for f in files})
-    return SplitRecording(path, parts, f"rosbag2 ({', '.join(kinds)})")
+    recording = (
+        parts[0]
+        if len(parts) == 1
+        else SplitRecording(path, parts, f"rosbag2 ({', '.join(kinds)})")
+    )
+    if problem is not None:
+        recording.report.remarks.append(
+            f"metadata.yaml could not be used ({problem.message.split(': ', 1)[-1]}); read the storage files themselves"
+        )
+    return recording
 
 
 # --- Writing ---------------------------------------------------------------
