@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -122,7 +122,6 @@ class DemoStreams:
     frames: dict[str, FrameTrack]
     start: float
     end: float
-    warnings: list[str] = field(default_factory=list)
 
 
 def _selection(spec: RoleSpec) -> Callable[[TopicStats], bool] | None:
@@ -145,6 +144,7 @@ def load_streams(
     spec: RoleSpec,
     max_gap: float,
     progress: ProgressCallback | None = None,
+    warn: Warn = lambda _: None,
 ) -> DemoStreams:
     """Read one recording and resolve its roles into tracks in the base frame.
 
@@ -157,8 +157,9 @@ def load_streams(
         if select
         else take_inventory(path, progress=progress)
     )
-    warnings = list(inventory.warnings)
-    _report_reading(inventory, warnings)
+    # Said as soon as known: when a role is then missing, the warnings often say why.
+    for message in inventory.reading_warnings():
+        warn(message)
     roles = resolve_roles(inventory, spec)
     series = inventory.grippers[roles.gripper]
     gripper = GripperTrack(series.times, series.values, series.binary)
@@ -189,35 +190,10 @@ def load_streams(
         elif spec.frames:
             raise DataError(f"{path}: frame {name!r} ({source}) {problem}")
         else:
-            warnings.append(f"{path}: frame {name!r} ({source}) {problem}; it is not a candidate")
+            warn(f"{path}: frame {name!r} ({source}) {problem}; it is not a candidate")
     for name, reason in roles.skipped.items():
-        warnings.append(f"{path}: frame {name!r} is not a candidate: {reason}")
-    return DemoStreams(
-        path, inventory.format_name, roles, ee, gripper, frames, start, end, warnings
-    )
-
-
-def _report_reading(inventory: Inventory, warnings: list[str]) -> None:
-    report = inventory.report
-    path = inventory.path
-    if report.damage:
-        span = ""
-        if report.first_good is not None and report.last_good is not None:
-            recording_span = inventory.span
-            origin = recording_span[0] if recording_span else report.first_good
-            span = (
-                f"; recovered {report.first_good - origin:.2f} s to {report.last_good - origin:.2f} s "
-                f"({report.last_good - report.first_good:.2f} s)"
-            )
-        warnings.append(
-            f"{path}: the recording is damaged ({report.damage}); read up to the damage{span}"
-        )
-    for topic, count in report.undecodable.items():
-        warnings.append(
-            f"{path}: {count} messages of {topic} could not be decoded and were skipped"
-        )
-    for topic, reason in report.skipped.items():
-        warnings.append(f"{path}: topic {topic} skipped: {reason}")
+        warn(f"{path}: frame {name!r} is not a candidate: {reason}")
+    return DemoStreams(path, inventory.format_name, roles, ee, gripper, frames, start, end)
 
 
 def _frame_track(inventory: Inventory, roles: Roles, source: Source, what: str) -> FrameTrack:

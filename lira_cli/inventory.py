@@ -115,6 +115,32 @@ class Inventory:
                 return candidate
         return None
 
+    def reading_warnings(self) -> list[str]:
+        """What went wrong or was fixed while reading, one sentence each, naming the file."""
+        report, path = self.report, self.path
+        warnings = list(self.warnings)
+        if report.damage:
+            span = ""
+            if report.first_good is not None and report.last_good is not None:
+                origin = self.span[0] if self.span else report.first_good
+                span = (
+                    f"; recovered {report.first_good - origin:.2f} s to "
+                    f"{report.last_good - origin:.2f} s ({report.last_good - report.first_good:.2f} s)"
+                )
+            warnings.append(
+                f"{path}: the recording is damaged ({report.damage}); read up to the damage{span}"
+            )
+        warnings.extend(
+            f"{path}: {count} messages of {topic} could not be decoded and were skipped"
+            for topic, count in report.undecodable.items()
+        )
+        warnings.extend(
+            f"{path}: topic {topic} skipped: {reason}" for topic, reason in report.skipped.items()
+        )
+        warnings.extend(f"{path}: topic {topic}: {note}" for topic, note in report.notes.items())
+        warnings.extend(f"{path}: {remark}" for remark in report.remarks)
+        return warnings
+
     @property
     def span(self) -> tuple[float, float] | None:
         """First and last message time over all topics, when the index knows."""
@@ -224,7 +250,7 @@ def take_inventory(
         path=path,
         format_name=format_name,
         topics=topics,
-        tf=_tf_tree(tf, warnings),
+        tf=_tf_tree(tf, warnings, path),
         poses={},
         grippers={},
         joint_names=joint_names,
@@ -266,8 +292,9 @@ def clean_pose_samples(
     finite = (
         np.isfinite(times) & np.isfinite(positions).all(axis=1) & np.isfinite(quats).all(axis=1)
     )
-    norms = np.linalg.norm(np.where(np.isfinite(quats), quats, 0.0), axis=1)
-    finite &= norms > 1e-6
+    with np.errstate(all="ignore"):  # absurd values (a corrupt message) overflow: they are dropped
+        norms = np.linalg.norm(np.where(np.isfinite(quats), quats, 0.0), axis=1)
+    finite &= np.isfinite(norms) & (norms > 1e-6)
     dropped = int((~finite).sum())
     if dropped:
         warnings.append(
@@ -304,7 +331,7 @@ def _clean_scalar(
     return times[order], values[order]
 
 
-def _tf_tree(acc: TfAccumulator, warnings: list[str]) -> TfTree:
+def _tf_tree(acc: TfAccumulator, warnings: list[str], path: Path) -> TfTree:
     by_child: dict[str, list[tuple[str, int]]] = {}
     for (parent, child), samples in acc.edges.items():
         by_child.setdefault(child, []).append((parent, len(samples.times)))
@@ -315,12 +342,12 @@ def _tf_tree(acc: TfAccumulator, warnings: list[str]) -> TfTree:
         if len(parents) > 1:
             others = ", ".join(repr(p) for p, _ in parents[1:])
             warnings.append(
-                f"TF frame {child!r} has several parents; using {parent!r} (also seen: {others})"
+                f"{path}: TF frame {child!r} has several parents; using {parent!r} (also seen: {others})"
             )
         samples = acc.edges[(parent, child)]
         times, positions, quats = samples.arrays()
         track = clean_pose_samples(
-            times, positions, quats, f"TF edge {parent} -> {child}", warnings
+            times, positions, quats, f"{path}: TF edge {parent} -> {child}", warnings
         )
         if track is None:
             continue

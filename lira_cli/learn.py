@@ -297,12 +297,7 @@ def learn(
     """
     if into is not None:
         settings = _settings_of(into, settings)
-    streams = []
-    for path in paths:
-        s = load_streams(path, spec, settings.max_gap, progress(path))
-        for message in s.warnings:
-            warn(message)
-        streams.append(s)
+    streams = [load_streams(path, spec, settings.max_gap, progress(path), warn) for path in paths]
     bases = {s.roles.base for s in streams} | ({into.base_frame} if into else set())
     if len(bases) > 1:
         listing = "; ".join(f"{s.path}: {s.roles.base}" for s in streams)
@@ -332,6 +327,14 @@ def learn(
     for path, s in zip(paths, streams, strict=True):
         demo = segment_demonstration(s, str(path), thresholds, settings)
         demos.append(_only_frames(demo, frames))
+    seen: dict[str, str] = {}
+    for demo in demos:
+        if demo.sha256 in seen:
+            warn(
+                f"{demo.source} is the same recording as {seen[demo.sha256]}: a demonstration counted "
+                "twice makes every variance smaller than it is"
+            )
+        seen.setdefault(demo.sha256, demo.source)
     check_agreement(demos)
     parameters = _parameters(settings, thresholds)
     segments = build_segments(
@@ -385,9 +388,14 @@ def _settings_of(model: TaskModel, given: Settings) -> Settings:
             )
             raise UsageError(msg)
     for name in ("closed_below", "open_above"):
-        asked = getattr(given, name)
-        if asked is not None and asked != getattr(p, name):
+        asked, learned = getattr(given, name), getattr(p, name)
+        if asked is not None and asked != learned:
             flag = "--" + name.replace("_", "-")
-            msg = f"{flag} differs from the {getattr(p, name)} the task was learned with: learn anew to change it"
+            was = (
+                f"the {learned:g} m the task was learned with"
+                if learned is not None
+                else "the automatic gripper events the task was learned with"
+            )
+            msg = f"{flag} {asked:g} differs from {was}: learn anew to change it"
             raise UsageError(msg)
     return replace(given, **fixed, pairs=given.pairs or p.pairs)

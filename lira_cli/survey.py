@@ -136,7 +136,7 @@ def survey(path: Path, spec: RoleSpec, progress: ProgressCallback | None = None)
         frames=[_frame_row(inv, frame, frame_roles) for frame in inv.tf.frames],
         roles=roles,
         problems=problems,
-        warnings=_reading_notes(inv),
+        warnings=inv.reading_warnings(),
     )
 
 
@@ -181,19 +181,3 @@ def _frame_row(inv: Inventory, frame: str, frame_roles: dict[str, str]) -> Frame
         samples=edge.count if edge else 0,
         role=frame_roles.get(frame, "-"),
     )
-
-
-def _reading_notes(inv: Inventory) -> list[str]:
-    notes = list(inv.warnings)
-    report = inv.report
-    if report.damage:
-        span = ""
-        if report.first_good is not None and report.last_good is not None:
-            span = f"; recovered {report.last_good - report.first_good:.2f} s of messages"
-        notes.append(f"the recording is damaged ({report.damage}); read up to the damage{span}")
-    notes.extend(
-        f"{count} messages of {topic} could not be decoded"
-        for topic, count in report.undecodable.items()
-    )
-    notes.extend(f"{topic}: {note}" for topic, note in report.notes.items())
-    return notes
