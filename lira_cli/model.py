@@ -10,12 +10,13 @@ a candidate that is ruled out stays in the model with ``status:
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from . import __version__
 from .errors import ModelError, UsageError
@@ -29,7 +30,8 @@ Quaternion = tuple[float, float, float, float]
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # NaN and infinity are not JSON, and no pose or threshold can be one.
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class Pose(_Model):
@@ -37,6 +39,14 @@ class Pose(_Model):
 
     position: Vector3
     orientation: Quaternion
+
+    @field_validator("orientation")
+    @classmethod
+    def _not_zero(cls, value: Quaternion) -> Quaternion:
+        if math.hypot(*value) < 1e-6:
+            msg = "an orientation is a unit quaternion [x, y, z, w], not all zeros"
+            raise ValueError(msg)
+        return value
 
 
 class Event(_Model):
@@ -118,6 +128,19 @@ class Candidate(_Model):
     )
     status: Literal["valid", "eliminated"]
     reason: Reason | None = None
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Candidate:
+        if len(set(self.frames)) != len(self.frames):
+            msg = f"a pair needs two different frames, got {self.frames}"
+            raise ValueError(msg)
+        if self.status == "valid" and self.reason is not None:
+            msg = f"a valid candidate has no reason, got {self.reason!r}"
+            raise ValueError(msg)
+        if self.status == "eliminated" and self.reason is None:
+            msg = "an eliminated candidate needs its reason"
+            raise ValueError(msg)
+        return self
 
 
 class Prior(_Model):
@@ -204,6 +227,32 @@ class TaskModel(_Model):
     segments: list[Segment]
     history: list[HistoryEntry] = Field(default_factory=list)
 
+    @model_validator(mode="after")
+    def _consistent(self) -> TaskModel:
+        if not self.frames or self.frames[0] != self.base_frame:
+            msg = f"frames must start with the base frame {self.base_frame!r}, got {self.frames}"
+            raise ValueError(msg)
+        if len(set(self.frames)) != len(self.frames):
+            msg = f"frames must not repeat a name, got {self.frames}"
+            raise ValueError(msg)
+        known = set(self.frames)
+        for position, segment in enumerate(self.segments, start=1):
+            if segment.index != position:
+                msg = f"segments[{position - 1}].index is {segment.index}, but it is segment {position}"
+                raise ValueError(msg)
+            for candidate in segment.candidates:
+                unknown = [f for f in candidate.frames if f not in known]
+                if unknown:
+                    msg = (
+                        f"segment {position} has a candidate on {unknown}, which are not in frames"
+                    )
+                    raise ValueError(msg)
+        for demo in self.demonstrations:
+            if len(demo.segments) != len(self.segments):
+                msg = f"demonstration {demo.source} has {len(demo.segments)} segments, the task {len(self.segments)}"
+                raise ValueError(msg)
+        return self
+
 
 class SceneFile(_Model):
     """A new scene for ``lira query``: the pose of every frame in the base frame."""
@@ -278,6 +327,9 @@ def load_model(path: Path) -> TaskModel:
         UsageError: The file does not exist.
         ModelError: Not JSON, a newer schema version, or invalid fields (listed one per line).
     """
+    if path.is_dir():
+        msg = f"{path} is a directory, not a task file"
+        raise UsageError(msg)
     if not path.is_file():
         msg = f"{path}: no such task file; create one with 'lira learn DEMO -o {path}'"
         raise UsageError(msg)

@@ -77,19 +77,12 @@ def scene_from_json(path: Path) -> Scene:
         raise SceneError(msg, lines) from err
     notes: list[str] = []
     frames: dict[str, FloatArray] = {}
+    # The model has rejected NaN, infinity and zero quaternions already.
     for name, pose in scene.frames.items():
-        position = np.array(pose.position, dtype=np.float64)
-        quat = np.array(pose.orientation, dtype=np.float64)
-        if not (np.isfinite(position).all() and np.isfinite(quat).all()):
-            msg = f"{path}: frame {name!r} has a NaN or infinite value; give finite numbers"
-            raise SceneError(msg)
-        unit, norms = normalize_quaternions(quat)
-        if norms[0] < 1e-6:
-            msg = f"{path}: frame {name!r} has a zero quaternion; orientations are [x, y, z, w] with norm 1"
-            raise SceneError(msg)
+        unit, norms = normalize_quaternions(np.array(pose.orientation, dtype=np.float64))
         if abs(norms[0] - 1.0) > 1e-3:
             notes.append(f"{path}: frame {name!r}: normalised its quaternion (norm {norms[0]:.4g})")
-        frames[name] = transforms_from_pq(position, unit)[0]
+        frames[name] = transforms_from_pq(np.array(pose.position, dtype=np.float64), unit)[0]
     return Scene(str(path), scene.base_frame, frames, notes)
 
 
