@@ -160,8 +160,9 @@ def pair_frames(a_positions: FloatArray, b_positions: FloatArray) -> tuple[Float
     """Frames spanned by two frame origins (Appendix A of the LIRA paper).
 
     The origin is at ``a``; x points towards ``b``; z is as close as possible
-    to the base's z axis (when a and b are stacked vertically, the base's x
-    axis takes its place); ``y = z × x``.
+    to the base's z axis (when b is exactly above a, the base's x axis takes
+    its place); ``y = z × x``. Near-vertical pairs are ill-conditioned about
+    x: a millimetre sideways turns their y and z a long way.
 
     Args:
         a_positions: ``(n, 3)`` origins of frame a in the base frame.
@@ -176,10 +177,13 @@ def pair_frames(a_positions: FloatArray, b_positions: FloatArray) -> tuple[Float
     lengths = np.linalg.norm(ab, axis=1)
     x_axis = ab / np.where(lengths > DEGENERATE_LENGTH, lengths, 1.0)[:, np.newaxis]
     up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), x_axis.shape)
-    # Vertical pairs (stacked objects): the base's z is parallel to x, use its x instead.
-    vertical = np.abs(x_axis[:, 2]) > 0.99
-    up = np.where(vertical[:, np.newaxis], np.array([1.0, 0.0, 0.0]), up)
-    z_axis = up - np.einsum("ni,ni->n", up, x_axis)[:, np.newaxis] * x_axis
+    z_axis = up - x_axis[:, 2:3] * x_axis
+    # Exactly vertical pairs (one frame straight above the other) leave z no
+    # direction: the base's x takes the place of its z.
+    vertical = np.linalg.norm(z_axis, axis=1) < 1e-9
+    if vertical.any():
+        side = np.array([1.0, 0.0, 0.0])
+        z_axis[vertical] = side - (x_axis[vertical] @ side)[:, np.newaxis] * x_axis[vertical]
     z_axis /= np.linalg.norm(z_axis, axis=1, keepdims=True)
     y_axis = np.cross(z_axis, x_axis)
     # Coincident frames span no x axis: give them the base's axes so the result stays a rotation.

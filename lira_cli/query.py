@@ -230,6 +230,13 @@ class Session:
             raise SceneError(msg)
         known = [f for f in model.frames[1:] if f in scene.frames]
         unknown = sorted(f for f in scene.frames if f not in model.frames)
+        if model.base_frame in scene.frames and not np.allclose(
+            scene.frames[model.base_frame], np.eye(4), atol=1e-6
+        ):
+            self.notes.append(
+                f"{scene.source}: the pose given for the base frame {model.base_frame} is ignored: "
+                "every pose of a scene is in the base frame, whose own pose is the identity"
+            )
         if not known:
             msg = (
                 f"{scene.source}: the scene names none of the task's frames "
@@ -327,12 +334,28 @@ class Session:
         positions, quats, available = project_goals(
             candidates, self._live_poses(), self.model.base_frame
         )
-        if not available.any():
+        if not candidates:
             msg = (
-                f"{self.scene.source}: segment {segment.index} has no valid candidate in this scene "
-                f"(its candidates need {', '.join(sorted({'+'.join(c.frames) for c in candidates})) or 'nothing'}); "
-                "add the missing frames to the scene"
+                f"{self.scene.source}: segment {segment.index} has no valid candidate left in the task "
+                "(every one was eliminated); learn the task again"
             )
+            raise SceneError(msg)
+        if not available.any():
+            live = self._live_poses()
+            missing = sorted(
+                {
+                    f
+                    for c in candidates
+                    for f in c.frames
+                    if f not in live and f != self.model.base_frame
+                }
+            )
+            why = (
+                f"they need {', '.join(missing)}, which the scene does not have (or which is in the gripper)"
+                if missing
+                else "their pairs of frames coincide in this scene"
+            )
+            msg = f"{self.scene.source}: segment {segment.index} has no valid candidate in this scene: {why}"
             raise SceneError(msg)
         rows = np.flatnonzero(available)
         labels = group_goals(
@@ -441,8 +464,11 @@ class Session:
     def _push(self, answer: Answer) -> list[Event]:
         assert self._proposed is not None
         direction = np.array(answer.direction or (0.0, 0.0, 0.0))
+        largest = float(np.abs(direction).max()) if np.isfinite(direction).all() else 0.0
+        if largest > 0.0:
+            direction /= largest  # only the direction counts; this keeps huge values finite
         length = float(np.linalg.norm(direction))
-        if not np.isfinite(direction).all() or length < 1e-9:
+        if largest == 0.0 or length < 1e-9:
             return [
                 Invalid(
                     "a push needs a direction of non-zero length, e.g. push +x or push 0.1 0 0"

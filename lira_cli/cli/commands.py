@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import math
+import shlex
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -10,7 +13,7 @@ import typer
 
 from .. import __version__
 from ..demo import Settings
-from ..errors import UsageError
+from ..errors import LiraError, UsageError
 from ..learn import learn as learn_task
 from ..model import load_model, save_model, write_atomic
 from ..query import QuerySettings, Session
@@ -206,14 +209,21 @@ def learn(
     ] = False,
 ) -> None:
     """Learn a task model from demonstrations and write it as JSON."""
-    for flag, value in (("--manipulation-distance", manipulation_distance), ("--max-gap", max_gap)):
-        if value <= 0:
-            msg = f"{flag} must be greater than 0, got {value:g}"
-            raise UsageError(msg)
+    check_numbers(
+        positive={"--manipulation-distance": manipulation_distance, "--max-gap": max_gap},
+        non_negative={
+            "--min-dwell": min_dwell,
+            "--min-displacement": min_displacement,
+            "--variance-tolerance": variance_tolerance,
+            "--closed-below": closed_below,
+            "--open-above": open_above,
+        },
+    )
     target = output or into or Path("task.json")
+    check_output(target, "-o" if output else "--into" if into else "the task file", demos)
     model_in = load_model(into) if into is not None else None
-    if model_in is None and not force and target.is_file():
-        _refuse_to_discard_feedback(target)
+    if model_in is None and not force and target.exists():
+        _refuse_to_replace(target)
     settings = Settings(
         closed_below=closed_below,
         open_above=open_above,
@@ -238,21 +248,59 @@ def learn(
     note_line(
         f"wrote {target}: {len(model.segments)} segments from {len(model.demonstrations)} "
         f"demonstration{'s' if len(model.demonstrations) != 1 else ''}, {resolved} resolved, "
-        f"frames {', '.join(model.frames)}; see 'lira inspect {target}'"
+        f"frames {', '.join(model.frames)}; see 'lira inspect {shlex.quote(str(target))}'"
     )
 
 
-def _refuse_to_discard_feedback(target: Path) -> None:
+def _refuse_to_replace(target: Path) -> None:
+    """Keep the teacher's answers, and files that are not task files, unless --force."""
     try:
         existing = load_model(target)
-    except Exception:  # noqa: BLE001 - an unreadable file holds no feedback to protect
-        return
+    except LiraError:
+        msg = f"{target} exists and is not a lira task file; write elsewhere with -o, or pass --force to replace it"
+        raise UsageError(msg) from None
     if existing.history:
         msg = (
             f"{target} holds {len(existing.history)} answers of the teacher that learning anew would "
             f"discard; add demonstrations with --into {target}, write elsewhere with -o, or pass --force"
         )
         raise UsageError(msg)
+
+
+def check_numbers(
+    positive: dict[str, float | None] | None = None,
+    non_negative: dict[str, float | None] | None = None,
+) -> None:
+    """Flags must be finite numbers (and > 0 or >= 0); checked before anything is read."""
+    for flag, value in {**(positive or {}), **(non_negative or {})}.items():
+        if value is not None and not math.isfinite(value):
+            msg = f"{flag} must be a finite number, got {value}"
+            raise UsageError(msg)
+    for flag, value in (positive or {}).items():
+        if value is not None and value <= 0:
+            msg = f"{flag} must be greater than 0, got {value:g}"
+            raise UsageError(msg)
+    for flag, value in (non_negative or {}).items():
+        if value is not None and value < 0:
+            msg = f"{flag} must not be negative, got {value:g}"
+            raise UsageError(msg)
+
+
+def check_output(path: Path, flag: str, inputs: Sequence[Path]) -> None:
+    """An output must be a file in an existing folder, and none of the inputs."""
+    if path.is_dir():
+        msg = f"{flag} {path} is a directory; give a file name"
+        raise UsageError(msg)
+    folder = path.parent if str(path.parent) else Path()
+    if not folder.is_dir():
+        msg = f"{flag} {path}: the folder {folder} does not exist"
+        raise UsageError(msg)
+    resolved = path.resolve()
+    for given in inputs:
+        source = given.resolve()
+        if resolved == source or (source.is_dir() and source in resolved.parents):
+            msg = f"{flag} {path} would overwrite the input {given}; write the output elsewhere"
+            raise UsageError(msg)
 
 
 @app.command()
@@ -376,28 +424,30 @@ def query(
     if scene is None:
         msg = "--scene is required: a JSON scene file or a recording of the new scene"
         raise UsageError(msg)
-    for flag, value in (
-        ("--grouping-distance", grouping_distance),
-        ("--grouping-angle", grouping_angle),
-        ("--move-tolerance", move_tolerance),
-    ):
-        if value is not None and value <= 0:
-            msg = f"{flag} must be greater than 0, got {value:g}"
-            raise UsageError(msg)
+    check_numbers(
+        positive={
+            "--grouping-distance": grouping_distance,
+            "--grouping-angle": grouping_angle,
+            "--move-tolerance": move_tolerance,
+        },
+        non_negative={"--at": at},
+    )
+    if not dry_run:
+        check_output(out or task, "--out" if out else "the task file", [scene])
+    if plan is not None:
+        check_output(plan, "--plan", [scene, task, *([out] if out else [])])
     model = load_model(task)
     the_scene = load_scene(scene, _spec(ee, None, frame, base), at, model.parameters.max_gap)
     for note in the_scene.notes:
         warning_line(note)
     settings = QuerySettings(grouping_distance, grouping_angle, feedback, move_tolerance)
     session = Session(model, the_scene, settings)
-    for note in session.notes:
-        warning_line(note)
     stdin, stdout = stdin_stdout()
     jsonl = protocol == "jsonl"
     front: JsonLines | TextPrompt = (
         JsonLines(stdin, stdout) if jsonl else TextPrompt(stdin, stdout, not no_map)
     )
-    done = front.run(session)
+    done = front.run(session, warning_line)
     if done is None:
         if isinstance(front, JsonLines):
             front.emit({"event": "done", "questions": session.questions, "written": None})
@@ -406,11 +456,16 @@ def query(
     target = out or task
     changed = len(session.model.history) > len(model.history)
     written = None
-    if not dry_run and (changed or out is not None):
-        save_model(session.model, target)
-        written = str(target)
-    if plan is not None:
-        write_atomic(plan, session.plan_document(str(task)).model_dump_json(indent=2) + "\n")
+    try:
+        if not dry_run and (changed or out is not None):
+            save_model(session.model, target)
+            written = str(target)
+        if plan is not None:
+            write_atomic(plan, session.plan_document(str(task)).model_dump_json(indent=2) + "\n")
+    except LiraError:
+        if isinstance(front, JsonLines):
+            front.emit({"event": "done", "questions": done.questions, "written": written})
+        raise
     if isinstance(front, JsonLines):
         front.emit({"event": "done", "questions": done.questions, "written": written})
         return

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import math
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any, Protocol, TextIO
 
 from pydantic import ValidationError
@@ -181,10 +181,24 @@ class FrontEnd(Protocol):
         """Get an answer to ``session.pending``."""
 
 
-def drive(session: Session, front: FrontEnd) -> Done | None:
-    """Run a session through a front end; None when the teacher quit (or the input ended)."""
+def drive(session: Session, front: FrontEnd, note: Callable[[str], None]) -> Done | None:
+    """Run a session through a front end; None when the teacher quit (or the input ended).
+
+    The session's notes (frames missing from the scene, a frame lost with a
+    skipped grasp) go to ``note`` as they appear: on stderr, never into the protocol.
+    """
+    said = 0
+
+    def flush() -> None:
+        nonlocal said
+        for message in session.notes[said:]:
+            note(message)
+        said = len(session.notes)
+
+    flush()
     events = session.start()
     while True:
+        flush()
         for event in events:
             if isinstance(event, Done):
                 return event
@@ -224,9 +238,9 @@ class JsonLines:
             self.show(session.pending, session)
         return QUIT
 
-    def run(self, session: Session) -> Done | None:
+    def run(self, session: Session, note: Callable[[str], None]) -> Done | None:
         """Drive the session; None when the teacher quit (or the input ended)."""
-        return drive(session, self)
+        return drive(session, self, note)
 
 
 def render_map(session: Session, width: int = 61, height: int = 17) -> list[str]:
@@ -236,10 +250,9 @@ def render_map(session: Session, width: int = 61, height: int = 17) -> list[str]
     frames = [(name, pose[:2, 3]) for name, pose in session.poses.items() if name not in carried]
     groups = session.groups
     proposed = session.proposed
-    marks = []
-    for i, group in enumerate(groups):
-        mark = "*" if group is proposed else str(i + 1) if i < 9 else "+"
-        marks.append((mark, group.position[:2]))
+    marks = [("*", proposed.position[:2])] if proposed is not None else []
+    others = [g for g in groups if g is not proposed]
+    marks += [(str(i) if i < 10 else "+", g.position[:2]) for i, g in enumerate(others, start=1)]
     everything = [p for _, p in points + frames + marks]
     xs = [float(p[0]) for p in everything]
     ys = [float(p[1]) for p in everything]
@@ -351,9 +364,9 @@ class TextPrompt:
             else:
                 self.console.print(f"[yellow]{answer}[/yellow]")
 
-    def run(self, session: Session) -> Done | None:
+    def run(self, session: Session, note: Callable[[str], None]) -> Done | None:
         """Drive the session; None when the teacher quit (or the input ended)."""
-        return drive(session, self)
+        return drive(session, self, note)
 
 
 def stdin_stdout() -> tuple[TextIO, TextIO]:
