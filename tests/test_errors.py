@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -397,3 +398,105 @@ def test_the_installed_command_and_python_m(tmp_path: Path) -> None:
     )
     assert module.returncode == 0, module.stderr
     assert json.loads(module.stdout)["segments"][0]["valid"][0]["name"] == "box"
+
+
+def test_an_output_never_overwrites_an_input_or_a_foreign_file(lira: Lira, tmp_path: Path) -> None:
+    demo = write(
+        tmp_path / "d.mcap",
+        CONVENTIONS["ros2_tf"](
+            pick_place(
+                box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, 0.0)),
+                "box",
+                on_top_of(box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, 0.0)), "target"),
+            )
+        ),
+        "mcap",
+    )
+    before = demo.read_bytes()
+    notes = tmp_path / "notes.txt"
+    notes.write_text("mine")
+
+    assert_clean_failure(lira("learn", demo, "-o", demo), 2, "would overwrite the input")
+    assert_clean_failure(lira("learn", demo, "-o", demo, "--force"), 2, "would overwrite the input")
+    assert_clean_failure(lira("learn", demo, "-o", notes), 2, "is not a lira task file", "--force")
+    assert_clean_failure(lira("learn", demo, "-o", tmp_path), 2, "is a directory")
+    assert demo.read_bytes() == before
+    assert notes.read_text() == "mine"
+    assert lira("learn", demo, "-o", notes, "--force").exit_code == 0
+
+
+@pytest.mark.parametrize(
+    "flags",
+    [
+        ["--max-gap", "nan"],
+        ["--manipulation-distance", "nan"],
+        ["--variance-tolerance", "inf"],
+        ["--min-dwell", "-1"],
+    ],
+)
+def test_flags_must_be_finite_numbers(lira: Lira, chdir_tmp: Path, flags: list[str]) -> None:
+    (chdir_tmp / "d.bag").write_text("never read: the flags are checked first")
+
+    assert_clean_failure(lira("learn", "d.bag", *flags), 2, flags[0])
+
+
+def test_into_with_other_thresholds_says_what_the_task_used(lira: Lira, tmp_path: Path) -> None:
+    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+
+    stderr = assert_clean_failure(
+        lira("learn", "--into", task, demo, "--closed-below", "0.01", "--open-above", "0.02"),
+        2,
+        "--closed-below 0.01",
+    )
+    assert "automatic gripper events" in stderr
+    assert "None" not in stderr
+
+
+@pytest.mark.parametrize(
+    ("edit", "fragment"),
+    [
+        (
+            lambda t: t["segments"][1]["candidates"][0]["relative_goal"].update(
+                orientation=[0, 0, 0, 0]
+            ),
+            "not all zeros",
+        ),
+        (
+            lambda t: t["segments"][1]["candidates"][0].update(status="valid", reason="variance"),
+            "a valid candidate has no reason",
+        ),
+        (lambda t: t["segments"][1].update(index=7), "segments[1].index is 7"),
+        (
+            lambda t: t["segments"][0]["candidates"][0].update(frames=["box", "box"]),
+            "two different frames",
+        ),
+        (lambda t: t["segments"][0]["candidates"][0].update(frames=["shelf"]), "not in frames"),
+        (lambda t: t.update(frames=[]), "must start with the base frame"),
+    ],
+)
+def test_a_task_file_must_be_consistent(
+    lira: Lira, tmp_path: Path, edit: Any, fragment: str
+) -> None:
+    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    data = load(task)
+    edit(data)
+    task.write_text(json.dumps(data))
+
+    assert_clean_failure(lira("inspect", task), 1, fragment)
+
+
+def test_a_task_file_with_nan_is_refused(lira: Lira, tmp_path: Path) -> None:
+    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    task.write_text(task.read_text().replace('"variance": null', '"variance": NaN', 1))
+
+    assert_clean_failure(lira("inspect", task), 1, "finite")
+
+
+def test_inspect_on_a_directory(lira: Lira, tmp_path: Path) -> None:
+    assert_clean_failure(lira("inspect", tmp_path), 2, "is a directory")

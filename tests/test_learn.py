@@ -323,3 +323,78 @@ def test_transform_stamped_ee_bool_gripper_and_odometry_frames(tmp_path: Path, l
     assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
     assert valid(task, 1) == ["box"]
     assert segment_candidates(task, 2)["box"] == ("eliminated", "manipulated")
+
+
+def test_objects_named_like_robot_parts_are_still_candidates(tmp_path: Path, lira: Lira) -> None:
+    # Which frames are the robot comes from the TF tree, not from names.
+    layout = box_layout(
+        mug_handle=(0.45, -0.15, 0.3), tray_K=(0.55, 0.15, -0.2), shelf_link2=(0.6, -0.3, 0.0)
+    )
+    timeline = pick_place(layout, "mug_handle", on_top_of(layout, "tray_K"))
+    demo = write(tmp_path / "names.mcap", CONVENTIONS["ros2_tf"](timeline), "mcap")
+
+    task = load_learned(lira, demo, tmp_path)
+
+    assert task["frames"] == ["panda_link0", "mug_handle", "shelf_link2", "tray_K"]
+    assert valid(task, 1) == ["mug_handle"]
+
+
+def test_franka_links_on_tf_without_a_hand_frame_are_not_candidates(
+    tmp_path: Path, lira: Lira
+) -> None:
+    from lira_cli.sim.conventions import _arm_links, _transform
+
+    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
+    timeline = pick_place(layout, "box", on_top_of(layout, "target"))
+    messages = CONVENTIONS["franka_ros1"](timeline)
+    for i in range(0, len(timeline.times), 7):
+        t = float(timeline.times[i])
+        links = [_transform(t, p, c, e) for p, c, e in _arm_links(timeline.ee2base[i], t, "panda")]
+        for link in links:
+            link["header"]["seq"] = 0
+        messages.append(("/tf", "tf2_msgs/TFMessage", round(t * 1e9), {"transforms": links}))
+    messages.sort(key=lambda m: m[2])
+    demo = write(tmp_path / "links.bag", messages, "bag")
+
+    task = load_learned(lira, demo, tmp_path)
+
+    assert task["frames"] == ["panda_link0", "box", "target"]
+
+
+def test_a_pose_topic_in_an_unconnected_frame_is_left_out_with_a_warning(
+    tmp_path: Path, lira: Lira
+) -> None:
+    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
+    messages = CONVENTIONS["franka_ros1"](pick_place(layout, "box", on_top_of(layout, "target")))
+    stray = [
+        (
+            "/vrpn_client_node/lamp/pose",
+            m[1],
+            m[2],
+            {**m[3], "header": {**m[3]["header"], "frame_id": "lab"}},
+        )
+        for m in messages
+        if m[0] == "/vrpn_client_node/target/pose"
+    ]
+    demo = write(tmp_path / "stray.bag", sorted(messages + stray, key=lambda m: m[2]), "bag")
+    out = tmp_path / "task.json"
+
+    result = lira("learn", demo, "-o", out)
+
+    assert result.exit_code == 0, result.stderr
+    assert "frame 'lamp' is not a candidate" in result.stderr
+    assert "'lab'" in result.stderr
+    assert load(out)["frames"] == ["panda_link0", "box", "target"]
+    explicit = lira("learn", demo, "-o", out, "--force", "--frame", "/vrpn_client_node/lamp/pose")
+    assert explicit.exit_code == 1
+    assert "does not connect" in explicit.stderr
+
+
+def test_the_same_recording_twice_is_a_warning(tmp_path: Path, lira: Lira) -> None:
+    demo = one_box(tmp_path, "franka_ros1", "bag", ".bag")
+    out = tmp_path / "task.json"
+
+    result = lira("learn", demo, demo, "-o", out)
+
+    assert result.exit_code == 0
+    assert "is the same recording as" in result.stderr

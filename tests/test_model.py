@@ -91,5 +91,5 @@ def test_an_output_in_a_missing_folder_is_a_clear_error(lira: Lira, tmp_path: Pa
     )
 
     assert result.exit_code == 2
-    assert "cannot be written" in result.stderr
+    assert "does not exist" in result.stderr
     assert "Traceback" not in result.stderr

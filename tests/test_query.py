@@ -519,7 +519,7 @@ def test_missing_scene_frames_are_a_warning_until_a_segment_has_none(
                     "frames": {"box_black": {"position": [0, 0, 0], "orientation": [0, 0, 0, 0]}},
                 }
             ),
-            "zero quaternion",
+            "not all zeros",
         ),
     ],
 )
@@ -663,3 +663,74 @@ def test_a_program_speaks_the_jsonl_protocol(
     assert events[-1] == {"event": "done", "questions": questions, "written": str(task)}
     resolved = {e["segment"]: e["group"] for e in events if e["event"] == "resolved"}
     assert all(truth("fruit")[k] in group for k, group in resolved.items())
+
+
+def test_outputs_are_checked_before_any_question(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy(learned["boxes"], tmp_path)
+    before = task.read_bytes()
+    scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
+
+    for flags, fragment in (
+        (["--plan", tmp_path / "missing" / "plan.json"], "does not exist"),
+        (["--plan", task], "would overwrite the input"),
+        (["--out", tmp_path / "missing" / "out.json"], "does not exist"),
+        (["--grouping-distance", "nan"], "finite"),
+        (["--move-tolerance", "nan"], "finite"),
+    ):
+        result, events = jsonl(lira, [task, "--scene", scene, *flags], [{"answer": "no"}])
+        assert result.exit_code == 2, result.stderr
+        assert fragment in result.stderr
+        assert events == []
+        assert task.read_bytes() == before
+
+
+def test_notes_of_the_session_reach_stderr(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy(learned["fruit"], tmp_path)
+    scene = SAMPLES / "fruit" / "scenes" / "crates_shuffled.json"
+
+    result, _ = jsonl(lira, [task, "--scene", scene, "--dry-run"], [{"answer": "skip"}] * 2)
+
+    assert result.exit_code == 0, result.stderr
+    assert "where cucumber was put is unknown" in result.stderr
+    assert all(line.startswith("{") for line in result.stdout.splitlines())
+
+
+def test_a_huge_push_is_only_a_direction(learned: dict[str, Path]) -> None:
+    s = broken(learned, "push")
+    orange = np.array(teacher.true_goal(s, ["box_orange"]))
+    towards = orange - np.array(s.pending.goal.position)
+    huge = tuple(float(v) for v in towards / np.abs(towards).max() * 1e308)
+
+    events = s.answer(Answer(kind="push", direction=huge))
+
+    assert isinstance(events[0], Resolved)
+    assert events[0].group == [["box_orange"]]
+
+
+def test_a_base_pose_in_a_scene_is_ignored_with_a_note(
+    learned: dict[str, Path], tmp_path: Path
+) -> None:
+    data = json.loads((SAMPLES / "boxes" / "scenes" / "stack_broken.json").read_text())
+    data["frames"]["panda_link0"] = {"position": [1.0, 0.0, 0.0], "orientation": [0, 0, 0, 1]}
+    scene = tmp_path / "scene.json"
+    scene.write_text(json.dumps(data))
+
+    s = Session(load_model(learned["boxes"]), load_scene(scene, RoleSpec()))
+
+    assert any("base frame panda_link0 is ignored" in n for n in s.notes)
+
+
+def test_the_map_numbers_the_other_groups_from_one(learned: dict[str, Path]) -> None:
+    from lira_cli.cli.frontends import render_map
+
+    s = broken(learned)
+    drawing = "\n".join(render_map(s))
+
+    assert "*" in drawing
+    assert "1" in drawing.split("top view")[0]
+    assert "2" not in drawing.split("top view")[0]
+    assert "in the gripper: box_black" in drawing

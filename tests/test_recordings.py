@@ -576,3 +576,56 @@ def test_copying_a_bag_keeps_its_fingerprint(tmp_path: Path, lira: Lira) -> None
     first, _ = learn_ok(lira, bag, tmp_path)
     second, _ = learn_ok(lira, copy, tmp_path)
     assert first["demonstrations"][0]["sha256"] == second["demonstrations"][0]["sha256"]
+
+
+def test_a_corrupt_chunk_is_damage_not_garbage(tmp_path: Path, lira: Lira) -> None:
+    from lira_cli.recording.mcap_file import write_mcap
+
+    full = tmp_path / "full.mcap"
+    write_mcap(
+        full,
+        CONVENTIONS["ros2_tf"](timeline(tail=6.0)),
+        profile="ros2",
+        registry=registry(2),
+        chunk_size=32_000,
+    )
+    data = bytearray(full.read_bytes())
+    middle = int(len(data) * 0.85)
+    data[middle : middle + 200] = bytes(200)
+    corrupt = tmp_path / "corrupt.mcap"
+    corrupt.write_bytes(bytes(data))
+
+    result = lira("learn", corrupt, "-o", tmp_path / "task.json")
+
+    assert "damaged" in result.stderr
+    assert "RuntimeWarning" not in result.stderr
+    assert "inf)" not in result.stderr
+    assert "Traceback" not in result.stderr
+    assert result.exit_code == 0, result.stderr
+    assert [s["action_at_end"] for s in load(tmp_path / "task.json")["segments"]] == [
+        "grasp",
+        "release",
+    ]
+
+
+def test_a_db3_with_compressed_messages_and_no_metadata(tmp_path: Path, lira: Lira) -> None:
+    from .conftest import SAMPLES
+
+    bag = tmp_path / "nometa"
+    bag.mkdir()
+    shutil.copy(SAMPLES / "fruit" / "demo1" / "demo1.db3", bag / "demo1.db3")
+
+    task, stderr = learn_ok(lira, bag, tmp_path)
+
+    assert "could not be decoded" not in stderr
+    assert len(task["segments"]) == 4
+
+
+def test_an_unusable_metadata_file_is_a_warning(tmp_path: Path, lira: Lira) -> None:
+    bag = write(tmp_path / "bag", CONVENTIONS["ros2_tf"](timeline()), "rosbag2")
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: [not, a, mapping\n")
+
+    task, stderr = learn_ok(lira, bag, tmp_path)
+
+    assert "metadata.yaml could not be used" in stderr
+    assert valid(task, 1) == ["box"]
