@@ -185,6 +185,18 @@ def build_segments(
                 ):
                     draft.reason = "manipulation-prior"
 
+    # What the teacher ruled out stays ruled out, and does not set the bar below.
+    taught = {
+        (seg.index, tuple(c.frames))
+        for seg in previous
+        for c in seg.candidates
+        if c.reason == "feedback"
+    }
+    for k, row in enumerate(drafts):
+        for draft in row:
+            if (k + 1, draft.frames) in taught:
+                draft.reason = "feedback"
+
     # Ranking (C.1): keep what is within the tolerance of the lowest variance.
     for row in drafts:
         variances = [d.variance for d in row if d.reason is None and d.variance is not None]
@@ -199,17 +211,11 @@ def build_segments(
             ):
                 draft.reason = "variance"
 
-    taught = {
-        (seg.index, tuple(c.frames))
-        for seg in previous
-        for c in seg.candidates
-        if c.reason == "feedback"
-    }
     segments = []
     for k, row in enumerate(drafts):
         candidates = []
         for draft in row:
-            reason = "feedback" if (k + 1, draft.frames) in taught else draft.reason
+            reason = draft.reason
             candidates.append(
                 Candidate(
                     frames=list(draft.frames),
@@ -287,16 +293,21 @@ def learn(
     settings: Settings,
     *,
     into: TaskModel | None = None,
+    given: frozenset[str] = frozenset(),
     warn: Warn = lambda _: None,
     progress: Callable[[Path], ProgressCallback | None] = lambda _: None,
 ) -> TaskModel:
     """Learn a task model from demonstrations (or add them to ``into``).
 
+    Args:
+        given: The settings the user named (the rest are defaults, or with
+            ``into`` the task's own values).
+
     Raises:
         LiraError: Any bad input, with a message naming the file.
     """
     if into is not None:
-        settings = _settings_of(into, settings)
+        settings = _settings_of(into, settings, given)
     streams = [load_streams(path, spec, settings.max_gap, progress(path), warn) for path in paths]
     bases = {s.roles.base for s in streams} | ({into.base_frame} if into else set())
     if len(bases) > 1:
@@ -368,8 +379,13 @@ def _only_frames(demo: Demonstration, frames: Sequence[str]) -> Demonstration:
     return demo.model_copy(update={"segments": segments, "roles": roles})
 
 
-def _settings_of(model: TaskModel, given: Settings) -> Settings:
-    """Settings for adding demonstrations: the model's, except what may change."""
+def _settings_of(model: TaskModel, settings: Settings, given: frozenset[str]) -> Settings:
+    """Settings for adding demonstrations: the task's own, except what may change.
+
+    The settings that shape each demonstration's segments must stay as they
+    were; the variance tolerance and pairs may change, since everything is
+    recomputed from the stored observations.
+    """
     p = model.parameters
     fixed = {
         "min_dwell": p.min_dwell,
@@ -377,19 +393,18 @@ def _settings_of(model: TaskModel, given: Settings) -> Settings:
         "manipulation_distance": p.manipulation_distance,
         "max_gap": p.max_gap,
     }
-    defaults = Settings()
-    for name, value in fixed.items():
-        asked = getattr(given, name)
-        if asked != getattr(defaults, name) and asked != value:
+    for name, learned in fixed.items():
+        asked = getattr(settings, name)
+        if name in given and asked != learned:
             flag = "--" + name.replace("_", "-")
             msg = (
-                f"{flag} {asked:g} differs from the {value:g} the task was learned with; "
+                f"{flag} {asked:g} differs from the {learned:g} the task was learned with; "
                 "segments of its demonstrations would not match: learn anew to change it"
             )
             raise UsageError(msg)
     for name in ("closed_below", "open_above"):
-        asked, learned = getattr(given, name), getattr(p, name)
-        if asked is not None and asked != learned:
+        asked, learned = getattr(settings, name), getattr(p, name)
+        if name in given and asked != learned:
             flag = "--" + name.replace("_", "-")
             was = (
                 f"the {learned:g} m the task was learned with"
@@ -398,4 +413,7 @@ def _settings_of(model: TaskModel, given: Settings) -> Settings:
             )
             msg = f"{flag} {asked:g} differs from {was}: learn anew to change it"
             raise UsageError(msg)
-    return replace(given, **fixed, pairs=given.pairs or p.pairs)
+    tolerance = (
+        settings.variance_tolerance if "variance_tolerance" in given else p.variance_tolerance
+    )
+    return replace(settings, **fixed, variance_tolerance=tolerance, pairs=settings.pairs or p.pairs)

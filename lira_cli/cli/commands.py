@@ -158,43 +158,45 @@ def learn(
         ),
     ] = None,
     min_dwell: Annotated[
-        float,
+        float | None,
         typer.Option(
-            min=0,
-            help="Seconds a gripper state must last to count as an event.",
+            help="Seconds a gripper state must last to count as an event. [default: 0.1, or the --into task's]",
             rich_help_panel=LEARNING,
+            show_default=False,
         ),
-    ] = Settings.min_dwell,
+    ] = None,
     min_displacement: Annotated[
-        float,
+        float | None,
         typer.Option(
-            min=0,
-            help="A trailing segment whose end-effector moves less (m) is dropped.",
+            help="A trailing segment whose end-effector moves less (m) is dropped. [default: 0.01, or the --into task's]",
             rich_help_panel=LEARNING,
+            show_default=False,
         ),
-    ] = Settings.min_displacement,
+    ] = None,
     manipulation_distance: Annotated[
-        float,
+        float | None,
         typer.Option(
-            help="A frame within this distance (m) of its start pose relative to the closed gripper is being carried.",
+            help="A frame within this distance (m) of its start pose relative to the closed gripper is being carried. [default: 0.02, or the --into task's]",
             rich_help_panel=LEARNING,
+            show_default=False,
         ),
-    ] = Settings.manipulation_distance,
+    ] = None,
     variance_tolerance: Annotated[
-        float,
+        float | None,
         typer.Option(
-            min=0,
-            help="Keep candidates within this much (m²) of the segment's lowest variance.",
+            help="Keep candidates within this much (m²) of the segment's lowest variance. [default: 0.001, or the --into task's]",
             rich_help_panel=LEARNING,
+            show_default=False,
         ),
-    ] = Settings.variance_tolerance,
+    ] = None,
     max_gap: Annotated[
-        float,
+        float | None,
         typer.Option(
-            help="Longest stretch without samples (s) that interpolation may bridge.",
+            help="Longest stretch without samples (s) that interpolation may bridge. [default: 0.5, or the --into task's]",
             rich_help_panel=LEARNING,
+            show_default=False,
         ),
-    ] = Settings.max_gap,
+    ] = None,
     pairs: Annotated[
         bool,
         typer.Option(
@@ -224,22 +226,27 @@ def learn(
     model_in = load_model(into) if into is not None else None
     if model_in is None and not force and target.exists():
         _refuse_to_replace(target)
-    settings = Settings(
-        closed_below=closed_below,
-        open_above=open_above,
-        min_dwell=min_dwell,
-        min_displacement=min_displacement,
-        manipulation_distance=manipulation_distance,
-        variance_tolerance=variance_tolerance,
-        max_gap=max_gap,
-        pairs=pairs,
-    )
+    given = {
+        name: value
+        for name, value in (
+            ("closed_below", closed_below),
+            ("open_above", open_above),
+            ("min_dwell", min_dwell),
+            ("min_displacement", min_displacement),
+            ("manipulation_distance", manipulation_distance),
+            ("variance_tolerance", variance_tolerance),
+            ("max_gap", max_gap),
+        )
+        if value is not None
+    }
+    settings = Settings(**given, pairs=pairs)
     with read_progress() as progress:
         model = learn_task(
             demos,
             _spec(ee, gripper, frame, base),
             settings,
             into=model_in,
+            given=frozenset(given),
             warn=warning_line,
             progress=progress,
         )
@@ -447,7 +454,12 @@ def query(
     front: JsonLines | TextPrompt = (
         JsonLines(stdin, stdout) if jsonl else TextPrompt(stdin, stdout, not no_map)
     )
-    done = front.run(session, warning_line)
+    try:
+        done = front.run(session, warning_line, note_line)
+    except LiraError:
+        if isinstance(front, JsonLines):
+            front.emit({"event": "done", "questions": session.questions, "written": None})
+        raise
     if done is None:
         if isinstance(front, JsonLines):
             front.emit({"event": "done", "questions": session.questions, "written": None})
