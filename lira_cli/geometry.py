@@ -4,7 +4,8 @@ Conventions, written down once for the whole of lira:
 
 - Units are metres, seconds and radians.
 - Quaternions are ``(x, y, z, w)``, scalar last (the ROS order), unit norm.
-  Where a sign must be chosen, ``w >= 0``.
+  Where a sign must be chosen, ``w > 0`` (with ``w = 0``, the first non-zero
+  of x, y, z is positive).
 - A transform ``A2B`` is a 4x4 homogeneous matrix that maps coordinates of a
   point in frame A to coordinates in frame B; equivalently, the pose of A
   expressed in B. ``ee2base`` is the end-effector pose in the base frame.
@@ -23,6 +24,8 @@ FloatArray = npt.NDArray[np.float64]
 
 #: Below this length two frames are treated as coincident (a pair frame has no x axis).
 DEGENERATE_LENGTH = 1e-4
+#: A pair closer than this to vertical is a stack: its frame is set by the base's x, not z.
+STACK_ANGLE = np.radians(20.0)
 
 
 def identity_transforms(n: int) -> FloatArray:
@@ -67,7 +70,7 @@ def normalize_quaternions(quats: npt.ArrayLike) -> tuple[FloatArray, FloatArray]
         quats: ``(n, 4)`` quaternions, x y z w.
 
     Returns:
-        ``(unit, norms)``: ``(n, 4)`` unit quaternions with ``w >= 0`` and the
+        ``(unit, norms)``: ``(n, 4)`` unit quaternions in canonical sign and the
         ``(n,)`` norms before normalisation (0 where the input was zero).
     """
     q = as_quaternions(quats)
@@ -79,8 +82,11 @@ def normalize_quaternions(quats: npt.ArrayLike) -> tuple[FloatArray, FloatArray]
 
 
 def canonical_quaternions(quats: FloatArray) -> FloatArray:
-    """Flip the sign of quaternions with ``w < 0`` (the same rotation); no negative zeros."""
-    return np.where(quats[:, 3:4] < 0.0, -quats, quats) + 0.0
+    """One sign for each rotation: ``w > 0``, or when ``w`` is 0 the first non-zero of x, y, z; no -0.0."""
+    order = np.abs(quats[:, [3, 0, 1, 2]]) > 1e-12
+    first = np.argmax(order, axis=1)
+    leading = quats[np.arange(len(quats)), np.array([3, 0, 1, 2])[first]]
+    return np.where(leading[:, np.newaxis] < 0.0, -quats, quats) + 0.0
 
 
 def transforms_from_pq(positions: npt.ArrayLike, quats: npt.ArrayLike) -> FloatArray:
@@ -95,7 +101,7 @@ def transforms_from_pq(positions: npt.ArrayLike, quats: npt.ArrayLike) -> FloatA
 
 
 def pq_from_transforms(transforms: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Split ``(n, 4, 4)`` transforms into ``(n, 3)`` positions and ``(n, 4)`` quaternions (w >= 0)."""
+    """Split ``(n, 4, 4)`` transforms into ``(n, 3)`` positions and ``(n, 4)`` quaternions (canonical sign)."""
     quats = Rotation.from_matrix(transforms[:, :3, :3]).as_quat()
     return transforms[:, :3, 3].copy(), canonical_quaternions(quats)
 
@@ -139,13 +145,13 @@ def mean_quaternion(quats: npt.ArrayLike) -> FloatArray:
     """Average rotation of ``(n, 4)`` quaternions (Markley's eigenvector method).
 
     The method is invariant to the sign of each quaternion, so inputs need no
-    alignment. Returns a ``(4,)`` unit quaternion with ``w >= 0``.
+    alignment. Returns a ``(4,)`` unit quaternion in canonical sign.
     """
     q = as_quaternions(quats)
     q = q / np.linalg.norm(q, axis=1, keepdims=True)
     _, vectors = np.linalg.eigh(q.T @ q)
-    mean = vectors[:, -1]
-    return mean if mean[3] >= 0.0 else -mean
+    mean: FloatArray = canonical_quaternions(vectors[:, -1][np.newaxis])[0]
+    return mean
 
 
 def geodesic_angles(quats: npt.ArrayLike, reference: npt.ArrayLike) -> FloatArray:
@@ -160,9 +166,10 @@ def pair_frames(a_positions: FloatArray, b_positions: FloatArray) -> tuple[Float
     """Frames spanned by two frame origins (Appendix A of the LIRA paper).
 
     The origin is at ``a``; x points towards ``b``; z is as close as possible
-    to the base's z axis (when b is exactly above a, the base's x axis takes
-    its place); ``y = z × x``. Near-vertical pairs are ill-conditioned about
-    x: a millimetre sideways turns their y and z a long way.
+    to the base's z axis; ``y = z × x``. When the line from a to b is within
+    :data:`STACK_ANGLE` of vertical (stacked objects), the base's z would fix
+    the frame's turn about x only through sensor noise, so the base's x takes
+    its place (the frame jumps there: a pair exactly at that angle has two).
 
     Args:
         a_positions: ``(n, 3)`` origins of frame a in the base frame.
@@ -176,14 +183,14 @@ def pair_frames(a_positions: FloatArray, b_positions: FloatArray) -> tuple[Float
     ab = b_positions - a_positions
     lengths = np.linalg.norm(ab, axis=1)
     x_axis = ab / np.where(lengths > DEGENERATE_LENGTH, lengths, 1.0)[:, np.newaxis]
-    up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), x_axis.shape)
-    z_axis = up - x_axis[:, 2:3] * x_axis
-    # Exactly vertical pairs (one frame straight above the other) leave z no
-    # direction: the base's x takes the place of its z.
-    vertical = np.linalg.norm(z_axis, axis=1) < 1e-9
-    if vertical.any():
-        side = np.array([1.0, 0.0, 0.0])
-        z_axis[vertical] = side - (x_axis[vertical] @ side)[:, np.newaxis] * x_axis[vertical]
+    # z is the base's z made perpendicular to x. For a stack (x within
+    # STACK_ANGLE of vertical) that residue is mostly sensor noise and would
+    # turn the frame at random: the base's x takes the place of the base's z.
+    stacked = np.abs(x_axis[:, 2]) > np.cos(STACK_ANGLE)
+    reference = np.where(
+        stacked[:, np.newaxis], np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    )
+    z_axis = reference - np.einsum("ni,ni->n", reference, x_axis)[:, np.newaxis] * x_axis
     z_axis /= np.linalg.norm(z_axis, axis=1, keepdims=True)
     y_axis = np.cross(z_axis, x_axis)
     # Coincident frames span no x axis: give them the base's axes so the result stays a rotation.
