@@ -209,6 +209,11 @@ class Session:
         scene: Frame poses of the scene, in the task's base frame.
         settings: Grouping and feedback.
 
+    Attributes:
+        notes: Warnings for the teacher (frames missing from the scene, a
+            frame lost with a skipped grasp), added as they arise.
+        remarks: Plain notes (scene frames the task does not know).
+
     Raises:
         SceneError: The scene is in another base frame or names none of the task's frames.
     """
@@ -217,6 +222,7 @@ class Session:
     scene: Scene
     settings: QuerySettings = field(default_factory=QuerySettings)
     notes: list[str] = field(default_factory=list)
+    remarks: list[str] = field(default_factory=list)
     questions: int = 0
 
     def __post_init__(self) -> None:
@@ -250,7 +256,7 @@ class Session:
                 "that depend on them are not used here (they stay valid in the task)"
             )
         if unknown:
-            self.notes.append(
+            self.remarks.append(
                 f"{scene.source}: scene frames {', '.join(unknown)} are not in the task; ignored"
             )
         self.poses: dict[str, FloatArray] = {f: scene.frames[f] for f in known}
@@ -261,6 +267,8 @@ class Session:
         self._proposed: int | None = None
         self._asked = False
         self._pending: Ask | None = None
+        #: Events of a call that then failed with a SceneError, for the front end to show.
+        self.unsent: list[Event] = []
 
     # -- public interface ------------------------------------------------
 
@@ -304,7 +312,7 @@ class Session:
             return self._keep(self._proposed, answer)
         if kind == "skip":
             self._record(answer, [])
-            return self._resolve(None) + self._run()
+            return self._run(self._resolve(None))
         if kind == "no":
             return self._reject({self._proposed}, answer, next_group=None)
         if kind == "push":
@@ -390,11 +398,17 @@ class Session:
             ),
         )
 
-    def _run(self) -> list[Event]:
-        events: list[Event] = []
+    def _run(self, events: list[Event] | None = None) -> list[Event]:
+        """Resolve what needs no question; stop at the next one (events so far first)."""
+        events = list(events or [])
         while not self.finished:
             if not self._groups:
-                self._groups = self._candidate_groups()
+                try:
+                    self._groups = self._candidate_groups()
+                except SceneError:
+                    # What happened before the dead end is still news for the front end.
+                    self.unsent = events
+                    raise
                 self._asked = False
             if len(self._groups) == 1:
                 events += self._resolve(self._groups[0])
@@ -448,7 +462,7 @@ class Session:
     def _keep(self, keep: int, answer: Answer) -> list[Event]:
         others = set(range(len(self._groups))) - {keep}
         self._record(answer, self._eliminate(others))
-        return self._resolve(self._groups[keep]) + self._run()
+        return self._run(self._resolve(self._groups[keep]))
 
     def _reject(self, rejected: set[int], answer: Answer, next_group: int | None) -> list[Event]:
         self._record(answer, self._eliminate(rejected))
@@ -457,7 +471,7 @@ class Session:
         self._groups = remaining
         self._pending = None
         if len(remaining) == 1:
-            return self._resolve(remaining[0]) + self._run()
+            return self._run(self._resolve(remaining[0]))
         self._proposed = remaining.index(chosen) if chosen is not None else None
         return self._run()
 

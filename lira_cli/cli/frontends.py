@@ -15,6 +15,7 @@ from typing import Any, Protocol, TextIO
 from pydantic import ValidationError
 from rich.console import Console
 
+from ..errors import LiraError
 from ..geometry import FloatArray
 from ..model import Answer, Pose
 from ..query import Ask, Done, Event, Invalid, Resolved, Session
@@ -181,32 +182,41 @@ class FrontEnd(Protocol):
         """Get an answer to ``session.pending``."""
 
 
-def drive(session: Session, front: FrontEnd, note: Callable[[str], None]) -> Done | None:
+def drive(
+    session: Session, front: FrontEnd, warn: Callable[[str], None], note: Callable[[str], None]
+) -> Done | None:
     """Run a session through a front end; None when the teacher quit (or the input ended).
 
-    The session's notes (frames missing from the scene, a frame lost with a
-    skipped grasp) go to ``note`` as they appear: on stderr, never into the protocol.
+    The session's warnings and remarks go to ``warn`` and ``note`` as they
+    appear: on stderr, never into the protocol.
     """
-    said = 0
+    said = [0, 0]
 
     def flush() -> None:
-        nonlocal said
-        for message in session.notes[said:]:
-            note(message)
-        said = len(session.notes)
+        for k, (messages, say) in enumerate(((session.notes, warn), (session.remarks, note))):
+            for message in messages[said[k] :]:
+                say(message)
+            said[k] = len(messages)
 
-    flush()
-    events = session.start()
-    while True:
+    def show(events: list[Event]) -> Done | None:
         flush()
         for event in events:
             if isinstance(event, Done):
                 return event
             front.show(event, session)
-        answer = front.ask(session)
-        if isinstance(answer, Quit):
-            return None
-        events = session.answer(answer)
+        return None
+
+    try:
+        done = show(session.start())
+        while done is None:
+            answer = front.ask(session)
+            if isinstance(answer, Quit):
+                return None
+            done = show(session.answer(answer))
+    except LiraError:
+        show(session.unsent)
+        raise
+    return done
 
 
 class JsonLines:
@@ -238,9 +248,11 @@ class JsonLines:
             self.show(session.pending, session)
         return QUIT
 
-    def run(self, session: Session, note: Callable[[str], None]) -> Done | None:
+    def run(
+        self, session: Session, warn: Callable[[str], None], note: Callable[[str], None]
+    ) -> Done | None:
         """Drive the session; None when the teacher quit (or the input ended)."""
-        return drive(session, self, note)
+        return drive(session, self, warn, note)
 
 
 def render_map(session: Session, width: int = 61, height: int = 17) -> list[str]:
@@ -364,9 +376,11 @@ class TextPrompt:
             else:
                 self.console.print(f"[yellow]{answer}[/yellow]")
 
-    def run(self, session: Session, note: Callable[[str], None]) -> Done | None:
+    def run(
+        self, session: Session, warn: Callable[[str], None], note: Callable[[str], None]
+    ) -> Done | None:
         """Drive the session; None when the teacher quit (or the input ended)."""
-        return drive(session, self, note)
+        return drive(session, self, warn, note)
 
 
 def stdin_stdout() -> tuple[TextIO, TextIO]:
