@@ -10,6 +10,7 @@ from hypothesis.extra.numpy import arrays
 from scipy.spatial.transform import Rotation
 
 from lira_cli.geometry import (
+    STACK_ANGLE,
     geodesic_angles,
     invert_transforms,
     mean_quaternion,
@@ -82,7 +83,7 @@ def test_pair_frames_point_from_a_to_b_with_z_up(a: np.ndarray, b: np.ndarray) -
     b_in_pair = (invert_transforms(pair2base) @ np.c_[b, np.ones(5)][..., None])[:, :3, 0]
     assert np.allclose(b_in_pair[ok], np.c_[lengths, np.zeros(5), np.zeros(5)][ok], atol=1e-9)
     # z as close to the base's z as x allows: no roll about x.
-    level = ok & (np.abs(pair2base[:, 2, 0]) <= 0.99)
+    level = ok & (np.abs(pair2base[:, 2, 0]) < np.cos(STACK_ANGLE))
     assert np.allclose(pair2base[level, 2, 1], 0.0, atol=1e-9)
 
 

@@ -398,3 +398,42 @@ def test_the_same_recording_twice_is_a_warning(tmp_path: Path, lira: Lira) -> No
 
     assert result.exit_code == 0
     assert "is the same recording as" in result.stderr
+
+
+def test_into_ranks_without_what_the_teacher_ruled_out(tmp_path: Path, lira: Lira) -> None:
+    from .conftest import SAMPLES
+
+    task = tmp_path / "task.json"
+    boxes = SAMPLES / "boxes"
+    assert (
+        lira("learn", boxes / "demo1.bag", "-o", task, "--variance-tolerance", "1e-7").exit_code
+        == 0
+    )
+    data = load(task)
+    # The teacher said the stack's goal depends on the orange box, not the green one.
+    for c in data["segments"][1]["candidates"]:
+        if c["frames"] in (["box_green"], ["panda_link0"]):
+            c.update(status="eliminated", reason="feedback")
+    task.write_text(__import__("json").dumps(data))
+
+    result = lira("learn", "--into", task, boxes / "demo2.bag")
+
+    assert result.exit_code == 0, result.stderr
+    learned = load(task)
+    assert learned["parameters"]["variance_tolerance"] == 1e-7  # the task's own, not the default
+    assert valid(learned, 2) == ["box_orange"]
+
+
+def test_into_refuses_a_named_setting_that_differs_even_if_it_is_the_default(
+    tmp_path: Path, lira: Lira
+) -> None:
+    demo = one_box(tmp_path, "franka_ros1", "bag", ".bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task, "--manipulation-distance", "0.03").exit_code == 0
+
+    result = lira("learn", "--into", task, demo, "--manipulation-distance", "0.02")
+
+    assert result.exit_code == 2
+    assert "--manipulation-distance 0.02 differs from the 0.03" in result.stderr
+    assert lira("learn", "--into", task, demo).exit_code == 0
+    assert load(task)["parameters"]["manipulation_distance"] == 0.03

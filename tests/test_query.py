@@ -734,3 +734,53 @@ def test_the_map_numbers_the_other_groups_from_one(learned: dict[str, Path]) -> 
     assert "1" in drawing.split("top view")[0]
     assert "2" not in drawing.split("top view")[0]
     assert "in the gripper: box_black" in drawing
+
+
+def test_a_stacked_pair_takes_the_base_x_not_sensor_noise(lira: Lira, tmp_path: Path) -> None:
+    task = tmp_path / "pairs.json"
+    boxes = SAMPLES / "boxes"
+    assert lira("learn", boxes / "demo1.bag", boxes / "demo2.bag", "--pairs", "-o", task).exit_code == 0
+    pair = next(c for c in load(task)["segments"][1]["candidates"] if c["frames"] == ["box_green", "box_orange"])
+    assert pair["status"] == "valid"
+    # The stack turned 0.5 rad between the demonstrations; a frame that only
+    # knows the boxes' positions cannot follow that turn, so the spread is half
+    # of it, and not whatever the millimetres of mocap noise would make it.
+    assert pair["rotation_spread"] == pytest.approx(0.25, abs=0.02)
+
+    s = Session(load_model(task), load_scene(boxes / "scenes" / "stack_moved.json", RoleSpec()))
+
+    assert teacher.run(s, truth("boxes"), "label") == 0
+
+
+def test_a_dead_end_mid_query_still_reports_what_was_resolved(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy(learned["fruit"], tmp_path)
+    data = load(task)
+    for c in data["segments"][3]["candidates"]:
+        if c["frames"] != ["cucumber"]:
+            c.update(status="eliminated", reason="feedback")
+    task.write_text(json.dumps(data))
+    before = task.read_bytes()
+    scene = SAMPLES / "fruit" / "scenes" / "crates_shuffled.json"
+
+    result, events = jsonl(lira, [task, "--scene", scene], [{"answer": "skip"}])
+
+    assert result.exit_code == 1
+    assert "segment 4" in result.stderr
+    assert [e["event"] for e in events][-3:] == ["resolved", "resolved", "done"]
+    assert events[-1] == {"event": "done", "questions": 1, "written": None}
+    assert task.read_bytes() == before
+
+
+def test_goals_have_one_sign_and_no_negative_zeros(learned: dict[str, Path]) -> None:
+    from lira_cli.geometry import mean_quaternion
+
+    assert mean_quaternion([[-1.0, 0.0, 0.0, 0.0]]).tolist() == [1.0, 0.0, 0.0, 0.0]
+    s = session(learned["boxes"], "boxes", "stack_moved")
+    s.start()
+    for step in s.plan:
+        q = step.goal.orientation
+        assert not any(str(v) == "-0.0" for v in q)
+        first = next(v for v in (q[3], q[0], q[1], q[2]) if abs(v) > 1e-12)
+        assert first > 0
