@@ -33,6 +33,13 @@ def demo_messages(seed: int = 1) -> list[Msg]:
     return franka_ros1(pick_place(layout, "box", on_top_of(layout, "target"), seed=seed))
 
 
+def ros2_demo(tmp_path: Path) -> Path:
+    """A one-box pick and place as a ROS2 MCAP with /tf."""
+    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, 0.0))
+    timeline = pick_place(layout, "box", on_top_of(layout, "target"))
+    return write(tmp_path / "d.mcap", CONVENTIONS["ros2_tf"](timeline), "mcap")
+
+
 def assert_clean_failure(result: object, code: int, *fragments: str) -> str:
     stderr: str = result.stderr  # type: ignore[attr-defined]
     assert result.exit_code == code, stderr  # type: ignore[attr-defined]
@@ -353,17 +360,7 @@ def test_traceback_flag_shows_the_stack(lira: Lira, chdir_tmp: Path) -> None:
 
 
 def test_the_installed_command_and_python_m(tmp_path: Path) -> None:
-    demo = write(
-        tmp_path / "d.mcap",
-        CONVENTIONS["ros2_tf"](
-            pick_place(
-                box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, 0.0)),
-                "box",
-                on_top_of(box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, 0.0)), "target"),
-            )
-        ),
-        "mcap",
-    )
+    demo = ros2_demo(tmp_path)
     script = Path(sys.executable).with_name("lira")
     assert script.exists(), "the lira console script is not installed next to this Python"
     env = dict(os.environ, COLUMNS="120")
@@ -401,17 +398,7 @@ def test_the_installed_command_and_python_m(tmp_path: Path) -> None:
 
 
 def test_an_output_never_overwrites_an_input_or_a_foreign_file(lira: Lira, tmp_path: Path) -> None:
-    demo = write(
-        tmp_path / "d.mcap",
-        CONVENTIONS["ros2_tf"](
-            pick_place(
-                box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, 0.0)),
-                "box",
-                on_top_of(box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, 0.0)), "target"),
-            )
-        ),
-        "mcap",
-    )
+    demo = ros2_demo(tmp_path)
     before = demo.read_bytes()
     notes = tmp_path / "notes.txt"
     notes.write_text("mine")
