@@ -10,7 +10,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import DataError
 from .geometry import FloatArray, slerp, transforms_from_pq
 
 
@@ -132,13 +131,6 @@ class PoseTrack:
         positions, quats = self.at(query)
         return transforms_from_pq(positions, quats)
 
-    def within(self, start: float, stop: float) -> PoseTrack:
-        """The samples with ``start <= t <= stop`` (a static track is returned as is)."""
-        if self.static:
-            return self
-        keep = (self.times >= start) & (self.times <= stop)
-        return PoseTrack(self.times[keep], self.positions[keep], self.quaternions[keep])
-
 
 @dataclass(frozen=True)
 class GripperTrack:
@@ -153,17 +145,3 @@ class GripperTrack:
     times: FloatArray
     values: FloatArray
     binary: bool = False
-
-
-def require_samples(
-    track: PoseTrack, query: FloatArray, max_gap: float, what: str, origin: float
-) -> None:
-    """Raise a :class:`DataError` naming ``what`` when ``query`` falls in a gap of ``track``."""
-    gap = track.find_gap(query, max_gap)
-    if gap is not None:
-        msg = (
-            f"{what}: no pose at {gap.time - origin:.3f} s: {gap.describe(origin)}, "
-            f"more than the --max-gap of {max_gap:g} s; record the frame without dropouts "
-            "or raise --max-gap"
-        )
-        raise DataError(msg)

@@ -365,17 +365,6 @@ def _decompress(records: bytes, compression: str, body: bytes) -> bytes:
     return decompress_prefix(records, compression)
 
 
-def message_count(stats: Iterable[TopicStats], topics: Collection[str]) -> int | None:
-    """Total messages on ``topics`` according to the index, None when unknown."""
-    total = 0
-    for s in stats:
-        if s.topic in topics:
-            if s.count is None:
-                return None
-            total += s.count
-    return total
-
-
 # --- Writing ---------------------------------------------------------------
 
 Profile = Literal["ros2", "ros1", "json"]

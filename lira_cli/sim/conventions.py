@@ -14,7 +14,6 @@ Three conventions, each a list of ``(topic, msgtype, time_ns, fields)``:
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from typing import Any, Literal
 
 import numpy as np
@@ -245,8 +244,3 @@ def ros2_tf(
             ]
         msgs.append(("/tf", "tf2_msgs/TFMessage", _ns(t) + 2000, {"transforms": items}))
     return sorted(msgs, key=lambda m: m[2])
-
-
-def thin(messages: Iterable[Msg], topic: str) -> list[Msg]:
-    """The messages without ``topic`` (to make recordings with a role missing)."""
-    return [m for m in messages if m[0] != topic]
