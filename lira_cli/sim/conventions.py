@@ -1,6 +1,6 @@
 """How real robot setups publish what the simulator computes: topics, rates, frames.
 
-Three conventions, each a list of ``(topic, msgtype, time_ns, fields)``:
+Two conventions, each giving a list of ``(topic, msgtype, time_ns, fields)``:
 
 - :func:`franka_ros1`: franka_ros on ROS1: ``FrankaState`` at 30 Hz,
   ``/franka_gripper/joint_states``, ``/joint_states`` (arm and fingers),
