@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .demo import DemoStreams, Settings, load_streams, segment_demonstration
+from .demo import DemoStreams, Settings, Warn, load_streams, segment_demonstration
 from .errors import DataError, RoleError, UsageError
 from .geometry import (
     DEGENERATE_LENGTH,
@@ -42,8 +42,6 @@ from .model import (
 )
 from .roles import RoleSpec
 from .segment import Thresholds, auto_thresholds
-
-Warn = Callable[[str], None]
 
 
 def pose_arrays(poses: Sequence[Pose]) -> FloatArray:

@@ -11,7 +11,9 @@ from __future__ import annotations
 from collections.abc import Callable, Collection, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
+
+T = TypeVar("T")
 
 
 @dataclass
@@ -190,6 +192,14 @@ class Decoding:
         time = time_ns / 1e9
         self.report.saw(time)
         return Message(topic, time, msgtype, value)
+
+
+def until_damage(records: Iterable[T], report: ReadReport) -> Iterator[T]:
+    """The items of ``records`` until reading one fails; the failure becomes ``report.damage``."""
+    try:
+        yield from records
+    except Exception as err:  # noqa: BLE001 - decompressors, struct and sqlite each raise their own on damage
+        report.damage = format_problem(err)
 
 
 def write_messages(

@@ -36,9 +36,9 @@ from .base import (
     ReadReport,
     TopicStats,
     definition_problem,
-    format_problem,
     ros_type_name,
     topics_from_connections,
+    until_damage,
     write_messages,
 )
 from .partial import decompress_prefix
@@ -180,12 +180,7 @@ class McapRecording:
         short by the end of the file, as a killed recorder leaves its last one,
         still gives the messages of its complete compression blocks.
         """
-        try:
-            yield from _walk(self._file)
-        except _DamageError as err:
-            self.report.damage = str(err)
-        except Exception as err:  # noqa: BLE001 - decompressors raise their own types on bad chunks
-            self.report.damage = format_problem(err)
+        yield from until_damage(_walk(self._file), self.report)
 
     def _scan_channels(self) -> dict[int, _ChannelInfo]:
         schemas: dict[int, Schema] = {}
@@ -237,18 +232,14 @@ class McapRecording:
     def _raw_messages(self, wanted: set[str]) -> Iterator[tuple[int, int, bytes]]:
         infos = self._channel_infos()
         wanted_ids = {cid for cid, i in infos.items() if i.channel.topic in wanted}
-        records = self._records() if self._summary is None else self._indexed_records(wanted_ids)
+        records = (
+            self._records()
+            if self._summary is None
+            else until_damage(_indexed(self._file, self._summary, wanted_ids), self.report)
+        )
         for record in records:
             if isinstance(record, McapMessage) and record.channel_id in wanted_ids:
                 yield record.channel_id, record.log_time, record.data
-
-    def _indexed_records(self, wanted_ids: set[int]) -> Iterator[McapMessage]:
-        try:
-            yield from _indexed(self._file, self._summary, wanted_ids)
-        except _DamageError as err:
-            self.report.damage = str(err)
-        except Exception as err:  # noqa: BLE001 - decompressors raise their own types on bad chunks
-            self.report.damage = format_problem(err)
 
 
 class _DamageError(Exception):

@@ -28,9 +28,9 @@ from .base import (
     ReadReport,
     TopicStats,
     definition_problem,
-    format_problem,
     ros_type_name,
     topics_from_connections,
+    until_damage,
     write_messages,
 )
 from .partial import decompress_prefix
@@ -152,8 +152,9 @@ class Rosbag1Recording:
         # wanted connection. (rosbags' own reader merges by time and re-reads a
         # chunk for every switch between overlapping chunks.)
         by_id = {key.id: key for key in keys}
-        with self.path.open("rb") as stream:
-            try:
+
+        def chunks() -> Iterator[tuple[Any, int, bytes]]:
+            with self.path.open("rb") as stream:
                 for info in self._reader.chunk_infos:
                     if by_id.keys().isdisjoint(info.connection_counts):
                         continue
@@ -165,8 +166,8 @@ class Rosbag1Recording:
                     for kind, payload in _records(BytesIO(_chunk_data(*record))):
                         if kind == "msg" and payload[0] in by_id:
                             yield by_id[payload[0]], payload[1], payload[2]
-            except Exception as err:  # noqa: BLE001 - bz2, lz4 and struct each raise their own on damage
-                self.report.damage = format_problem(err)
+
+        yield from until_damage(chunks(), self.report)
 
     def _scan_connections(self) -> None:
         for kind, payload in _scan_records(self.path, self.report):
@@ -265,10 +266,7 @@ def _scan_records(path: Path, report: ReadReport) -> Iterator[tuple[str, Any]]:
     """Connections and messages of a bag in file order, ignoring its index."""
     with path.open("rb") as stream:
         stream.readline()
-        try:
-            yield from _records(stream)
-        except Exception as err:  # noqa: BLE001 - bz2, lz4 and struct each raise their own on damage
-            report.damage = format_problem(err)
+        yield from until_damage(_records(stream), report)
 
 
 # --- Writing ---------------------------------------------------------------

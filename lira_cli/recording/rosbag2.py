@@ -32,6 +32,7 @@ from .base import (
     format_problem,
     ros_type_name,
     topics_from_connections,
+    until_damage,
     write_messages,
 )
 from .mcap_file import McapRecording
@@ -120,18 +121,13 @@ class RosbagsRecording:
         ]
         if not usable:
             return
-        iterator = self._reader.messages(connections=usable)
-        while True:
-            try:
-                conn, timestamp, raw = next(iterator)
-            except StopIteration:
-                return
-            except Exception as err:  # noqa: BLE001 - sqlite and zstd raise their own types on damage
-                self.report.damage = format_problem(err)
-                return
-            if not self.compressed and raw[:4] == ZSTD_MAGIC:
+        for conn, timestamp, stored in until_damage(
+            self._reader.messages(connections=usable), self.report
+        ):
+            raw = stored
+            if not self.compressed and stored[:4] == ZSTD_MAGIC:
                 # Messages compressed per message, in a .db3 read without its metadata.yaml.
-                raw = zstandard.ZstdDecompressor().decompressobj().decompress(raw)
+                raw = zstandard.ZstdDecompressor().decompressobj().decompress(stored)
             msgtype = ros_type_name(conn.msgtype)
             decoder = decoding.decoder(conn.id, conn.topic, msgtype, partial(_decoder, conn))
             if decoder is not None and (
