@@ -52,16 +52,15 @@ def test_box_stacking_keeps_both_stacked_boxes_and_drops_the_base(
     assert segment_candidates(task, 2)["panda_link0"] == ("eliminated", "variance")
 
 
-def test_the_simulator_makes_the_same_samples_again(lira: Lira, tmp_path: Path) -> None:
-    generate(TASKS["cup"], tmp_path, seed=2020)
-    shipped, fresh = SAMPLES / "cup", tmp_path / "cup"
+def test_the_simulator_makes_the_same_samples_again(tmp_path: Path) -> None:
+    for task in TASKS.values():
+        generate(task, tmp_path, seed=2020)
 
-    assert sorted(p.name for p in (fresh / "scenes").iterdir()) == sorted(
-        p.name for p in (shipped / "scenes").iterdir()
+    for shipped in sorted(p for p in SAMPLES.rglob("*") if p.is_file() and p.name != "README.md"):
+        fresh = tmp_path / shipped.relative_to(SAMPLES)
+        assert fresh.is_file(), shipped
+        assert fresh.read_bytes() == shipped.read_bytes(), shipped
+    made = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file())
+    assert made == sorted(
+        p.relative_to(SAMPLES) for p in SAMPLES.rglob("*") if p.is_file() and p.name != "README.md"
     )
-    for scene in (shipped / "scenes").glob("*.json"):
-        assert (fresh / "scenes" / scene.name).read_text() == scene.read_text()
-    a, b = tmp_path / "a.json", tmp_path / "b.json"
-    assert lira("learn", shipped / "demo1.mcap", "-o", a).exit_code == 0
-    assert lira("learn", fresh / "demo1.mcap", "-o", b).exit_code == 0
-    assert load(a)["segments"] == load(b)["segments"]
