@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 from rosbags.rosbag1 import Reader as Bag1Reader
 
-from lira_cli.inventory import take_inventory
+from lira_cli.demo.inventory import take_inventory
 from lira_cli.recording import open_recording
-from lira_cli.recording.rostypes import make_decoder
+from lira_cli.recording.typesys import make_decoder
 from lira_cli.sim import write_recording
 from lira_cli.sim.conventions import ros2_tf
 from lira_cli.sim.motion import Teacher, pose, translate

@@ -6,9 +6,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import LiraError
-from .inventory import Inventory, ProgressCallback, take_inventory, usable_kind
-from .roles import (
+from .demo.inventory import Inventory, ProgressCallback, take_inventory, usable_kind
+from .demo.roles import (
     RoleSpec,
     Source,
     resolve_base,
@@ -17,6 +16,7 @@ from .roles import (
     resolve_gripper,
     robot_frames,
 )
+from .errors import LiraError
 
 
 @dataclass

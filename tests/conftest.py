@@ -12,7 +12,7 @@ import pytest
 from typer.testing import CliRunner
 
 from lira_cli.cli import app
-from lira_cli.geometry import FloatArray
+from lira_cli.geometry.transforms import FloatArray
 from lira_cli.sim import Container, write_recording
 from lira_cli.sim.conventions import Msg, franka_ros1, ros2_tf
 from lira_cli.sim.motion import Teacher, Timeline, pose, translate

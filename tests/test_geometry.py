@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial.transform import Rotation
 
-from lira_cli.geometry import (
+from lira_cli.geometry.tracks import PoseTrack
+from lira_cli.geometry.transforms import (
     STACK_ANGLE,
     geodesic_angles,
     invert_transforms,
@@ -20,7 +21,6 @@ from lira_cli.geometry import (
     slerp,
     transforms_from_pq,
 )
-from lira_cli.tracks import PoseTrack
 
 finite = st.floats(-10.0, 10.0, allow_nan=False)
 quats = arrays(np.float64, (5, 4), elements=st.floats(-1.0, 1.0)).filter(

@@ -265,7 +265,7 @@ def load_learned(lira: Lira, demo: Path, tmp_path: Path, *flags: str) -> dict:
 
 
 def test_transform_stamped_ee_bool_gripper_and_odometry_frames(tmp_path: Path, lira: Lira) -> None:
-    from lira_cli.geometry import pq_from_transforms
+    from lira_cli.geometry.transforms import pq_from_transforms
 
     layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
     timeline = pick_place(layout, "box", on_top_of(layout, "target"), seed=5)

@@ -10,8 +10,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from lira_cli.model import Answer, load_model
-from lira_cli.query import (
+from lira_cli.demo.roles import RoleSpec
+from lira_cli.model.task import Answer, load_model
+from lira_cli.query.scene import load_scene
+from lira_cli.query.session import (
     Ask,
     Invalid,
     QuerySettings,
@@ -20,8 +22,6 @@ from lira_cli.query import (
     group_goals,
     project_goals,
 )
-from lira_cli.roles import RoleSpec
-from lira_cli.scene import load_scene
 from lira_cli.sim.tasks import TASKS
 
 from . import teacher
@@ -774,7 +774,7 @@ def test_a_dead_end_mid_query_still_reports_what_was_resolved(
 
 
 def test_goals_have_one_sign_and_no_negative_zeros(learned: dict[str, Path]) -> None:
-    from lira_cli.geometry import mean_quaternion
+    from lira_cli.geometry.transforms import mean_quaternion
 
     assert mean_quaternion([[-1.0, 0.0, 0.0, 0.0]]).tolist() == [1.0, 0.0, 0.0, 0.0]
     s = session(learned["boxes"], "boxes", "stack_moved")

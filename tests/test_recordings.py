@@ -12,7 +12,7 @@ import pytest
 from mcap.writer import Writer as McapWriter
 from rosbags.rosbag1 import Writer as Bag1Writer
 
-from lira_cli.recording.rostypes import TypeRegistry
+from lira_cli.recording.typesys import TypeRegistry
 from lira_cli.sim import registry
 from lira_cli.sim.conventions import Msg, ros2_tf
 from lira_cli.sim.franka_msgs import ROS2_TYPES
@@ -231,7 +231,7 @@ def test_ros2idl_schemas_with_pose_topics_and_a_float_gripper(tmp_path: Path, li
             ]
             for topic, transform in items:
                 p = transform[:3, 3]
-                from lira_cli.geometry import pq_from_transforms
+                from lira_cli.geometry.transforms import pq_from_transforms
 
                 q = pq_from_transforms(transform[np.newaxis])[1][0]
                 fields = {
@@ -273,7 +273,7 @@ def test_franka_robot_state_of_franka_ros2(tmp_path: Path, lira: Lira) -> None:
             messages.append(msg)
     for i in range(0, len(tl.times), 7):
         t_ns = round(tl.times[i] * 1e9)
-        from lira_cli.geometry import pq_from_transforms
+        from lira_cli.geometry.transforms import pq_from_transforms
 
         p, q = pq_from_transforms(tl.ee2base[i][np.newaxis])
         stamp = {"sec": t_ns // 10**9, "nanosec": t_ns % 10**9}
@@ -513,7 +513,7 @@ def test_topics_table_names_every_role(tmp_path: Path, lira: Lira) -> None:
 def test_memory_does_not_grow_with_topics_lira_does_not_use(tmp_path: Path) -> None:
     import tracemalloc
 
-    from lira_cli.inventory import take_inventory
+    from lira_cli.demo.inventory import take_inventory
 
     messages = CONVENTIONS["ros2_tf"](timeline())
     plain = write(tmp_path / "plain.mcap", messages, "mcap")
@@ -579,7 +579,7 @@ def test_copying_a_bag_keeps_its_fingerprint(tmp_path: Path, lira: Lira) -> None
 
 
 def test_a_corrupt_chunk_is_damage_not_garbage(tmp_path: Path, lira: Lira) -> None:
-    from lira_cli.recording.mcap_file import write_mcap
+    from lira_cli.recording.mcap import write_mcap
 
     full = tmp_path / "full.mcap"
     write_mcap(

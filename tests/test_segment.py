@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from lira_cli.demo.events import Thresholds, auto_thresholds, detect_events
 from lira_cli.errors import DataError, UsageError
-from lira_cli.segment import Thresholds, auto_thresholds, detect_events
-from lira_cli.tracks import GripperTrack
+from lira_cli.geometry.tracks import GripperTrack
 
 RATE = 30.0
 

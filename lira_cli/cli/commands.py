@@ -12,13 +12,13 @@ from typing import Annotated, Literal
 import typer
 
 from .. import __version__
-from ..demo import Settings
+from ..demo.roles import RoleSpec
+from ..demo.streams import Settings
 from ..errors import LiraError, UsageError
-from ..learn import learn as learn_task
-from ..model import load_model, save_model, write_atomic
-from ..query import QuerySettings, Session
-from ..roles import RoleSpec
-from ..scene import load_scene
+from ..learn.pipeline import learn as learn_task
+from ..model.task import load_model, save_model, write_atomic
+from ..query.scene import load_scene
+from ..query.session import QuerySettings, Session
 from ..survey import survey
 from .frontends import JsonLines, TextPrompt, stdin_stdout
 from .group import LiraGroup

@@ -16,9 +16,9 @@ from pydantic import ValidationError
 from rich.console import Console
 
 from ..errors import LiraError
-from ..geometry import FloatArray
-from ..model import Answer, Pose
-from ..query import Ask, Done, Event, Invalid, Resolved, Session
+from ..geometry.transforms import FloatArray
+from ..model.task import Answer, Pose
+from ..query.session import Ask, Done, Event, Invalid, Resolved, Session
 from .render import candidate_name
 
 

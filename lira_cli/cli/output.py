@@ -10,7 +10,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from ..inventory import ProgressCallback
+from ..demo.inventory import ProgressCallback
 
 PROGRAM = "lira"
 

@@ -7,8 +7,8 @@ from pathlib import Path
 
 from ..errors import RecordingError, UsageError
 from .base import Message, ReadReport, Recording, TopicStats
-from .mcap_file import MAGIC as MCAP_MAGIC
-from .mcap_file import McapRecording
+from .mcap import MAGIC as MCAP_MAGIC
+from .mcap import McapRecording
 from .rosbag1 import Rosbag1Recording
 from .rosbag2 import SQLITE_MAGIC, RosbagsRecording, open_bag_directory
 

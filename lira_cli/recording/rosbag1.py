@@ -33,8 +33,8 @@ from .base import (
     until_damage,
     write_messages,
 )
-from .partial import decompress_prefix
-from .rostypes import TypeRegistry, make_decoder
+from .codecs import decompress_prefix
+from .typesys import TypeRegistry, make_decoder
 
 MAGIC = b"#ROSBAG V2.0\n"
 

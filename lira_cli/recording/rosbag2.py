@@ -35,8 +35,8 @@ from .base import (
     until_damage,
     write_messages,
 )
-from .mcap_file import McapRecording
-from .rostypes import DefinitionFormat, TypeRegistry, make_decoder
+from .mcap import McapRecording
+from .typesys import DefinitionFormat, TypeRegistry, make_decoder
 
 SQLITE_MAGIC = b"SQLite format 3\x00"
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"

@@ -6,10 +6,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Literal
 
-from ..recording.mcap_file import write_mcap
+from ..recording.mcap import write_mcap
 from ..recording.rosbag1 import write_rosbag1
 from ..recording.rosbag2 import write_rosbag2
-from ..recording.rostypes import TypeRegistry
+from ..recording.typesys import TypeRegistry
 from .conventions import Msg
 from .franka_msgs import ROS1_TYPES, ROS2_TYPES
 

@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..geometry import FloatArray, invert_transforms, pq_from_transforms
+from ..geometry.transforms import FloatArray, invert_transforms, pq_from_transforms
 from .motion import SIM_RATE, Timeline, pose, translate
 
 Msg = tuple[str, str, int, dict[str, Any]]

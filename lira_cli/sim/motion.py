@@ -12,7 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..geometry import FloatArray, invert_transforms, pq_from_transforms, slerp, transforms_from_pq
+from ..geometry.transforms import (
+    FloatArray,
+    invert_transforms,
+    pq_from_transforms,
+    slerp,
+    transforms_from_pq,
+)
 
 #: Internal sampling rate of the simulation (Hz).
 SIM_RATE = 200.0

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..geometry import FloatArray, pair_frames, pq_from_transforms
+from ..geometry.transforms import FloatArray, pair_frames, pq_from_transforms
 from . import Container
 from .conventions import CAMERA_IN_BASE, OPTICAL_IN_CAMERA, Msg, franka_ros1, ros2_tf
 from .motion import Teacher, Timeline, pose, translate

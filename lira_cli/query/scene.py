@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from .demo import FrameTrack
-from .errors import LiraError, RoleError, SceneError, UsageError
-from .geometry import FloatArray, normalize_quaternions, transforms_from_pq
-from .inventory import take_inventory
-from .model import SceneFile, validation_lines
-from .roles import RoleSpec, Source, resolve_base, resolve_ee, resolve_frames
+from ..demo.inventory import take_inventory
+from ..demo.roles import RoleSpec, Source, resolve_base, resolve_ee, resolve_frames
+from ..demo.streams import FrameTrack
+from ..errors import LiraError, RoleError, SceneError, UsageError
+from ..geometry.transforms import FloatArray, normalize_quaternions, transforms_from_pq
+from ..model.task import SceneFile, validation_lines
 
 
 @dataclass

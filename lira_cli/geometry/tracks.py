@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import FloatArray, slerp, transforms_from_pq
+from .transforms import FloatArray, slerp, transforms_from_pq
 
 
 @dataclass(frozen=True)

@@ -11,9 +11,9 @@ import re
 from dataclasses import dataclass, field
 from typing import Literal
 
-from .errors import RoleError
+from ..errors import RoleError
+from ..extract import ROBOT_STATE_TYPES
 from .inventory import Inventory, usable_kind
-from .recording.messages import ROBOT_STATE_TYPES
 
 #: End-effector TF frames, most specific class first.
 EE_FRAME_CLASSES = (

@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import DataError
-from .geometry import FloatArray, identity_transforms, invert_transforms
+from ..errors import DataError
 from .tracks import Gap, PoseTrack
+from .transforms import FloatArray, identity_transforms, invert_transforms
 
 
 @dataclass(frozen=True)

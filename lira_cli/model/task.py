@@ -18,8 +18,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from . import __version__
-from .errors import ModelError, UsageError
+from .. import __version__
+from ..errors import ModelError, UsageError
 
 SCHEMA_VERSION: Literal[1] = 1
 

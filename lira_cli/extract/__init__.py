@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..geometry import FloatArray
+from ..geometry.transforms import FloatArray
 
 #: Message types carrying one pose per message.
 POSE_TYPES = frozenset(

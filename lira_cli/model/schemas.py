@@ -12,7 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .model import model_schema, plan_schema, scene_schema
+from .task import model_schema, plan_schema, scene_schema
 
 #: File name to the function that generates its schema.
 SCHEMAS: dict[str, Callable[[], dict[str, Any]]] = {

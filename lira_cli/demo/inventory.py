@@ -15,10 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import RecordingError
-from .geometry import FloatArray, normalize_quaternions
-from .recording import ReadReport, TopicStats, open_recording
-from .recording.messages import (
+from ..errors import RecordingError
+from ..extract import (
     BOOL_TYPES,
     JOINT_STATE_TYPE,
     POSE_TYPES,
@@ -30,8 +28,10 @@ from .recording.messages import (
     TfAccumulator,
     pose_child_frame_id,
 )
-from .tf import TfEdge, TfTree
-from .tracks import PoseTrack
+from ..geometry.tf import TfEdge, TfTree
+from ..geometry.tracks import PoseTrack
+from ..geometry.transforms import FloatArray, normalize_quaternions
+from ..recording import ReadReport, TopicStats, open_recording
 
 #: Joints whose positions add up to the gripper width.
 FINGER_JOINT = re.compile(r"finger", re.IGNORECASE)

@@ -16,9 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .demo import DemoStreams, Settings, Warn, load_streams, segment_demonstration
-from .errors import DataError, RoleError, UsageError
-from .geometry import (
+from ..demo.events import Thresholds, auto_thresholds
+from ..demo.inventory import ProgressCallback
+from ..demo.roles import RoleSpec
+from ..demo.streams import DemoStreams, Settings, Warn, load_streams, segment_demonstration
+from ..errors import DataError, RoleError, UsageError
+from ..geometry.transforms import (
     DEGENERATE_LENGTH,
     FloatArray,
     geodesic_angles,
@@ -29,8 +32,7 @@ from .geometry import (
     pq_from_transforms,
     transforms_from_pq,
 )
-from .inventory import ProgressCallback
-from .model import (
+from ..model.task import (
     Candidate,
     Demonstration,
     Parameters,
@@ -40,8 +42,6 @@ from .model import (
     Segment,
     TaskModel,
 )
-from .roles import RoleSpec
-from .segment import Thresholds, auto_thresholds
 
 
 def pose_arrays(poses: Sequence[Pose]) -> FloatArray:

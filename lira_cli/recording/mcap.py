@@ -41,8 +41,8 @@ from .base import (
     until_damage,
     write_messages,
 )
-from .partial import decompress_prefix
-from .rostypes import DefinitionFormat, TypeRegistry, make_decoder
+from .codecs import decompress_prefix
+from .typesys import DefinitionFormat, TypeRegistry, make_decoder
 
 MAGIC = b"\x89MCAP0\r\n"
 

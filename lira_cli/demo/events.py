@@ -23,9 +23,9 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from .errors import DataError, UsageError
-from .geometry import FloatArray
-from .tracks import GripperTrack
+from ..errors import DataError, UsageError
+from ..geometry.tracks import GripperTrack
+from ..geometry.transforms import FloatArray
 
 #: A width range narrower than this has no events to find (m).
 MIN_WIDTH_RANGE = 0.002

@@ -21,8 +21,8 @@ import numpy.typing as npt
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .errors import SceneError
-from .geometry import (
+from ..errors import SceneError
+from ..geometry.transforms import (
     DEGENERATE_LENGTH,
     FloatArray,
     invert_transforms,
@@ -30,8 +30,8 @@ from .geometry import (
     pair_frames,
     pq_from_transforms,
 )
-from .learn import pose_arrays
-from .model import (
+from ..learn.pipeline import pose_arrays
+from ..model.task import (
     Answer,
     Candidate,
     HistoryEntry,

@@ -8,15 +8,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import DataError, RoleError
-from .geometry import FloatArray, invert_transforms, pq_from_transforms
+from ..errors import DataError, RoleError
+from ..geometry.tf import TfEdge, TfTree
+from ..geometry.tracks import Gap, GripperTrack
+from ..geometry.transforms import FloatArray, invert_transforms, pq_from_transforms
+from ..model.task import Demonstration, DemoRoles, DemoSegment, Event, Pose
+from ..recording import TopicStats, fingerprint
+from .events import Thresholds, detect_events
 from .inventory import Inventory, PoseSeries, ProgressCallback, take_inventory, usable_kind
-from .model import Demonstration, DemoRoles, DemoSegment, Event, Pose
-from .recording import TopicStats, fingerprint
 from .roles import Roles, RoleSpec, Source, resolve_roles
-from .segment import Thresholds, detect_events
-from .tf import TfEdge, TfTree
-from .tracks import Gap, GripperTrack
 
 Warn = Callable[[str], None]
 

@@ -1,0 +1,1 @@
+"""Resolving a task in a new scene: scenes, grouping, answers, and the session state machine."""
