@@ -7,7 +7,10 @@ is the clearest way to show the problem) and the exit code of the class.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+
+#: How the core says a warning without printing it: the CLI writes it on stderr.
+Warn = Callable[[str], None]
 
 
 class LiraError(Exception):

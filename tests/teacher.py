@@ -6,8 +6,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from lira_cli.model.task import Answer
-from lira_cli.query.session import Ask, Session, project_goals
+from lira_cli.model import Answer
+from lira_cli.query import Ask, Session, project_goals
 
 
 def true_goal(session: Session, truth: list[str]) -> np.ndarray:

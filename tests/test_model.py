@@ -65,7 +65,7 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path: Path, mon
     import os
 
     from lira_cli.errors import ModelError
-    from lira_cli.model.task import write_atomic
+    from lira_cli.model import write_atomic
 
     target = tmp_path / "task.json"
     target.write_text("old")

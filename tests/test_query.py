@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 
 from lira_cli.demo.roles import RoleSpec
-from lira_cli.model.task import Answer, load_model
-from lira_cli.query.scene import load_scene
-from lira_cli.query.session import (
+from lira_cli.model import Answer, load_model
+from lira_cli.query import (
     Ask,
     Invalid,
     QuerySettings,
@@ -22,6 +21,7 @@ from lira_cli.query.session import (
     group_goals,
     project_goals,
 )
+from lira_cli.query.scene import load_scene
 from lira_cli.sim.tasks import TASKS
 
 from . import teacher
@@ -739,8 +739,15 @@ def test_the_map_numbers_the_other_groups_from_one(learned: dict[str, Path]) -> 
 def test_a_stacked_pair_takes_the_base_x_not_sensor_noise(lira: Lira, tmp_path: Path) -> None:
     task = tmp_path / "pairs.json"
     boxes = SAMPLES / "boxes"
-    assert lira("learn", boxes / "demo1.bag", boxes / "demo2.bag", "--pairs", "-o", task).exit_code == 0
-    pair = next(c for c in load(task)["segments"][1]["candidates"] if c["frames"] == ["box_green", "box_orange"])
+    assert (
+        lira("learn", boxes / "demo1.bag", boxes / "demo2.bag", "--pairs", "-o", task).exit_code
+        == 0
+    )
+    pair = next(
+        c
+        for c in load(task)["segments"][1]["candidates"]
+        if c["frames"] == ["box_green", "box_orange"]
+    )
     assert pair["status"] == "valid"
     # The stack turned 0.5 rad between the demonstrations; a frame that only
     # knows the boxes' positions cannot follow that turn, so the spread is half

@@ -13,12 +13,11 @@ import typer
 
 from .. import __version__
 from ..demo.roles import RoleSpec
-from ..demo.streams import Settings
+from ..demo.settings import Settings
 from ..errors import LiraError, UsageError
 from ..learn.pipeline import learn as learn_task
-from ..model.task import load_model, save_model, write_atomic
-from ..query.scene import load_scene
-from ..query.session import QuerySettings, Session
+from ..model import load_model, save_model, save_plan
+from ..query import QuerySettings, Session, load_scene
 from ..survey import survey
 from .frontends import JsonLines, TextPrompt, stdin_stdout
 from .group import LiraGroup
@@ -473,7 +472,7 @@ def query(
             save_model(session.model, target)
             written = str(target)
         if plan is not None:
-            write_atomic(plan, session.plan_document(str(task)).model_dump_json(indent=2) + "\n")
+            save_plan(session.plan_document(str(task)), plan)
     except LiraError:
         if isinstance(front, JsonLines):
             front.emit({"event": "done", "questions": done.questions, "written": written})

@@ -17,8 +17,8 @@ from rich.console import Console
 
 from ..errors import LiraError
 from ..geometry.transforms import FloatArray
-from ..model.task import Answer, Pose
-from ..query.session import Ask, Done, Event, Invalid, Resolved, Session
+from ..model import Answer, Pose
+from ..query import Ask, Done, Event, Invalid, Resolved, Session
 from .render import candidate_name
 
 

@@ -9,7 +9,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from ..model.task import Candidate, Segment, TaskModel
+from ..model import Candidate, Segment, TaskModel
 from ..survey import Survey
 
 

@@ -1,4 +1,4 @@
-"""From a recording to a demonstration: poses in the base frame, gripper events, segments."""
+"""One recording read into what a demonstration needs: the roles' poses in the base frame, the gripper."""
 
 from __future__ import annotations
 
@@ -8,31 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError, RoleError
+from ..errors import DataError, RoleError, Warn
 from ..geometry.tf import TfEdge, TfTree
 from ..geometry.tracks import Gap, GripperTrack
-from ..geometry.transforms import FloatArray, invert_transforms, pq_from_transforms
-from ..model.task import Demonstration, DemoRoles, DemoSegment, Event, Pose
-from ..recording import TopicStats, fingerprint
-from .events import Thresholds, detect_events
+from ..geometry.transforms import FloatArray
+from ..recording import TopicStats
 from .inventory import Inventory, PoseSeries, ProgressCallback, take_inventory, usable_kind
 from .roles import Roles, RoleSpec, Source, resolve_roles
-
-Warn = Callable[[str], None]
-
-
-@dataclass(frozen=True)
-class Settings:
-    """Thresholds of learning (the flags of ``lira learn``)."""
-
-    closed_below: float | None = None
-    open_above: float | None = None
-    min_dwell: float = 0.1
-    min_displacement: float = 0.01
-    manipulation_distance: float = 0.02
-    variance_tolerance: float = 0.001
-    max_gap: float = 0.5
-    pairs: bool = False
 
 
 class FrameTrack:
@@ -166,7 +148,7 @@ def load_streams(
     if len(gripper.times) == 0:
         msg = f"{path}: the gripper topic {roles.gripper} has no usable samples"
         raise DataError(msg)
-    ee = _frame_track(inventory, roles, roles.ee, f"{path}: end-effector ({roles.ee})")
+    ee = frame_track(inventory, roles.base, roles.ee, f"{path}: end-effector ({roles.ee})")
     if ee.static:
         msg = f"{path}: the end-effector ({roles.ee}) never moves relative to {roles.base}; check --ee and --base"
         raise RoleError(msg)
@@ -182,8 +164,9 @@ def load_streams(
     ee.origin = start
     frames: dict[str, FrameTrack] = {}
     for name, source in roles.frames.items():
-        track = _frame_track(inventory, roles, source, f"{path}: frame {name!r} ({source})")
-        track.origin = start
+        track = frame_track(
+            inventory, roles.base, source, f"{path}: frame {name!r} ({source})", start
+        )
         problem = _outside(track, start, end, max_gap)
         if problem is None:
             frames[name] = track
@@ -196,10 +179,13 @@ def load_streams(
     return DemoStreams(path, inventory.format_name, roles, ee, gripper, frames, start, end)
 
 
-def _frame_track(inventory: Inventory, roles: Roles, source: Source, what: str) -> FrameTrack:
+def frame_track(
+    inventory: Inventory, base: str, source: Source, what: str, origin: float = 0.0
+) -> FrameTrack:
+    """The track of a role's source (a pose topic or a TF frame) in the base frame."""
     if source.kind == "tf":
-        return FrameTrack(what, inventory.tf, roles.base, tf_frame=source.name)
-    return FrameTrack(what, inventory.tf, roles.base, series=inventory.poses[source.name])
+        return FrameTrack(what, inventory.tf, base, tf_frame=source.name, origin=origin)
+    return FrameTrack(what, inventory.tf, base, series=inventory.poses[source.name], origin=origin)
 
 
 def _outside(track: FrameTrack, start: float, end: float, max_gap: float) -> str | None:
@@ -216,117 +202,3 @@ def _outside(track: FrameTrack, start: float, end: float, max_gap: float) -> str
             f"demonstration (0.00 s to {end - start:.2f} s)"
         )
     return None
-
-
-def _pose(transform: FloatArray) -> Pose:
-    positions, quats = pq_from_transforms(transform[np.newaxis])
-    p, q = positions[0], quats[0]
-    return Pose(
-        position=(float(p[0]), float(p[1]), float(p[2])),
-        orientation=(float(q[0]), float(q[1]), float(q[2]), float(q[3])),
-    )
-
-
-def _carried(
-    frame: FrameTrack, ee: FrameTrack, start: float, end: float, settings: Settings
-) -> bool:
-    """The frame stays within the manipulation distance of the EE and moves with it."""
-    if frame.static:
-        return False
-    times = frame.sample_times
-    assert times is not None
-    times = times[(times >= start) & (times <= end)]
-    if len(times) < 2:
-        return False
-    try:
-        frame2base = frame.transforms(times, settings.max_gap)
-        ee2base = ee.transforms(times, settings.max_gap)
-    except DataError:
-        return False
-    frame_in_ee = (invert_transforms(ee2base) @ frame2base)[:, :3, 3]
-    drift = np.linalg.norm(frame_in_ee - frame_in_ee[0], axis=1).max()
-    moved = np.linalg.norm(frame2base[-1, :3, 3] - frame2base[0, :3, 3])
-    return bool(drift < settings.manipulation_distance and moved > settings.manipulation_distance)
-
-
-def segment_demonstration(
-    streams: DemoStreams, source: str, thresholds: Thresholds, settings: Settings
-) -> Demonstration:
-    """Cut a demonstration at its gripper events and observe every frame at each segment end.
-
-    Raises:
-        DataError: No gripper events, or a frame or the EE has no pose at a segment end.
-    """
-    gripper = streams.gripper
-    keep = (gripper.times >= streams.start) & (gripper.times <= streams.end)
-    track = GripperTrack(gripper.times[keep], gripper.values[keep], gripper.binary)
-    closed, found = detect_events(track, thresholds, settings.min_dwell)
-    events = [(t, kind) for t, kind in found if streams.start < t < streams.end]
-    if not events:
-        if track.binary:
-            detail = "it reports the same state throughout"
-        elif thresholds.width_change is not None:
-            detail = (
-                f"its width stays between {track.values.min():.4f} and {track.values.max():.4f} m, "
-                f"never changing by the {thresholds.width_change:.4f} m an event needs"
-            )
-        else:
-            detail = (
-                f"its width stays between {track.values.min():.4f} and {track.values.max():.4f} m "
-                f"(closed below {thresholds.closed_below:.4f}, open above {thresholds.open_above:.4f})"
-            )
-        msg = (
-            f"{streams.path}: no gripper events: the gripper ({streams.roles.gripper}) never closes "
-            f"or opens during the demonstration; {detail}; check --gripper or set --closed-below "
-            "and --open-above"
-        )
-        raise DataError(msg)
-    bounds = np.array([streams.start, *(t for t, _ in events), streams.end])
-    ee2base = streams.ee.transforms(bounds, settings.max_gap)
-    n_segments = len(bounds) - 1
-    if np.linalg.norm(ee2base[-1, :3, 3] - ee2base[-2, :3, 3]) < settings.min_displacement:
-        n_segments -= 1  # the trailing segment moves too little to have a goal
-    ends = bounds[1 : n_segments + 1]
-    frame_poses = {
-        name: track.transforms(ends, settings.max_gap) for name, track in streams.frames.items()
-    }
-    segments = []
-    for k in range(n_segments):
-        action = events[k][1] if k < len(events) else "none"
-        if k > 0:
-            closed = events[k - 1][1] == "grasp"
-        carried = (
-            sorted(
-                name
-                for name, frame in streams.frames.items()
-                if _carried(frame, streams.ee, bounds[k], bounds[k + 1], settings)
-            )
-            if closed
-            else []
-        )
-        segments.append(
-            DemoSegment(
-                index=k + 1,
-                start=float(bounds[k] - streams.start),
-                end=float(bounds[k + 1] - streams.start),
-                action_at_end=action,
-                gripper_closed=closed,
-                ee_goal=_pose(ee2base[k + 1]),
-                frame_poses={name: _pose(poses[k]) for name, poses in frame_poses.items()},
-                manipulated=carried,
-            )
-        )
-    return Demonstration(
-        source=source,
-        sha256=fingerprint(streams.path),
-        format=streams.format_name,
-        start_time=streams.start,
-        duration=streams.end - streams.start,
-        roles=DemoRoles(
-            ee=str(streams.roles.ee),
-            gripper=streams.roles.gripper,
-            frames={name: str(streams.roles.frames[name]) for name in streams.frames},
-        ),
-        events=[Event(time=t - streams.start, kind=kind) for t, kind in events],
-        segments=segments,
-    )

@@ -1,17 +1,15 @@
-"""Candidates, inter-demonstration variance and priors (sections 3 and C of the paper).
+"""Learning a task: demonstrations read, checked against each other, and turned into a model.
 
-Every segment gets one candidate per frame (the base included) and, with
-``pairs``, one per pair of frames. A candidate's relative goal is the segment's
-end-effector goal expressed in its frame, averaged over demonstrations.
-Ranking and priors mark candidates ``eliminated`` with a reason; none is
-removed.
+The passes over the candidates live beside this module: ``candidates``
+(goals and variances), ``priors`` (eliminations before ranking) and
+``ranking`` (the variance test). Nothing is removed: ruled-out candidates
+stay in the model with their reason.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
-from itertools import combinations
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -19,99 +17,14 @@ import numpy as np
 from ..demo.events import Thresholds, auto_thresholds
 from ..demo.inventory import ProgressCallback
 from ..demo.roles import RoleSpec
-from ..demo.streams import DemoStreams, Settings, Warn, load_streams, segment_demonstration
-from ..errors import DataError, RoleError, UsageError
-from ..geometry.transforms import (
-    DEGENERATE_LENGTH,
-    FloatArray,
-    geodesic_angles,
-    identity_transforms,
-    invert_transforms,
-    mean_quaternion,
-    pair_frames,
-    pq_from_transforms,
-    transforms_from_pq,
-)
-from ..model.task import (
-    Candidate,
-    Demonstration,
-    Parameters,
-    Pose,
-    Prior,
-    Reason,
-    Segment,
-    TaskModel,
-)
-
-
-def pose_arrays(poses: Sequence[Pose]) -> FloatArray:
-    """``(n, 4, 4)`` transforms of model poses."""
-    return transforms_from_pq(
-        np.array([p.position for p in poses], dtype=np.float64).reshape(-1, 3),
-        np.array([p.orientation for p in poses], dtype=np.float64).reshape(-1, 4),
-    )
-
-
-def candidate_frames(frames: Sequence[str], pairs: bool) -> list[tuple[str, ...]]:
-    """Every candidate's frames in model order: singles, then pairs."""
-    singles = [(f,) for f in frames]
-    return singles + (list(combinations(frames, 2)) if pairs else [])
-
-
-def frame_transforms(
-    demo_segments: Sequence[tuple[Demonstration, int]], frame: str, base: str
-) -> FloatArray:
-    """``(n_demos, 4, 4)`` pose of ``frame`` in the base at the end of a segment of each demonstration."""
-    if frame == base:
-        return identity_transforms(len(demo_segments))
-    return pose_arrays([demo.segments[k].frame_poses[frame] for demo, k in demo_segments])
-
-
-def relative_goals(
-    ee2base: FloatArray, frames: tuple[str, ...], frame2base: dict[str, FloatArray]
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray | None]:
-    """Goals in a candidate's frame, one row per demonstration.
-
-    For a single frame, stored and metric positions are the same. For a pair,
-    the stored x is a proportion of ``|ab|`` and the metric x is that
-    proportion times the mean ``|ab|`` (so variances stay in m²).
-
-    Returns:
-        ``(stored_positions, metric_positions, quaternions, lengths)`` where
-        ``lengths`` is None for a single frame.
-    """
-    if len(frames) == 1:
-        goal_in_frame = invert_transforms(frame2base[frames[0]]) @ ee2base
-        positions, quats = pq_from_transforms(goal_in_frame)
-        return positions, positions, quats, None
-    pair2base, lengths = pair_frames(
-        frame2base[frames[0]][:, :3, 3], frame2base[frames[1]][:, :3, 3]
-    )
-    goal_in_pair = invert_transforms(pair2base) @ ee2base
-    positions, quats = pq_from_transforms(goal_in_pair)
-    stored = positions.copy()
-    stored[:, 0] /= np.where(lengths > DEGENERATE_LENGTH, lengths, 1.0)
-    metric = stored.copy()
-    metric[:, 0] *= lengths.mean()
-    return stored, metric, quats, lengths
-
-
-@dataclass
-class _Draft:
-    frames: tuple[str, ...]
-    goal: Pose
-    variance: float | None
-    spread: float | None
-    reason: Reason | None = None
-
-
-def _mean_pose(positions: FloatArray, quats: FloatArray) -> Pose:
-    p = positions.mean(axis=0)
-    q = mean_quaternion(quats)
-    return Pose(
-        position=(float(p[0]), float(p[1]), float(p[2])),
-        orientation=(float(q[0]), float(q[1]), float(q[2]), float(q[3])),
-    )
+from ..demo.segmentation import segment_demonstration
+from ..demo.settings import Settings
+from ..demo.streams import DemoStreams, load_streams
+from ..errors import DataError, RoleError, UsageError, Warn
+from ..model import Candidate, Demonstration, Parameters, Prior, Segment, TaskModel
+from .candidates import Draft, draft_candidates
+from .priors import earlier_feedback, manipulation_prior
+from .ranking import rank_by_variance
 
 
 def build_segments(
@@ -132,110 +45,36 @@ def build_segments(
             teacher eliminated stay eliminated.
     """
     n_segments = len(demos[0].segments)
-    keys = candidate_frames(frames, parameters.pairs)
-    drafts: list[list[_Draft]] = []
-    for k in range(n_segments):
-        demo_segments = [(demo, k) for demo in demos]
-        ee2base = pose_arrays([demo.segments[k].ee_goal for demo in demos])
-        frame2base = {f: frame_transforms(demo_segments, f, base) for f in frames}
-        row = []
-        for key in keys:
-            stored, metric, quats, lengths = relative_goals(ee2base, key, frame2base)
-            reason: Reason | None = None
-            if lengths is not None and (lengths < DEGENERATE_LENGTH).any():
-                reason = "degenerate-pair"
-            variance = spread = None
-            if len(demos) > 1:
-                variance = float(np.trace(np.cov(metric, rowvar=False)))
-                mean_q = mean_quaternion(quats)
-                spread = float(np.sqrt(np.mean(geodesic_angles(quats, mean_q) ** 2)))
-            row.append(_Draft(key, _mean_pose(stored, quats), variance, spread, reason))
-        drafts.append(row)
-
-    segments_priors: list[list[Prior]] = [[] for _ in range(n_segments)]
-    # Manipulation prior (C.2): frames carried in segment k are not its goal; the
-    # grasp that ends segment k-1 is the grasp of one of them.
-    for k in range(n_segments):
-        carried = sorted(set.intersection(*(set(d.segments[k].manipulated) for d in demos)))
-        if not carried:
-            continue
-        segments_priors[k].append(
-            Prior(
-                name="manipulated",
-                frames=carried,
-                detail=f"{', '.join(carried)} moved with the closed gripper throughout the segment",
-            )
-        )
-        for draft in drafts[k]:
-            if draft.reason is None and set(draft.frames) & set(carried):
-                draft.reason = "manipulated"
-        if k > 0 and demos[0].segments[k - 1].action_at_end == "grasp":
-            segments_priors[k - 1].append(
-                Prior(
-                    name="manipulation-prior",
-                    frames=carried,
-                    detail=f"the grasp is of {', '.join(carried)}, carried in segment {k + 1}",
-                )
-            )
-            for draft in drafts[k - 1]:
-                if draft.reason is None and not (
-                    len(draft.frames) == 1 and draft.frames[0] in carried
-                ):
-                    draft.reason = "manipulation-prior"
-
-    # What the teacher ruled out stays ruled out, and does not set the bar below.
-    taught = {
-        (seg.index, tuple(c.frames))
-        for seg in previous
-        for c in seg.candidates
-        if c.reason == "feedback"
-    }
-    for k, row in enumerate(drafts):
-        for draft in row:
-            if (k + 1, draft.frames) in taught:
-                draft.reason = "feedback"
-
-    # Ranking (C.1): keep what is within the tolerance of the lowest variance.
+    drafts = [draft_candidates(demos, k, frames, base, parameters.pairs) for k in range(n_segments)]
+    priors = manipulation_prior(demos, drafts)
+    earlier_feedback(previous, drafts)
     for row in drafts:
-        variances = [d.variance for d in row if d.reason is None and d.variance is not None]
-        if not variances:
-            continue
-        lowest = min(variances)
-        for draft in row:
-            if (
-                draft.reason is None
-                and draft.variance is not None
-                and draft.variance > lowest + parameters.variance_tolerance
-            ):
-                draft.reason = "variance"
+        rank_by_variance(row, parameters.variance_tolerance)
+    return [_segment(demos, k, row, priors[k]) for k, row in enumerate(drafts)]
 
-    segments = []
-    for k, row in enumerate(drafts):
-        candidates = []
-        for draft in row:
-            reason = draft.reason
-            candidates.append(
-                Candidate(
-                    frames=list(draft.frames),
-                    relative_goal=draft.goal,
-                    variance=draft.variance,
-                    rotation_spread=draft.spread,
-                    status="valid" if reason is None else "eliminated",
-                    reason=reason,
-                )
+
+def _segment(
+    demos: Sequence[Demonstration], k: int, row: list[Draft], priors: list[Prior]
+) -> Segment:
+    first = demos[0].segments[k]
+    return Segment(
+        index=k + 1,
+        action_at_end=first.action_at_end,
+        gripper_closed=first.gripper_closed,
+        duration=float(np.mean([d.segments[k].end - d.segments[k].start for d in demos])),
+        priors=priors,
+        candidates=[
+            Candidate(
+                frames=list(draft.frames),
+                relative_goal=draft.goal,
+                variance=draft.variance,
+                rotation_spread=draft.spread,
+                status="valid" if draft.reason is None else "eliminated",
+                reason=draft.reason,
             )
-        first = demos[0].segments[k]
-        segments.append(
-            Segment(
-                index=k + 1,
-                action_at_end=first.action_at_end,
-                gripper_closed=first.gripper_closed,
-                duration=float(np.mean([d.segments[k].end - d.segments[k].start for d in demos])),
-                priors=segments_priors[k],
-                candidates=candidates,
-            )
-        )
-    return segments
+            for draft in row
+        ],
+    )
 
 
 def check_agreement(demos: Sequence[Demonstration]) -> None:

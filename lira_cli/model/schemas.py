@@ -1,6 +1,6 @@
 """The JSON Schemas under ``schemas/``, generated from the pydantic models.
 
-``python -m lira_cli.schemas schemas/`` writes them; a test fails when the
+``python -m lira_cli.model.schemas schemas/`` writes them; a test fails when the
 committed files differ from what the models generate.
 """
 
@@ -12,7 +12,32 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .task import model_schema, plan_schema, scene_schema
+from pydantic import BaseModel
+
+from .task import Plan, SceneFile, TaskModel
+
+
+def _schema(model: type[BaseModel], title: str) -> dict[str, Any]:
+    schema = model.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = title
+    return schema
+
+
+def model_schema() -> dict[str, Any]:
+    """JSON Schema of the task model."""
+    return _schema(TaskModel, "lira task model")
+
+
+def scene_schema() -> dict[str, Any]:
+    """JSON Schema of a scene file."""
+    return _schema(SceneFile, "lira scene")
+
+
+def plan_schema() -> dict[str, Any]:
+    """JSON Schema of a plan written by ``lira query --plan``."""
+    return _schema(Plan, "lira plan")
+
 
 #: File name to the function that generates its schema.
 SCHEMAS: dict[str, Callable[[], dict[str, Any]]] = {

@@ -9,22 +9,21 @@ a candidate that is ruled out stays in the model with ``status:
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import tempfile
-from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from .. import __version__
-from ..errors import ModelError, UsageError
 
 SCHEMA_VERSION: Literal[1] = 1
 
 Action = Literal["grasp", "release", "none"]
 Reason = Literal["variance", "manipulated", "manipulation-prior", "degenerate-pair", "feedback"]
+EventKind = Literal["grasp", "release"]
+#: How the teacher answers: yes/no, a direction, or a position.
+Feedback = Literal["label", "push", "move"]
+AnswerKind = Literal["yes", "no", "push", "move", "skip"]
 Vector3 = tuple[float, float, float]
 Quaternion = tuple[float, float, float, float]
 
@@ -53,7 +52,7 @@ class Event(_Model):
     """A gripper event: ``grasp`` when it closes, ``release`` when it opens."""
 
     time: float = Field(description="Seconds from the start of the demonstration.")
-    kind: Literal["grasp", "release"]
+    kind: EventKind
 
 
 class DemoRoles(_Model):
@@ -196,7 +195,7 @@ class Parameters(_Model):
 class Answer(_Model):
     """The teacher's answer to one question."""
 
-    kind: Literal["yes", "no", "push", "move", "skip"]
+    kind: AnswerKind
     direction: Vector3 | None = Field(default=None, description="Push direction in the base frame.")
     position: Vector3 | None = Field(default=None, description="Position moved to, base frame, m.")
 
@@ -207,7 +206,7 @@ class HistoryEntry(_Model):
     timestamp: str = Field(description="ISO 8601, UTC.")
     scene: str = Field(description="The scene file or recording the question was asked in.")
     segment: int = Field(ge=1)
-    feedback: Literal["label", "push", "move"]
+    feedback: Feedback
     proposed: list[list[str]] = Field(
         description="Candidates of the proposed group, each its frame names."
     )
@@ -284,111 +283,3 @@ class Plan(_Model):
     scene: str = Field(description="The scene file or recording.")
     base_frame: str
     segments: list[PlanSegment]
-
-
-def _schema(model: type[BaseModel], title: str) -> dict[str, Any]:
-    schema = model.model_json_schema()
-    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
-    schema["title"] = title
-    return schema
-
-
-def model_schema() -> dict[str, Any]:
-    """JSON Schema of the task model."""
-    return _schema(TaskModel, "lira task model")
-
-
-def scene_schema() -> dict[str, Any]:
-    """JSON Schema of a scene file."""
-    return _schema(SceneFile, "lira scene")
-
-
-def plan_schema() -> dict[str, Any]:
-    """JSON Schema of a plan written by ``lira query --plan``."""
-    return _schema(Plan, "lira plan")
-
-
-def _field_path(loc: tuple[int | str, ...]) -> str:
-    out = ""
-    for part in loc:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
-    return out or "(top level)"
-
-
-def validation_lines(err: ValidationError) -> list[str]:
-    """One line per field error: ``segments[0].candidates[1].status: Input should be ...``."""
-    return [f"{_field_path(e['loc'])}: {e['msg']}" for e in err.errors()]
-
-
-def load_model(path: Path) -> TaskModel:
-    """Read and validate a task file.
-
-    Raises:
-        UsageError: The file does not exist.
-        ModelError: Not JSON, a newer schema version, or invalid fields (listed one per line).
-    """
-    if path.is_dir():
-        msg = f"{path} is a directory, not a task file"
-        raise UsageError(msg)
-    if not path.is_file():
-        msg = f"{path}: no such task file; create one with 'lira learn DEMO -o {path}'"
-        raise UsageError(msg)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        msg = f"{path}: not a lira task file: not valid JSON ({err})"
-        raise ModelError(msg) from err
-    if not isinstance(data, dict):
-        msg = f"{path}: not a lira task file: expected a JSON object"
-        raise ModelError(msg)
-    version = data.get("schema_version")
-    if isinstance(version, int) and version > SCHEMA_VERSION:
-        msg = (
-            f"{path}: written by a newer lira (schema_version {version}); this lira {__version__} "
-            f"reads schema_version {SCHEMA_VERSION}: upgrade lira"
-        )
-        raise ModelError(msg)
-    try:
-        return TaskModel.model_validate(data)
-    except ValidationError as err:
-        lines = validation_lines(err)
-        msg = f"{path}: not a valid lira task file ({len(lines)} error{'s' if len(lines) != 1 else ''})"
-        raise ModelError(msg, lines) from err
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename.
-
-    A reader never sees a half-written file, and a failure leaves any
-    existing file untouched.
-    """
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path()
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    except OSError as err:
-        msg = f"{path}: cannot be written ({err.strerror or err}); check that {directory} exists and is writable"
-        raise UsageError(msg) from err
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        if path.exists():
-            os.chmod(tmp, path.stat().st_mode & 0o777)
-        else:
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException as err:
-        Path(tmp).unlink(missing_ok=True)
-        if isinstance(err, OSError):
-            msg = f"{path}: cannot be written ({err.strerror or err}); nothing was changed"
-            raise ModelError(msg) from err
-        raise
-
-
-def save_model(model: TaskModel, path: Path) -> None:
-    """Write a task model atomically, as indented JSON."""
-    write_atomic(path, model.model_dump_json(indent=2) + "\n")

@@ -2,19 +2,17 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydantic import ValidationError
 
 from ..demo.inventory import take_inventory
 from ..demo.roles import RoleSpec, Source, resolve_base, resolve_ee, resolve_frames
-from ..demo.streams import FrameTrack
+from ..demo.streams import frame_track
 from ..errors import LiraError, RoleError, SceneError, UsageError
 from ..geometry.transforms import FloatArray, normalize_quaternions, transforms_from_pq
-from ..model.task import SceneFile, validation_lines
+from ..model import TaskModel, load_scene_file
 
 
 @dataclass
@@ -64,17 +62,7 @@ def load_scene(path: Path, spec: RoleSpec, at: float | None = None, max_gap: flo
 
 def scene_from_json(path: Path) -> Scene:
     """Read and validate a JSON scene file (``schemas/scene.schema.json``)."""
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        msg = f"{path}: not a scene file: not valid JSON ({err})"
-        raise SceneError(msg) from err
-    try:
-        scene = SceneFile.model_validate(data)
-    except ValidationError as err:
-        lines = validation_lines(err)
-        msg = f"{path}: not a valid scene file ({len(lines)} error{'s' if len(lines) != 1 else ''}); see schemas/scene.schema.json"
-        raise SceneError(msg, lines) from err
+    scene = load_scene_file(path)
     notes: list[str] = []
     frames: dict[str, FloatArray] = {}
     # The model has rejected NaN, infinity and zero quaternions already.
@@ -109,14 +97,7 @@ def scene_from_recording(path: Path, spec: RoleSpec, at: float | None, max_gap: 
         raise UsageError(msg)
     frames: dict[str, FloatArray] = {}
     for name, source in sources.items():
-        what = f"{path}: frame {name!r} ({source})"
-        track = (
-            FrameTrack(what, inventory.tf, base, tf_frame=source.name, origin=origin)
-            if source.kind == "tf"
-            else FrameTrack(
-                what, inventory.tf, base, series=inventory.poses[source.name], origin=origin
-            )
-        )
+        track = frame_track(inventory, base, source, f"{path}: frame {name!r} ({source})", origin)
         if at is not None:
             time = origin + at
         elif track.sample_times is not None and len(track.sample_times):
@@ -130,3 +111,52 @@ def scene_from_recording(path: Path, spec: RoleSpec, at: float | None, max_gap: 
                 raise
             notes.append(f"{err.message}; it is not in the scene")
     return Scene(str(path), base, frames, notes)
+
+
+def check_scene(
+    scene: Scene, model: TaskModel
+) -> tuple[dict[str, FloatArray], list[str], list[str]]:
+    """The scene's poses of the task's frames, with warnings and plain notes about the rest.
+
+    Returns:
+        ``(frame2base, warnings, remarks)``: the task frames present in the
+        scene; warnings for the teacher (missing frames, an ignored base
+        pose); remarks (scene frames the task does not know).
+
+    Raises:
+        SceneError: The scene is in another base frame or names none of the task's frames.
+    """
+    if scene.base_frame != model.base_frame:
+        msg = (
+            f"{scene.source}: the scene is in {scene.base_frame!r} but the task is in "
+            f"{model.base_frame!r}; give the poses in {model.base_frame}"
+        )
+        raise SceneError(msg)
+    warnings: list[str] = []
+    remarks: list[str] = []
+    known = [f for f in model.frames[1:] if f in scene.frames]
+    unknown = sorted(f for f in scene.frames if f not in model.frames)
+    if model.base_frame in scene.frames and not np.allclose(
+        scene.frames[model.base_frame], np.eye(4), atol=1e-6
+    ):
+        warnings.append(
+            f"{scene.source}: the pose given for the base frame {model.base_frame} is ignored: "
+            "every pose of a scene is in the base frame, whose own pose is the identity"
+        )
+    if not known:
+        msg = (
+            f"{scene.source}: the scene names none of the task's frames "
+            f"({', '.join(model.frames[1:]) or 'none'}); it has {', '.join(unknown) or 'no frames'}"
+        )
+        raise SceneError(msg)
+    missing = [f for f in model.frames[1:] if f not in scene.frames]
+    if missing:
+        warnings.append(
+            f"{scene.source}: frames {', '.join(missing)} are not in the scene; candidates "
+            "that depend on them are not used here (they stay valid in the task)"
+        )
+    if unknown:
+        remarks.append(
+            f"{scene.source}: scene frames {', '.join(unknown)} are not in the task; ignored"
+        )
+    return {f: scene.frames[f] for f in known}, warnings, remarks

@@ -1,0 +1,24 @@
+"""How a query groups goals and how the teacher answers (the flags of ``lira query``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..model import Feedback
+
+
+@dataclass(frozen=True)
+class QuerySettings:
+    """How goals are grouped and how the teacher answers."""
+
+    grouping_distance: float = 0.05
+    grouping_angle: float | None = None
+    feedback: Feedback = "label"
+    move_tolerance: float | None = None
+
+    @property
+    def move_radius(self) -> float:
+        """How close a move must end to a group's goal (default twice the grouping distance)."""
+        return (
+            self.move_tolerance if self.move_tolerance is not None else 2.0 * self.grouping_distance
+        )
