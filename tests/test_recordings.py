@@ -12,11 +12,11 @@ import pytest
 from mcap.writer import Writer as McapWriter
 from rosbags.rosbag1 import Writer as Bag1Writer
 
-from lira_cli.recording.typesys import TypeRegistry
 from lira_cli.sim import registry
 from lira_cli.sim.conventions import Msg, ros2_tf
 from lira_cli.sim.franka_msgs import ROS2_TYPES
 from lira_cli.sim.motion import Timeline
+from lira_cli.writing import TypeRegistry
 
 from .conftest import (
     CONVENTIONS,
@@ -432,7 +432,7 @@ def test_a_recording_cut_before_any_message_fails(
 
 
 def test_a_rosbag2_compressed_per_file(tmp_path: Path, lira: Lira) -> None:
-    from lira_cli.recording.rosbag2 import write_rosbag2
+    from lira_cli.writing import write_rosbag2
 
     bag = tmp_path / "zipped"
     write_rosbag2(bag, CONVENTIONS["ros2_tf"](timeline()), registry=registry(2), compression="file")
@@ -579,7 +579,7 @@ def test_copying_a_bag_keeps_its_fingerprint(tmp_path: Path, lira: Lira) -> None
 
 
 def test_a_corrupt_chunk_is_damage_not_garbage(tmp_path: Path, lira: Lira) -> None:
-    from lira_cli.recording.mcap import write_mcap
+    from lira_cli.writing import write_mcap
 
     full = tmp_path / "full.mcap"
     write_mcap(

@@ -202,20 +202,6 @@ def until_damage(records: Iterable[T], report: ReadReport) -> Iterator[T]:
         report.damage = format_problem(err)
 
 
-def write_messages(
-    messages: Iterable[tuple[str, str, int, dict[str, Any]]],
-    add_connection: Callable[[str, str], Any],
-    write: Callable[[Any, int, str, dict[str, Any]], None],
-) -> None:
-    """Feed ``(topic, msgtype, time_ns, fields)`` to a writer, adding each connection once."""
-    connections: dict[tuple[str, str], Any] = {}
-    for topic, msgtype, time_ns, fields in messages:
-        key = (topic, msgtype)
-        if key not in connections:
-            connections[key] = add_connection(topic, msgtype)
-        write(connections[key], time_ns, msgtype, fields)
-
-
 class Recording(Protocol):
     """An open recording."""
 

@@ -1,7 +1,7 @@
 """Plain MCAP files: ROS2 (cdr), ROS1 (ros1) and JSON channels.
 
-The only module that imports the ``mcap`` library. Messages are decoded from
-the schemas stored in the file (see :mod:`.rostypes`); a channel whose schema
+The only reader module that imports the ``mcap`` library. Messages are decoded from
+the schemas stored in the file (see :mod:`.typesys`); a channel whose schema
 cannot be used is reported and skipped. A file without a summary section (a
 recorder that was killed) or with a damaged chunk is read up to the damage.
 """
@@ -12,20 +12,18 @@ import io
 import json
 import struct
 import zlib
-from collections.abc import Callable, Collection, Iterable, Iterator
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import Any, BinaryIO, Literal
+from typing import Any, BinaryIO
 
 import numpy as np
-import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.reader import SeekingReader
 from mcap.records import Channel, Schema
 from mcap.records import Message as McapMessage
-from mcap.writer import CompressionType, Writer
 
 from ..errors import RecordingError
 from .base import (
@@ -39,12 +37,17 @@ from .base import (
     ros_type_name,
     topics_from_connections,
     until_damage,
-    write_messages,
 )
-from .codecs import decompress_prefix
-from .typesys import DefinitionFormat, TypeRegistry, make_decoder
+from .codecs import decompress, decompress_prefix
+from .typesys import DefinitionFormat, make_decoder
 
 MAGIC = b"\x89MCAP0\r\n"
+
+
+def sniff(path: Path, head: bytes) -> bool:
+    """An MCAP file starts with its magic bytes."""
+    return head.startswith(MAGIC)
+
 
 _SCHEMA_FORMATS: dict[str, DefinitionFormat] = {
     "ros2msg": "msg",
@@ -295,7 +298,8 @@ def _chunk_records(offset: int, body: bytes, complete: bool) -> Iterator[Any]:
     compression = body[32 : 32 + name_length].decode()
     records = body[32 + name_length + 8 :]
     if complete:
-        data = _decompress(records, compression, body)
+        (uncompressed_size,) = struct.unpack_from("<Q", body, 16)
+        data = decompress(records, compression, uncompressed_size)
         (crc,) = struct.unpack_from("<I", body, 24)
         if crc and zlib.crc32(data) != crc:
             msg = f"the chunk at byte {offset} is corrupt (its CRC does not match)"
@@ -343,82 +347,3 @@ def _indexed(stream: BinaryIO, summary: Any, wanted: set[int]) -> Iterator[McapM
         for message in _chunk_records(record[0], record[2], record[3]):
             if isinstance(message, McapMessage) and message.channel_id in wanted:
                 yield message
-
-
-def _decompress(records: bytes, compression: str, body: bytes) -> bytes:
-    (uncompressed_size,) = struct.unpack_from("<Q", body, 16)
-    if compression == "":
-        return records
-    if compression == "zstd":
-        return bytes(
-            zstandard.ZstdDecompressor().decompress(records, max_output_size=uncompressed_size)
-        )
-    return decompress_prefix(records, compression)
-
-
-# --- Writing ---------------------------------------------------------------
-
-Profile = Literal["ros2", "ros1", "json"]
-
-
-def write_mcap(
-    path: Path,
-    messages: Iterable[tuple[str, str, int, dict[str, Any]]],
-    *,
-    profile: Profile,
-    registry: TypeRegistry | None = None,
-    chunk_size: int = 256 * 1024,
-) -> None:
-    """Write an MCAP file with the ``mcap`` writer.
-
-    Args:
-        path: Output file.
-        messages: ``(topic, msgtype, log_time_ns, fields)`` in time order;
-            ``fields`` are nested dicts with ROS field names.
-        profile: ``"ros2"`` (cdr + ros2msg), ``"ros1"`` (ros1 + ros1msg) or
-            ``"json"`` (json + jsonschema, schema named after the ROS type).
-        registry: Message types for the ROS profiles.
-        chunk_size: Chunk size in bytes (zstd compressed).
-    """
-    with path.open("wb") as stream:
-        writer = Writer(stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
-        writer.start(profile="" if profile == "json" else profile, library="lira simulator")
-
-        def write(channel: int, log_time: int, msgtype: str, fields: dict[str, Any]) -> None:
-            if profile == "json":
-                data = json.dumps(fields).encode()
-            else:
-                assert registry is not None
-                data = registry.serialize(msgtype, fields)
-            writer.add_message(channel, log_time=log_time, data=data, publish_time=log_time)
-
-        write_messages(
-            messages,
-            lambda topic, msgtype: _register(writer, topic, msgtype, profile, registry),
-            write,
-        )
-        writer.finish()  # type: ignore[no-untyped-call]
-
-
-def _register(
-    writer: Writer, topic: str, msgtype: str, profile: Profile, registry: TypeRegistry | None
-) -> int:
-    if profile == "json":
-        schema = json.dumps({"title": msgtype, "type": "object"}).encode()
-        schema_id = writer.register_schema(name=msgtype, encoding="jsonschema", data=schema)
-        return int(
-            writer.register_channel(topic=topic, message_encoding="json", schema_id=schema_id)
-        )
-    assert registry is not None
-    text, _ = registry.definition(msgtype)
-    name = registry.fullname(msgtype) if profile == "ros2" else ros_type_name(msgtype)
-    schema_id = writer.register_schema(
-        name=name, encoding="ros2msg" if profile == "ros2" else "ros1msg", data=text.encode()
-    )
-    return int(
-        writer.register_channel(
-            topic=topic,
-            message_encoding="cdr" if profile == "ros2" else "ros1",
-            schema_id=schema_id,
-        )
-    )

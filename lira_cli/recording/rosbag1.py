@@ -1,6 +1,6 @@
 """ROS1 bags (format 2.0), uncompressed or with bz2/lz4 chunks.
 
-The only module that imports ``rosbags.rosbag1``. Messages are decoded with
+The only reader module that imports ``rosbags.rosbag1``. Messages are decoded with
 the definitions each connection carries. A bag that rosbags refuses to open
 because its index is missing or cut (a recorder that was killed leaves a
 ``.bag.active``) is read record by record up to the damage.
@@ -8,16 +8,14 @@ because its index is missing or cut (a recorder that was killed leaves a
 
 from __future__ import annotations
 
-import bz2
 import struct
-from collections.abc import Collection, Iterable, Iterator
+from collections.abc import Collection, Iterator
 from dataclasses import dataclass
 from io import BytesIO
 from pathlib import Path
-from typing import Any, BinaryIO, Literal
+from typing import Any, BinaryIO
 
-import lz4.frame
-from rosbags.rosbag1 import Reader, ReaderError, Writer
+from rosbags.rosbag1 import Reader, ReaderError
 
 from ..errors import RecordingError
 from .base import (
@@ -31,12 +29,17 @@ from .base import (
     ros_type_name,
     topics_from_connections,
     until_damage,
-    write_messages,
 )
-from .codecs import decompress_prefix
-from .typesys import TypeRegistry, make_decoder
+from .codecs import decompress, decompress_prefix
+from .typesys import make_decoder
 
 MAGIC = b"#ROSBAG V2.0\n"
+
+
+def sniff(path: Path, head: bytes) -> bool:
+    """A ROS1 bag starts with its version line (the adapter checks it is 2.0)."""
+    return head.startswith(b"#ROSBAG V")
+
 
 _OP_MSG_DATA = 0x02
 _OP_CHUNK = 0x05
@@ -221,14 +224,7 @@ def _chunk_data(header: dict[str, bytes], data: bytes, complete: bool = True) ->
     compression = header.get("compression", b"none").decode()
     if not complete:
         return decompress_prefix(data, compression)
-    if compression == "bz2":
-        return bz2.decompress(data)
-    if compression == "lz4":
-        return bytes(lz4.frame.decompress(data))
-    if compression != "none":
-        msg = f"unknown chunk compression {compression!r}"
-        raise ValueError(msg)
-    return data
+    return decompress(data, compression)
 
 
 def _records(stream: BinaryIO) -> Iterator[tuple[str, Any]]:
@@ -267,43 +263,3 @@ def _scan_records(path: Path, report: ReadReport) -> Iterator[tuple[str, Any]]:
     with path.open("rb") as stream:
         stream.readline()
         yield from until_damage(_records(stream), report)
-
-
-# --- Writing ---------------------------------------------------------------
-
-Compression = Literal["none", "bz2", "lz4"]
-
-
-def write_rosbag1(
-    path: Path,
-    messages: Iterable[tuple[str, str, int, dict[str, Any]]],
-    *,
-    registry: TypeRegistry,
-    compression: Compression = "none",
-) -> None:
-    """Write a ROS1 bag with rosbags' writer.
-
-    Args:
-        path: Output ``.bag`` file (must not exist).
-        messages: ``(topic, msgtype, time_ns, fields)`` in time order.
-        registry: ROS1 message types.
-        compression: Chunk compression.
-    """
-    writer = Writer(path)
-    if compression != "none":
-        writer.set_compression(
-            Writer.CompressionFormat.BZ2 if compression == "bz2" else Writer.CompressionFormat.LZ4
-        )
-    with writer:
-
-        def add(topic: str, msgtype: str) -> Any:
-            text, md5 = registry.definition(msgtype)
-            return writer.add_connection(topic, registry.fullname(msgtype), msgdef=text, md5sum=md5)
-
-        write_messages(
-            messages,
-            add,
-            lambda conn, t, msgtype, fields: writer.write(
-                conn, t, registry.serialize(msgtype, fields)
-            ),
-        )

@@ -1,6 +1,6 @@
 """rosbag2 recordings: bag directories and bare ``.db3`` files.
 
-The only module that imports ``rosbags.rosbag2``. sqlite3 storage is read
+The only reader module that imports ``rosbags.rosbag2``. sqlite3 storage is read
 with rosbags' reader (which also undoes per-message zstd compression); mcap
 storage files are plain ROS2 MCAP files and go through
 :mod:`.mcap_file`, which reads damaged ones up to the damage. A directory
@@ -11,13 +11,12 @@ from the storage files it holds.
 from __future__ import annotations
 
 import sqlite3
-from collections.abc import Collection, Iterable, Iterator
+from collections.abc import Collection, Iterator
 from functools import partial
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
-import zstandard
-from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
+from rosbags.rosbag2 import Reader
 
 from ..errors import RecordingError
 from .base import (
@@ -33,10 +32,10 @@ from .base import (
     ros_type_name,
     topics_from_connections,
     until_damage,
-    write_messages,
 )
+from .codecs import decompress
 from .mcap import McapRecording
-from .typesys import DefinitionFormat, TypeRegistry, make_decoder
+from .typesys import DefinitionFormat, make_decoder
 
 SQLITE_MAGIC = b"SQLite format 3\x00"
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
@@ -127,7 +126,7 @@ class RosbagsRecording:
             raw = stored
             if not self.compressed and stored[:4] == ZSTD_MAGIC:
                 # Messages compressed per message, in a .db3 read without its metadata.yaml.
-                raw = zstandard.ZstdDecompressor().decompressobj().decompress(stored)
+                raw = decompress(stored, "zstd")
             msgtype = ros_type_name(conn.msgtype)
             decoder = decoding.decoder(conn.id, conn.topic, msgtype, partial(_decoder, conn))
             if decoder is not None and (
@@ -248,43 +247,23 @@ def open_bag_directory(path: Path) -> Recording:
     return recording
 
 
-# --- Writing ---------------------------------------------------------------
+def is_bag_directory(path: Path, head: bytes) -> bool:
+    """A rosbag2 bag is a directory (with ``metadata.yaml``, or only its storage files)."""
+    return path.is_dir()
 
 
-def write_rosbag2(
-    path: Path,
-    messages: Iterable[tuple[str, str, int, dict[str, Any]]],
-    *,
-    registry: TypeRegistry,
-    storage: Literal["sqlite3", "mcap"] = "sqlite3",
-    compression: Literal["none", "message", "file"] = "none",
-) -> None:
-    """Write a rosbag2 directory with rosbags' writer.
+def is_sqlite(path: Path, head: bytes) -> bool:
+    """A bare rosbag2 sqlite3 storage file."""
+    return head.startswith(SQLITE_MAGIC)
 
-    Args:
-        path: Output directory (must not exist).
-        messages: ``(topic, msgtype, time_ns, fields)`` in time order.
-        registry: ROS2 message types.
-        storage: Storage plugin.
-        compression: zstd compression of every message or of every storage file.
+
+def open_db3(path: Path) -> Recording:
+    """A bare ``.db3`` storage file of a rosbag2 bag.
+
+    Raises:
+        RecordingError: The file does not end in ``.db3`` (rosbags needs the suffix).
     """
-    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
-    writer = Writer(path, version=9, storage_plugin=plugin)
-    if compression != "none":
-        mode = CompressionMode.MESSAGE if compression == "message" else CompressionMode.FILE
-        writer.set_compression(mode, CompressionFormat.ZSTD)
-    with writer:
-
-        def add(topic: str, msgtype: str) -> Any:
-            text, rihs = registry.definition(msgtype)
-            return writer.add_connection(
-                topic, registry.fullname(msgtype), msgdef=text, rihs01=rihs
-            )
-
-        write_messages(
-            messages,
-            add,
-            lambda conn, t, msgtype, fields: writer.write(
-                conn, t, registry.serialize(msgtype, fields)
-            ),
-        )
+    if path.suffix != ".db3":
+        msg = f"{path}: an SQLite file must end in .db3 to be read as rosbag2 storage; rename it"
+        raise RecordingError(msg)
+    return RosbagsRecording(path)
