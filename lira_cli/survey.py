@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .demo.inventory import Inventory, ProgressCallback, take_inventory, usable_kind
+from .demo.inventory import Inventory, ProgressCallback, take_inventory
 from .demo.roles import (
     RoleSpec,
     Source,
@@ -17,6 +17,8 @@ from .demo.roles import (
     robot_frames,
 )
 from .errors import LiraError
+from .extract import kind_of
+from .recording import TopicStats
 
 
 @dataclass
@@ -146,8 +148,8 @@ def _mark(
     (frame_roles if source.kind == "tf" else topic_roles)[source.name] = role
 
 
-def _topic_row(inv: Inventory, stats: Any, topic_roles: dict[str, str]) -> TopicRow:
-    kind = usable_kind(stats)
+def _topic_row(inv: Inventory, stats: TopicStats, topic_roles: dict[str, str]) -> TopicRow:
+    kind = kind_of(stats)
     problem = stats.problem or inv.report.skipped.get(stats.topic)
     if stats.topic in topic_roles:
         role = topic_roles[stats.topic]
@@ -155,7 +157,7 @@ def _topic_row(inv: Inventory, stats: Any, topic_roles: dict[str, str]) -> Topic
         role = "TF"
     elif problem:
         role = "skipped"
-    elif kind in ("pose", "joints", "width", "bool"):
+    elif kind is not None:
         role = "-"
     else:
         role = "not used"

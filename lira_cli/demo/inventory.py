@@ -16,25 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import RecordingError
-from ..extract import (
-    BOOL_TYPES,
-    JOINT_STATE_TYPE,
-    POSE_TYPES,
-    TF_TYPES,
-    WIDTH_TYPES,
-    JointStateAccumulator,
-    PoseAccumulator,
-    ScalarAccumulator,
-    TfAccumulator,
-    pose_child_frame_id,
-)
+from ..extract import Collector, TfAccumulator, kind_of
 from ..geometry.tf import TfEdge, TfTree
 from ..geometry.tracks import PoseTrack
 from ..geometry.transforms import FloatArray, normalize_quaternions
 from ..recording import ReadReport, TopicStats, open_recording
 
-#: Joints whose positions add up to the gripper width.
-FINGER_JOINT = re.compile(r"finger", re.IGNORECASE)
 #: Names of scalar topics that may carry a gripper width or a closed flag.
 GRIPPER_HINT = re.compile(r"gripper|grasp|finger|width|hand", re.IGNORECASE)
 #: Tolerance on quaternion norms before lira warns that it normalised them.
@@ -149,32 +136,9 @@ class Inventory:
         return (min(firsts), max(lasts)) if firsts and lasts else None
 
 
-def is_tf_topic(stats: TopicStats) -> bool:
-    """``/tf`` or ``/tf_static`` (any spelling of the slash) of a TF type."""
-    return stats.topic.lstrip("/") in ("tf", "tf_static") and any(
-        t in TF_TYPES for t in stats.msgtypes
-    )
-
-
-def usable_kind(stats: TopicStats) -> str | None:
-    """Which accumulator a topic would feed: ``tf``, ``pose``, ``joints``, ``width``, ``bool``."""
-    types = set(stats.msgtypes)
-    if is_tf_topic(stats):
-        return "tf"
-    if types & POSE_TYPES:
-        return "pose"
-    if JOINT_STATE_TYPE in types:
-        return "joints"
-    if types & WIDTH_TYPES:
-        return "width"
-    if types & BOOL_TYPES:
-        return "bool"
-    return None
-
-
 def default_selection(stats: TopicStats) -> bool:
     """Topics decoded when no flag narrows the choice: TF, poses, joint states, hinted scalars."""
-    kind = usable_kind(stats)
+    kind = kind_of(stats)
     if kind in ("width", "bool"):
         return bool(GRIPPER_HINT.search(stats.topic))
     return kind is not None
@@ -194,44 +158,19 @@ def take_inventory(
     recording = open_recording(path)
     try:
         topics = recording.topics()
-        chosen = [t for t in topics if t.problem is None and usable_kind(t) and select(t)]
-        kinds = {t.topic: usable_kind(t) for t in chosen}
+        kinds = {
+            t.topic: kind
+            for t in topics
+            if t.problem is None and (kind := kind_of(t)) is not None and select(t)
+        }
+        chosen = [t for t in topics if t.topic in kinds]
         total = (
             sum(t.count or 0 for t in chosen) if all(t.count is not None for t in chosen) else None
         )
-        tf = TfAccumulator()
-        poses: dict[str, PoseAccumulator] = {}
-        joints: dict[str, JointStateAccumulator] = {}
-        joint_names: dict[str, list[str]] = {}
-        scalars: dict[str, ScalarAccumulator] = {}
-        child_ids: dict[str, str] = {}
+        collected = Collector(kinds)
         done = 0
         for message in recording.messages(list(kinds)):
-            kind = kinds[message.topic]
-            if kind == "tf":
-                tf.add(
-                    message.msgtype,
-                    message.data,
-                    message.time,
-                    message.topic.lstrip("/") == "tf_static",
-                )
-            elif kind == "pose":
-                acc = poses.get(message.topic)
-                if acc is None:
-                    acc = poses[message.topic] = PoseAccumulator(message.msgtype)
-                    child_ids[message.topic] = pose_child_frame_id(message.msgtype, message.data)
-                acc.add(message.data, message.time)
-            elif kind == "joints":
-                jacc = joints.get(message.topic)
-                if jacc is None:
-                    jacc = joints[message.topic] = JointStateAccumulator(FINGER_JOINT)
-                jacc.add(message.data, message.time)
-                joint_names[message.topic] = jacc.names_seen
-            else:
-                sacc = scalars.get(message.topic)
-                if sacc is None:
-                    sacc = scalars[message.topic] = ScalarAccumulator(binary=kind == "bool")
-                sacc.add(message.data, message.time)
+            collected.add(message)
             done += 1
             if progress is not None and done % 2000 == 0:
                 progress(done, total)
@@ -250,14 +189,14 @@ def take_inventory(
         path=path,
         format_name=format_name,
         topics=topics,
-        tf=_tf_tree(tf, warnings, path),
+        tf=_tf_tree(collected.tf, warnings, path),
         poses={},
         grippers={},
-        joint_names=joint_names,
+        joint_names={topic: acc.names_seen for topic, acc in collected.joints.items()},
         report=report,
         warnings=warnings,
     )
-    for topic, acc in poses.items():
+    for topic, acc in collected.poses.items():
         times, positions, quats = acc.arrays()
         track = clean_pose_samples(times, positions, quats, f"{path}: topic {topic}", warnings)
         if track is not None:
@@ -266,17 +205,22 @@ def take_inventory(
                 topic,
                 acc.msgtype,
                 frame_ids[0].lstrip("/") if frame_ids else "",
-                child_ids[topic],
+                acc.child_frame_id,
                 track,
             )
-    for topic, jacc in joints.items():
+    for topic, jacc in collected.joints.items():
         if jacc.fingers:
             times, widths = jacc.arrays()
             times, widths = _clean_scalar(times, widths, f"{path}: topic {topic}", warnings)
             inventory.grippers[topic] = GripperSeries(
-                topic, JOINT_STATE_TYPE, times, widths, binary=False, joints=jacc.fingers
+                topic,
+                inventory.msgtype(topic) or "",
+                times,
+                widths,
+                binary=False,
+                joints=jacc.fingers,
             )
-    for topic, sacc in scalars.items():
+    for topic, sacc in collected.scalars.items():
         times, values = sacc.arrays()
         times, values = _clean_scalar(times, values, f"{path}: topic {topic}", warnings)
         inventory.grippers[topic] = GripperSeries(

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from ..errors import RoleError
-from ..extract import ROBOT_STATE_TYPES
-from .inventory import Inventory, usable_kind
+from ..extract import GRIPPER_TYPES_TEXT, is_robot_state, kind_of
+from .inventory import Inventory
 
 #: End-effector TF frames, most specific class first.
 EE_FRAME_CLASSES = (
@@ -117,11 +117,11 @@ def resolve_gripper(inv: Inventory, spec: RoleSpec) -> str:
             msg = f"{inv.path}: --gripper {spec.gripper}: no such topic; topics here: {_listing([t.topic for t in inv.topics])}"
             raise RoleError(msg)
         if topic not in inv.grippers:
-            kind = usable_kind(next(t for t in inv.topics if t.topic == topic))
+            kind = kind_of(next(t for t in inv.topics if t.topic == topic))
             why = (
                 "its joint states name no finger joint"
                 if kind == "joints"
-                else f"it is {inv.msgtype(topic)}, not sensor_msgs/JointState, std_msgs Float32/Float64 or Bool"
+                else f"it is {inv.msgtype(topic)}, not {GRIPPER_TYPES_TEXT}"
             )
             msg = f"{inv.path}: --gripper {spec.gripper}: {why}"
             raise RoleError(msg)
@@ -180,7 +180,7 @@ def resolve_ee(inv: Inventory, spec: RoleSpec) -> Source:
             msg = f"{inv.path}: --ee {spec.ee}: {why}; pose topics here: {_listing(poses)}; or use tf:FRAME"
             raise RoleError(msg)
         return Source("topic", topic)
-    robot_states = sorted(t for t, p in inv.poses.items() if p.msgtype in ROBOT_STATE_TYPES)
+    robot_states = sorted(t for t, p in inv.poses.items() if is_robot_state(p.msgtype))
     if len(robot_states) == 1:
         return Source("topic", robot_states[0])
     if robot_states:
@@ -214,8 +214,8 @@ def ee_frame_id(inv: Inventory, ee: Source) -> str:
                 return frame
         return chain[0] if chain else ee.name
     series = inv.poses[ee.name]
-    if series.msgtype in ROBOT_STATE_TYPES and not series.frame_id:
-        # FrankaState's header has no frame id: its O frame is the arm's link0.
+    if is_robot_state(series.msgtype) and not series.frame_id:
+        # A robot state with no frame id (FrankaState) is in the arm's O frame: its link0.
         link0 = [f for f in inv.tf.frames if _ROBOT_LINK0.search(f)]
         if len(link0) > 1:
             msg = f"{inv.path}: the TF tree names several arms ({_listing(link0)}); choose the base with --base FRAME"
@@ -320,7 +320,7 @@ def resolve_frames(
 
     derived: dict[str, list[str]] = {}
     for topic, series in sorted(inv.poses.items()):
-        if topic == ee.name or series.msgtype in ROBOT_STATE_TYPES:
+        if topic == ee.name or is_robot_state(series.msgtype):
             continue
         derived.setdefault(frame_name_for_topic(topic, series.child_frame_id), []).append(topic)
     for name, topics in derived.items():

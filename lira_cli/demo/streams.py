@@ -9,11 +9,12 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, RoleError, Warn
+from ..extract import is_tf_topic
 from ..geometry.tf import TfEdge, TfTree
 from ..geometry.tracks import Gap, GripperTrack
 from ..geometry.transforms import FloatArray
 from ..recording import TopicStats
-from .inventory import Inventory, PoseSeries, ProgressCallback, take_inventory, usable_kind
+from .inventory import Inventory, PoseSeries, ProgressCallback, take_inventory
 from .roles import Roles, RoleSpec, Source, resolve_roles
 
 
@@ -116,7 +117,7 @@ def _selection(spec: RoleSpec) -> Callable[[TopicStats], bool] | None:
     named = {n.lstrip("/") for n in named if n and not n.startswith("tf:")}
 
     def select(stats: TopicStats) -> bool:
-        return usable_kind(stats) == "tf" or stats.topic.lstrip("/") in named
+        return is_tf_topic(stats) or stats.topic.lstrip("/") in named
 
     return select
 
