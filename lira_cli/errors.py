@@ -3,11 +3,19 @@
 The core raises these with a sentence that names the file, the value and the
 fix; the CLI turns them into one line on stderr (plus ``details`` when a table
 is the clearest way to show the problem) and the exit code of the class.
+
+The core names a setting in backticks, by its name (`max_gap`); a front end
+shows it in its own terms (the CLI as its flag, ``--max-gap``). See
+:data:`SETTING`.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Sequence
+
+#: A setting named in a message: `max_gap`.
+SETTING = re.compile(r"`([a-z][a-z0-9_]*)`")
 
 #: How the core says a warning without printing it: the CLI writes it on stderr.
 Warn = Callable[[str], None]
@@ -23,6 +31,8 @@ class LiraError(Exception):
     """
 
     exit_code = 1
+    #: False for a stop the user asked for, which is said as a note.
+    is_failure = True
 
     def __init__(self, message: str, details: Sequence[str] = ()) -> None:
         super().__init__(message)
@@ -60,6 +70,10 @@ class SceneError(LiraError):
 
 
 class QuitRequested(LiraError):  # noqa: N818 - the teacher's request, not a failure
-    """The teacher stopped a query session; nothing is written (exit 130)."""
+    """The teacher stopped a query session; nothing is written (exit 130).
+
+    Not a failure: the CLI says it as a note, not as an error.
+    """
 
     exit_code = 130
+    is_failure = False

@@ -16,12 +16,13 @@ from ..demo.roles import RoleSpec
 from ..demo.settings import Settings
 from ..errors import LiraError, UsageError
 from ..learn.pipeline import learn as learn_task
-from ..model import load_model, save_model, save_plan
+from ..model import Feedback, load_model, save_model
 from ..query import QuerySettings, Session, load_scene
 from ..survey import survey
 from .frontends import JsonLines, TextPrompt, stdin_stdout
 from .group import LiraGroup
-from .output import note_line, read_progress, stdout_console, warning_line
+from .output import in_flags, note_line, read_progress, stdout_console, warning_line
+from .querying import Outputs, run_query
 from .render import model_summary, render_model, render_survey
 
 app = typer.Typer(
@@ -36,7 +37,6 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
-Feedback = Literal["label", "push", "move"]
 Protocol = Literal["text", "jsonl"]
 
 ROLES = "Roles"
@@ -325,7 +325,11 @@ def topics(
     with read_progress() as progress:
         surveys = [survey(path, spec, progress(path)) for path in recordings]
     if as_json:
-        typer.echo(json.dumps({"recordings": [s.as_json() for s in surveys]}, indent=2))
+        listing = [s.as_json() for s in surveys]
+        for entry in listing:
+            entry["problems"] = [in_flags(p) for p in entry["problems"]]
+            entry["warnings"] = [in_flags(w) for w in entry["warnings"]]
+        typer.echo(json.dumps({"recordings": listing}, indent=2))
         return
     console = stdout_console()
     for s in surveys:
@@ -449,46 +453,8 @@ def query(
     settings = QuerySettings(grouping_distance, grouping_angle, feedback, move_tolerance)
     session = Session(model, the_scene, settings)
     stdin, stdout = stdin_stdout()
-    jsonl = protocol == "jsonl"
-    front: JsonLines | TextPrompt = (
-        JsonLines(stdin, stdout) if jsonl else TextPrompt(stdin, stdout, not no_map)
+    front = (
+        JsonLines(stdin, stdout) if protocol == "jsonl" else TextPrompt(stdin, stdout, not no_map)
     )
-    try:
-        done = front.run(session, warning_line, note_line)
-    except LiraError:
-        if isinstance(front, JsonLines):
-            front.emit({"event": "done", "questions": session.questions, "written": None})
-        raise
-    if done is None:
-        if isinstance(front, JsonLines):
-            front.emit({"event": "done", "questions": session.questions, "written": None})
-        note_line(f"stopped after {session.questions} question(s); nothing written")
-        raise typer.Exit(130)
-    target = out or task
-    changed = len(session.model.history) > len(model.history)
-    written = None
-    try:
-        if not dry_run and (changed or out is not None):
-            save_model(session.model, target)
-            written = str(target)
-        if plan is not None:
-            save_plan(session.plan_document(str(task)), plan)
-    except LiraError:
-        if isinstance(front, JsonLines):
-            front.emit({"event": "done", "questions": done.questions, "written": written})
-        raise
-    if isinstance(front, JsonLines):
-        front.emit({"event": "done", "questions": done.questions, "written": written})
-        return
-    unresolved = [p.index for p in session.plan if p.status == "unresolved"]
-    summary = f"{done.questions} question{'s' if done.questions != 1 else ''}"
-    if unresolved:
-        summary += f", segment{'s' if len(unresolved) > 1 else ''} {', '.join(map(str, unresolved))} left unresolved"
-    summary += (
-        f"; wrote {written}"
-        if written
-        else ("; --dry-run: nothing written" if dry_run else "; nothing new to write")
-    )
-    if plan is not None:
-        summary += f"; plan in {plan}"
-    note_line(summary)
+    outputs = Outputs(task, out, dry_run, plan, answers_before=len(model.history))
+    run_query(session, front, outputs)

@@ -19,6 +19,8 @@ from ..errors import LiraError
 from ..geometry.transforms import FloatArray
 from ..model import Answer, Pose
 from ..query import Ask, Done, Event, Invalid, Resolved, Session
+from .output import note_line, warning_line
+from .querying import Outcome, text_summary
 from .render import candidate_name
 
 
@@ -248,11 +250,13 @@ class JsonLines:
             self.show(session.pending, session)
         return QUIT
 
-    def run(
-        self, session: Session, warn: Callable[[str], None], note: Callable[[str], None]
-    ) -> Done | None:
+    def run(self, session: Session) -> Done | None:
         """Drive the session; None when the teacher quit (or the input ended)."""
-        return drive(session, self, warn, note)
+        return drive(session, self, warning_line, note_line)
+
+    def finish(self, outcome: Outcome) -> None:
+        """The protocol's last line, however the query ended."""
+        self.emit({"event": "done", "questions": outcome.questions, "written": outcome.written})
 
 
 def render_map(session: Session, width: int = 61, height: int = 17) -> list[str]:
@@ -376,11 +380,14 @@ class TextPrompt:
             else:
                 self.console.print(f"[yellow]{answer}[/yellow]")
 
-    def run(
-        self, session: Session, warn: Callable[[str], None], note: Callable[[str], None]
-    ) -> Done | None:
+    def run(self, session: Session) -> Done | None:
         """Drive the session; None when the teacher quit (or the input ended)."""
-        return drive(session, self, warn, note)
+        return drive(session, self, warning_line, note_line)
+
+    def finish(self, outcome: Outcome) -> None:
+        """A summary line on stderr when the query ran to its end (errors say themselves)."""
+        if outcome.complete:
+            note_line(text_summary(outcome))
 
 
 def stdin_stdout() -> tuple[TextIO, TextIO]:

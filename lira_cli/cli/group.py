@@ -12,7 +12,7 @@ import typer
 from typer.core import TyperGroup
 
 from ..errors import LiraError
-from .output import error_line
+from .output import error_line, note_line, use_flags
 
 _TRACEBACK_FLAG = "--traceback"
 
@@ -23,6 +23,19 @@ def _wants_traceback(args: Sequence[str]) -> bool:
         "",
         "0",
     )
+
+
+def flag_names(group: TyperGroup) -> dict[str, str]:
+    """Every option's setting name to its long flag, over the group's commands."""
+    ctx = typer.Context(group, info_name="lira")
+    flags: dict[str, str] = {}
+    for name in group.list_commands(ctx):
+        command = group.get_command(ctx, name)
+        for param in command.params if command is not None else []:
+            long = [o for o in param.opts if o.startswith("--")]
+            if param.name and long:
+                flags.setdefault(param.name, max(long, key=len))
+    return flags
 
 
 class LiraGroup(TyperGroup):
@@ -49,7 +62,13 @@ class LiraGroup(TyperGroup):
             argv = [a for a in argv[:cut] if a != _TRACEBACK_FLAG] + argv[cut:]
         else:
             argv = [a for a in argv if a != _TRACEBACK_FLAG]
-        code = _run(self, argv, prog_name or "lira", complete_var, show_traceback, extra)
+        use_flags(flag_names(self))
+        if not argv:
+            # No command: the overview, as `lira --help` prints it.
+            typer.echo(self.get_help(typer.Context(self, info_name=prog_name or "lira")))
+            code = 0
+        else:
+            code = _run(self, argv, prog_name or "lira", complete_var, show_traceback, extra)
         if standalone_mode:
             sys.exit(code)
         return code
@@ -75,24 +94,23 @@ def _run(
     except LiraError as err:
         if show_traceback:
             traceback.print_exc()
-        error_line(err.message, err.details)
+        if err.is_failure:
+            error_line(err.message, err.details)
+        else:
+            note_line(err.message)
         return err.exit_code
     except (typer.Exit, typer.Abort, KeyboardInterrupt, EOFError) as err:
         exit_code = getattr(err, "exit_code", None)
         return int(exit_code) if exit_code is not None else 130
+    except typer.TyperException as err:
+        # The parser's usage errors (unknown option, bad value).
+        if show_traceback:
+            traceback.print_exc()
+        ctx = getattr(err, "ctx", None)
+        where = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+        error_line(f"{err.format_message()}{where}")
+        return int(err.exit_code)
     except Exception as err:  # noqa: BLE001 - the last resort: any failure becomes one line, not a traceback
-        if type(err).__name__ == "NoArgsIsHelpError":
-            ctx = getattr(err, "ctx", None)
-            typer.echo(ctx.get_help() if ctx is not None else err)
-            return 0
-        if hasattr(err, "format_message") and hasattr(err, "exit_code"):
-            # The parser's usage errors (unknown option, bad value).
-            if show_traceback:
-                traceback.print_exc()
-            ctx = getattr(err, "ctx", None)
-            where = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
-            error_line(f"{err.format_message()}{where}")
-            return int(err.exit_code)
         if show_traceback:
             traceback.print_exc()
         error_line(

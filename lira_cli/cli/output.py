@@ -11,8 +11,22 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from ..demo.inventory import ProgressCallback
+from ..errors import SETTING
 
 PROGRAM = "lira"
+
+#: Setting name to the flag that sets it (``max_gap`` to ``--max-gap``), from the commands.
+_FLAGS: dict[str, str] = {}
+
+
+def use_flags(flags: dict[str, str]) -> None:
+    """Name settings in messages by these flags from now on."""
+    _FLAGS.update(flags)
+
+
+def in_flags(text: str) -> str:
+    """A core message with each setting it names (`max_gap`) shown as its flag (--max-gap)."""
+    return SETTING.sub(lambda m: _FLAGS.get(m.group(1), m.group(1)), text)
 
 
 #: Width of tables written to a pipe or file, where nothing wraps them.
@@ -33,21 +47,21 @@ def stderr_console() -> Console:
 def error_line(message: str, details: Sequence[str] = ()) -> None:
     """``lira: error: message`` on stderr, then any detail lines (a table, field errors)."""
     stream = sys.stderr
-    stream.write(f"{PROGRAM}: error: {message}\n")
+    stream.write(f"{PROGRAM}: error: {in_flags(message)}\n")
     for line in details:
-        stream.write(f"  {line}\n")
+        stream.write(f"  {in_flags(line)}\n")
     stream.flush()
 
 
 def warning_line(message: str) -> None:
     """``lira: warning: message`` on stderr."""
-    sys.stderr.write(f"{PROGRAM}: warning: {message}\n")
+    sys.stderr.write(f"{PROGRAM}: warning: {in_flags(message)}\n")
     sys.stderr.flush()
 
 
 def note_line(message: str) -> None:
     """``lira: message`` on stderr (informational)."""
-    sys.stderr.write(f"{PROGRAM}: {message}\n")
+    sys.stderr.write(f"{PROGRAM}: {in_flags(message)}\n")
     sys.stderr.flush()
 
 

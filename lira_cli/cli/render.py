@@ -11,6 +11,7 @@ from rich.table import Table
 
 from ..model import Candidate, Segment, TaskModel
 from ..survey import Survey
+from .output import in_flags
 
 
 def candidate_name(frames: list[str]) -> str:
@@ -69,9 +70,11 @@ def render_survey(console: Console, survey: Survey) -> None:
         + (", ".join(f"{n} ({s})" for n, s in roles["frames"].items()) or "none")
     )
     for problem in survey.problems:
-        console.print(f"[yellow]not found[/yellow] {problem}", markup=True, highlight=False)
+        console.print(
+            f"[yellow]not found[/yellow] {in_flags(problem)}", markup=True, highlight=False
+        )
     for warning in survey.warnings:
-        console.print(f"[yellow]note[/yellow] {warning}")
+        console.print(f"[yellow]note[/yellow] {in_flags(warning)}")
     console.print()
 
 

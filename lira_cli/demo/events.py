@@ -76,11 +76,11 @@ def auto_thresholds(
         DataError: The widths never change enough to hold an event.
     """
     if (closed_below is None) != (open_above is None):
-        msg = "--closed-below and --open-above go together: give both, or neither for automatic detection"
+        msg = "`closed_below` and `open_above` go together: give both, or neither for automatic detection"
         raise UsageError(msg)
     if closed_below is not None and open_above is not None:
         if open_above < closed_below:
-            msg = f"--open-above ({open_above:g} m) must not be below --closed-below ({closed_below:g} m)"
+            msg = f"`open_above` ({open_above:g} m) must not be below `closed_below` ({closed_below:g} m)"
             raise UsageError(msg)
         return Thresholds(closed_below=closed_below, open_above=open_above)
     widths = [t.values for _, t in tracks if not t.binary and len(t.values)]
@@ -92,8 +92,8 @@ def auto_thresholds(
         names = ", ".join(name for name, t in tracks if not t.binary)
         msg = (
             f"{names}: no gripper events: the gripper width stays between {low:.4f} and "
-            f"{high:.4f} m; record the gripper closing and opening, or set --closed-below and "
-            "--open-above"
+            f"{high:.4f} m; record the gripper closing and opening, or set `closed_below` and "
+            "`open_above`"
         )
         raise DataError(msg)
     noise = max(_noise(w) for w in widths)

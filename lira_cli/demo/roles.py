@@ -114,7 +114,7 @@ def resolve_gripper(inv: Inventory, spec: RoleSpec) -> str:
     if spec.gripper:
         topic = inv.find_topic(spec.gripper)
         if topic is None:
-            msg = f"{inv.path}: --gripper {spec.gripper}: no such topic; topics here: {_listing([t.topic for t in inv.topics])}"
+            msg = f"{inv.path}: `gripper` {spec.gripper}: no such topic; topics here: {_listing([t.topic for t in inv.topics])}"
             raise RoleError(msg)
         if topic not in inv.grippers:
             kind = kind_of(next(t for t in inv.topics if t.topic == topic))
@@ -123,7 +123,7 @@ def resolve_gripper(inv: Inventory, spec: RoleSpec) -> str:
                 if kind == "joints"
                 else f"it is {inv.msgtype(topic)}, not {GRIPPER_TYPES_TEXT}"
             )
-            msg = f"{inv.path}: --gripper {spec.gripper}: {why}"
+            msg = f"{inv.path}: `gripper` {spec.gripper}: {why}"
             raise RoleError(msg)
         return topic
     joints = sorted(t for t, g in inv.grippers.items() if g.joints)
@@ -133,7 +133,7 @@ def resolve_gripper(inv: Inventory, spec: RoleSpec) -> str:
             return named[0]
         msg = (
             f"{inv.path}: several JointState topics carry finger joints ({_listing(joints)}); "
-            "choose one with --gripper TOPIC"
+            "choose one with `gripper` TOPIC"
         )
         raise RoleError(msg)
     if joints:
@@ -142,11 +142,11 @@ def resolve_gripper(inv: Inventory, spec: RoleSpec) -> str:
     if len(scalars) == 1:
         return scalars[0]
     if scalars:
-        msg = f"{inv.path}: several topics could be the gripper ({_listing(scalars)}); choose one with --gripper TOPIC"
+        msg = f"{inv.path}: several topics could be the gripper ({_listing(scalars)}); choose one with `gripper` TOPIC"
         raise RoleError(msg)
     msg = (
         f"{inv.path}: no gripper found: no sensor_msgs/JointState topic with finger joints and no "
-        "std_msgs Float32/Float64/Bool topic named like a gripper; name it with --gripper TOPIC"
+        "std_msgs Float32/Float64/Bool topic named like a gripper; name it with `gripper` TOPIC"
     )
     raise RoleError(msg)
 
@@ -170,21 +170,21 @@ def resolve_ee(inv: Inventory, spec: RoleSpec) -> Source:
         source = Source.parse(spec.ee)
         if source.kind == "tf":
             if source.name not in inv.tf:
-                msg = f"{inv.path}: --ee {spec.ee}: no TF frame {source.name!r}; frames here: {_listing(inv.tf.frames)}"
+                msg = f"{inv.path}: `ee` {spec.ee}: no TF frame {source.name!r}; frames here: {_listing(inv.tf.frames)}"
                 raise RoleError(msg)
             return source
         topic = inv.find_topic(source.name)
         if topic is None or topic not in inv.poses:
             poses = sorted(inv.poses)
             why = "no such topic" if topic is None else f"it is {inv.msgtype(topic)}, not a pose"
-            msg = f"{inv.path}: --ee {spec.ee}: {why}; pose topics here: {_listing(poses)}; or use tf:FRAME"
+            msg = f"{inv.path}: `ee` {spec.ee}: {why}; pose topics here: {_listing(poses)}; or use tf:FRAME"
             raise RoleError(msg)
         return Source("topic", topic)
     robot_states = sorted(t for t, p in inv.poses.items() if is_robot_state(p.msgtype))
     if len(robot_states) == 1:
         return Source("topic", robot_states[0])
     if robot_states:
-        msg = f"{inv.path}: several robot state topics ({_listing(robot_states)}); choose one with --ee TOPIC"
+        msg = f"{inv.path}: several robot state topics ({_listing(robot_states)}); choose one with `ee` TOPIC"
         raise RoleError(msg)
     named = sorted(t for t in inv.poses if EE_TOPIC_HINT.search(t))
     if len(named) == 1:
@@ -194,13 +194,13 @@ def resolve_ee(inv: Inventory, spec: RoleSpec) -> Source:
         return Source("tf", frames[0])
     found = named + [f"tf:{f}" for f in frames]
     if found:
-        msg = f"{inv.path}: the end-effector is ambiguous ({_listing(found)}); choose one with --ee TOPIC or --ee tf:FRAME"
+        msg = f"{inv.path}: the end-effector is ambiguous ({_listing(found)}); choose one with `ee` TOPIC or `ee` tf:FRAME"
         raise RoleError(msg)
     poses = sorted(inv.poses)
     msg = (
         f"{inv.path}: no end-effector found: no franka_msgs robot state, no pose topic named like an "
         f"end-effector and no TF frame like *_hand, *_EE or *tcp* (pose topics: {_listing(poses)}); "
-        "name it with --ee TOPIC or --ee tf:FRAME"
+        "name it with `ee` TOPIC or `ee` tf:FRAME"
     )
     raise RoleError(msg)
 
@@ -218,7 +218,7 @@ def ee_frame_id(inv: Inventory, ee: Source) -> str:
         # A robot state with no frame id (FrankaState) is in the arm's O frame: its link0.
         link0 = [f for f in inv.tf.frames if _ROBOT_LINK0.search(f)]
         if len(link0) > 1:
-            msg = f"{inv.path}: the TF tree names several arms ({_listing(link0)}); choose the base with --base FRAME"
+            msg = f"{inv.path}: the TF tree names several arms ({_listing(link0)}); choose the base with `base` FRAME"
             raise RoleError(msg)
         return link0[0] if link0 else "panda_link0"
     return series.frame_id or "base"
@@ -231,7 +231,7 @@ def resolve_base(inv: Inventory, spec: RoleSpec, ee: Source) -> str:
         base = spec.base.lstrip("/")
         if base != default and base not in inv.tf:
             msg = (
-                f"{inv.path}: --base {spec.base}: no such TF frame and not the frame of the end-effector "
+                f"{inv.path}: `base` {spec.base}: no such TF frame and not the frame of the end-effector "
                 f"({default}); frames here: {_listing(inv.tf.frames)}"
             )
             raise RoleError(msg)
@@ -290,7 +290,7 @@ def resolve_frames(
             source = Source.parse(value)
             if source.kind == "tf":
                 if source.name not in inv.tf:
-                    msg = f"{inv.path}: --frame {flag}: no TF frame {source.name!r}; frames here: {_listing(inv.tf.frames)}"
+                    msg = f"{inv.path}: `frame` {flag}: no TF frame {source.name!r}; frames here: {_listing(inv.tf.frames)}"
                     raise RoleError(msg)
                 name = name or source.name
             else:
@@ -301,19 +301,19 @@ def resolve_frames(
                         if topic is None
                         else f"it is {inv.msgtype(topic)}, not a pose"
                     )
-                    msg = f"{inv.path}: --frame {flag}: {why}; pose topics here: {_listing(sorted(inv.poses))}"
+                    msg = f"{inv.path}: `frame` {flag}: {why}; pose topics here: {_listing(sorted(inv.poses))}"
                     raise RoleError(msg)
                 source = Source("topic", topic)
                 name = name or frame_name_for_topic(topic, inv.poses[topic].child_frame_id)
             if name == base:
-                msg = f"{inv.path}: --frame {flag}: {name!r} is the base frame, which is always a candidate"
+                msg = f"{inv.path}: `frame` {flag}: {name!r} is the base frame, which is always a candidate"
                 raise RoleError(msg)
             unconnected = _unconnected(inv, source, base)
             if unconnected:
-                msg = f"{inv.path}: --frame {flag}: {unconnected}; record the transform (e.g. on /tf_static) or choose --base"
+                msg = f"{inv.path}: `frame` {flag}: {unconnected}; record the transform (e.g. on /tf_static) or choose `base`"
                 raise RoleError(msg)
             if name in frames:
-                msg = f"{inv.path}: --frame {flag}: the name {name!r} is given twice; name them NAME=TOPIC"
+                msg = f"{inv.path}: `frame` {flag}: the name {name!r} is given twice; name them NAME=TOPIC"
                 raise RoleError(msg)
             frames[name] = source
         return frames, tip, skipped
@@ -327,7 +327,7 @@ def resolve_frames(
         if len(topics) > 1:
             msg = (
                 f"{inv.path}: topics {_listing(topics)} would all be called {name!r}; "
-                "name the candidate frames with --frame NAME=TOPIC"
+                "name the candidate frames with `frame` NAME=TOPIC"
             )
             raise RoleError(msg)
         if name == base:

@@ -64,8 +64,8 @@ def segment_demonstration(
             )
         msg = (
             f"{streams.path}: no gripper events: the gripper ({streams.roles.gripper}) never closes "
-            f"or opens during the demonstration; {detail}; check --gripper or set --closed-below "
-            "and --open-above"
+            f"or opens during the demonstration; {detail}; check `gripper` or set `closed_below` "
+            "and `open_above`"
         )
         raise DataError(msg)
     bounds = np.array([streams.start, *(t for t, _ in events), streams.end])

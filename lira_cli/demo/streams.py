@@ -62,7 +62,7 @@ class FrameTrack:
     def _edge_gap(self, edge: TfEdge, gap: Gap) -> str:
         return (
             f"{self.what}: TF edge {edge.parent} -> {edge.child} has {gap.describe(self.origin)}, "
-            "more than --max-gap; record TF without dropouts or raise --max-gap"
+            "more than `max_gap`; record TF without dropouts or raise `max_gap`"
         )
 
     def transforms(self, times: FloatArray, max_gap: float) -> FloatArray:
@@ -77,7 +77,7 @@ class FrameTrack:
             msg = (
                 f"{self.what}: its poses are in {self.parent!r}, which the TF tree does not connect "
                 f"to the base frame {self.base!r}; record the transform (e.g. on /tf_static) or "
-                "choose --base"
+                "choose `base`"
             )
             raise DataError(msg)
         parent2base = self.tree.transforms(self.parent, self.base, times, max_gap, self._edge_gap)
@@ -86,8 +86,8 @@ class FrameTrack:
         gap = self.series.track.find_gap(times, max_gap)
         if gap is not None:
             msg = (
-                f"{self.what}: {gap.describe(self.origin)}, more than the --max-gap of {max_gap:g} s; "
-                "record the frame without dropouts or raise --max-gap"
+                f"{self.what}: {gap.describe(self.origin)}, more than the `max_gap` of {max_gap:g} s; "
+                "record the frame without dropouts or raise `max_gap`"
             )
             raise DataError(msg)
         return np.asarray(parent2base @ self.series.track.transforms_at(times), dtype=np.float64)
@@ -151,7 +151,7 @@ def load_streams(
         raise DataError(msg)
     ee = frame_track(inventory, roles.base, roles.ee, f"{path}: end-effector ({roles.ee})")
     if ee.static:
-        msg = f"{path}: the end-effector ({roles.ee}) never moves relative to {roles.base}; check --ee and --base"
+        msg = f"{path}: the end-effector ({roles.ee}) never moves relative to {roles.base}; check `ee` and `base`"
         raise RoleError(msg)
     assert ee.sample_times is not None
     start = max(float(ee.sample_times[0]), float(gripper.times[0]))

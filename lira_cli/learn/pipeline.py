@@ -93,7 +93,7 @@ def check_agreement(demos: Sequence[Demonstration]) -> None:
         lines.append(f"{demo.source:<{width}}  {len(demo.segments):>8}  {events}")
     msg = (
         "the demonstrations disagree in their segments (number or kind of gripper events); "
-        "record them again the same way, or tune --closed-below, --open-above and --min-dwell"
+        "record them again the same way, or tune `closed_below`, `open_above` and `min_dwell`"
     )
     raise DataError(msg, lines)
 
@@ -149,7 +149,7 @@ def learn(
     bases = {s.roles.base for s in streams} | ({into.base_frame} if into else set())
     if len(bases) > 1:
         listing = "; ".join(f"{s.path}: {s.roles.base}" for s in streams)
-        msg = f"the demonstrations have different base frames ({listing}); choose one with --base"
+        msg = f"the demonstrations have different base frames ({listing}); choose one with `base`"
         raise RoleError(msg)
     base = bases.pop()
     if into is not None:
@@ -159,7 +159,7 @@ def learn(
             if missing:
                 msg = (
                     f"{s.path}: frames {', '.join(missing)} of the task are not in this recording; "
-                    "name them with --frame NAME=SOURCE"
+                    "name them with `frame` NAME=SOURCE"
                 )
                 raise RoleError(msg)
     else:
@@ -233,7 +233,7 @@ def _settings_of(model: TaskModel, settings: Settings, given: frozenset[str]) ->
     for name, learned in fixed.items():
         asked = getattr(settings, name)
         if name in given and asked != learned:
-            flag = "--" + name.replace("_", "-")
+            flag = f"`{name}`"
             msg = (
                 f"{flag} {asked:g} differs from the {learned:g} the task was learned with; "
                 "segments of its demonstrations would not match: learn anew to change it"
@@ -242,7 +242,7 @@ def _settings_of(model: TaskModel, settings: Settings, given: frozenset[str]) ->
     for name in ("closed_below", "open_above"):
         asked, learned = getattr(settings, name), getattr(p, name)
         if name in given and asked != learned:
-            flag = "--" + name.replace("_", "-")
+            flag = f"`{name}`"
             was = (
                 f"the {learned:g} m the task was learned with"
                 if learned is not None

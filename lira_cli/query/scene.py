@@ -54,7 +54,7 @@ def load_scene(path: Path, spec: RoleSpec, at: float | None = None, max_gap: flo
         raise UsageError(msg)
     if is_scene_file(path):
         if at is not None:
-            msg = "--at applies to a recording, not to a JSON scene file"
+            msg = "`at` applies to a recording, not to a JSON scene file"
             raise UsageError(msg)
         return scene_from_json(path)
     return scene_from_recording(path, spec, at, max_gap)
@@ -93,7 +93,7 @@ def scene_from_recording(path: Path, spec: RoleSpec, at: float | None, max_gap: 
     span = inventory.span
     origin = span[0] if span else 0.0
     if at is not None and span is not None and not 0.0 <= at <= span[1] - span[0]:
-        msg = f"{path}: --at {at:g} s is outside the recording (0 to {span[1] - span[0]:.2f} s)"
+        msg = f"{path}: `at` {at:g} s is outside the recording (0 to {span[1] - span[0]:.2f} s)"
         raise UsageError(msg)
     frames: dict[str, FloatArray] = {}
     for name, source in sources.items():

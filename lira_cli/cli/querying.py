@@ -1,0 +1,110 @@
+"""A query session run through a front end, and what it writes when it ends."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+from ..errors import QuitRequested
+from ..model import save_model, save_plan
+from ..query import Done, Session
+
+
+@dataclass
+class Outcome:
+    """How a query ended, for the front end to report.
+
+    Attributes:
+        questions: Questions asked.
+        written: The task file written, None when none was.
+        complete: Every segment was handled and every output written.
+        unresolved: Segments the teacher skipped.
+        dry_run: ``--dry-run`` was given.
+        plan: The plan file asked for.
+    """
+
+    questions: int = 0
+    written: str | None = None
+    complete: bool = False
+    unresolved: list[int] = field(default_factory=list)
+    dry_run: bool = False
+    plan: Path | None = None
+
+
+class Front(Protocol):
+    """A front end: it drives the session and says how it ended."""
+
+    def run(self, session: Session) -> Done | None:
+        """Ask until the session is done; None when the teacher quit (or the input ended)."""
+
+    def finish(self, outcome: Outcome) -> None:
+        """Report the end of the query, whatever it was."""
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """Where a query writes.
+
+    Attributes:
+        task: The task file queried.
+        out: ``--out``: write the task here (even when nothing changed).
+        dry_run: Write no task file.
+        plan: ``--plan``: write the plan here.
+        answers_before: Answers the task held before the query.
+    """
+
+    task: Path
+    out: Path | None
+    dry_run: bool
+    plan: Path | None
+    answers_before: int
+
+    def write(self, session: Session, outcome: Outcome) -> None:
+        """The updated task (when an answer changed it, or with ``--out``) and the plan."""
+        changed = len(session.model.history) > self.answers_before
+        target = self.out or self.task
+        if not self.dry_run and (changed or self.out is not None):
+            save_model(session.model, target)
+            outcome.written = str(target)
+        if self.plan is not None:
+            save_plan(session.plan_document(str(self.task)), self.plan)
+
+
+def run_query(session: Session, front: Front, outputs: Outputs) -> None:
+    """Run the session, write its outputs, and let the front end report how it ended.
+
+    Raises:
+        QuitRequested: The teacher quit, or the input ended (nothing is written).
+        LiraError: A scene dead end or a failed write (after the front end reported).
+    """
+    outcome = Outcome(dry_run=outputs.dry_run, plan=outputs.plan)
+    try:
+        if front.run(session) is None:
+            msg = f"stopped after {session.questions} question(s); nothing written"
+            raise QuitRequested(msg)
+        outputs.write(session, outcome)
+        outcome.complete = True
+    finally:
+        outcome.questions = session.questions
+        outcome.unresolved = [p.index for p in session.plan if p.status == "unresolved"]
+        front.finish(outcome)
+
+
+def text_summary(outcome: Outcome) -> str:
+    """The text prompt's last line: questions, skipped segments, what was written."""
+    summary = f"{outcome.questions} question{'s' if outcome.questions != 1 else ''}"
+    unresolved = outcome.unresolved
+    if unresolved:
+        summary += f", segment{'s' if len(unresolved) > 1 else ''} {', '.join(map(str, unresolved))} left unresolved"
+    summary += (
+        f"; wrote {outcome.written}"
+        if outcome.written
+        else ("; --dry-run: nothing written" if outcome.dry_run else "; nothing new to write")
+    )
+    if outcome.plan is not None:
+        summary += f"; plan in {outcome.plan}"
+    return summary
+
+
+__all__ = ["Front", "Outcome", "Outputs", "run_query", "text_summary"]
