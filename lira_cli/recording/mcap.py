@@ -130,76 +130,13 @@ class McapRecording:
     # -- topics ----------------------------------------------------------
 
     def _channel_infos(self) -> dict[int, _ChannelInfo]:
-        if self._channels is not None:
-            return self._channels
-        if self._summary is not None:
-            summary = self._summary
-            counts = summary.statistics.channel_message_counts if summary.statistics else {}
-            infos = {
-                cid: _ChannelInfo(
-                    channel,
-                    summary.schemas.get(channel.schema_id),
-                    counts.get(cid, 0) if summary.statistics else None,
-                )
-                for cid, channel in summary.channels.items()
-            }
-            spans = self._index_spans(summary)
-            for cid, (first, last) in spans.items():
-                if cid in infos:
-                    infos[cid].first, infos[cid].last = first, last
-        else:
-            infos = self._scan_channels()
-        self._channels = infos
-        return infos
-
-    def _index_spans(self, summary: Any) -> dict[int, tuple[float, float]]:
-        """First and last log time per channel, from the message indexes (no decompression)."""
-        spans: dict[int, list[int]] = {}
-        for chunk_index in summary.chunk_indexes:
-            offsets = chunk_index.message_index_offsets
-            if not offsets:
-                continue
-            self._file.seek(min(offsets.values()))
-            block = self._file.read(chunk_index.message_index_length)
-            pos = 0
-            while pos + 9 <= len(block):
-                opcode, length = struct.unpack_from("<BQ", block, pos)
-                body = pos + 9
-                if opcode == Opcode.MESSAGE_INDEX and length >= 6:
-                    channel_id, records_length = struct.unpack_from("<HI", block, body)
-                    raw = block[body + 6 : body + 6 + records_length]
-                    if len(raw) >= 16:
-                        times = np.frombuffer(raw[: len(raw) // 16 * 16], dtype="<u8")[::2]
-                        lo, hi = int(times.min()), int(times.max())
-                        span = spans.setdefault(channel_id, [lo, hi])
-                        span[0], span[1] = min(span[0], lo), max(span[1], hi)
-                pos = body + length
-        return {cid: (lo / 1e9, hi / 1e9) for cid, (lo, hi) in spans.items()}
-
-    def _records(self) -> Iterator[Any]:
-        """Schema, channel and message records in file order, up to any damage.
-
-        The file is walked record by record (no summary is needed). A chunk cut
-        short by the end of the file, as a killed recorder leaves its last one,
-        still gives the messages of its complete compression blocks.
-        """
-        yield from until_damage(_walk(self._file), self.report)
-
-    def _scan_channels(self) -> dict[int, _ChannelInfo]:
-        schemas: dict[int, Schema] = {}
-        infos: dict[int, _ChannelInfo] = {}
-        for record in self._records():
-            if isinstance(record, Schema):
-                schemas[record.id] = record
-            elif isinstance(record, Channel):
-                infos[record.id] = _ChannelInfo(record, schemas.get(record.schema_id), 0)
-            elif isinstance(record, McapMessage) and record.channel_id in infos:
-                info = infos[record.channel_id]
-                t = record.log_time / 1e9
-                info.count = (info.count or 0) + 1
-                info.first = t if info.first is None else min(info.first, t)
-                info.last = t if info.last is None else max(info.last, t)
-        return infos
+        if self._channels is None:
+            self._channels = (
+                _summary_channels(self._summary, self._file)
+                if self._summary is not None
+                else _scanned_channels(until_damage(_walk(self._file), self.report))
+            )
+        return self._channels
 
     def topics(self) -> list[TopicStats]:
         """Every topic with its types, counts and time span."""
@@ -235,14 +172,77 @@ class McapRecording:
     def _raw_messages(self, wanted: set[str]) -> Iterator[tuple[int, int, bytes]]:
         infos = self._channel_infos()
         wanted_ids = {cid for cid, i in infos.items() if i.channel.topic in wanted}
+        # Without a summary the file is walked record by record; a chunk cut short by
+        # the end of the file, as a killed recorder leaves its last one, still gives
+        # the messages of its complete compression blocks.
         records = (
-            self._records()
+            until_damage(_walk(self._file), self.report)
             if self._summary is None
             else until_damage(_indexed(self._file, self._summary, wanted_ids), self.report)
         )
         for record in records:
             if isinstance(record, McapMessage) and record.channel_id in wanted_ids:
                 yield record.channel_id, record.log_time, record.data
+
+
+def _summary_channels(summary: Any, stream: BinaryIO) -> dict[int, _ChannelInfo]:
+    """Channels with counts from the summary and time spans from the message indexes."""
+    counts = summary.statistics.channel_message_counts if summary.statistics else {}
+    infos = {
+        cid: _ChannelInfo(
+            channel,
+            summary.schemas.get(channel.schema_id),
+            counts.get(cid, 0) if summary.statistics else None,
+        )
+        for cid, channel in summary.channels.items()
+    }
+    for cid, (first, last) in _index_spans(summary, stream).items():
+        if cid in infos:
+            infos[cid].first, infos[cid].last = first, last
+    return infos
+
+
+def _index_spans(summary: Any, stream: BinaryIO) -> dict[int, tuple[float, float]]:
+    """First and last log time per channel, from the message indexes (no decompression)."""
+    spans: dict[int, list[int]] = {}
+    for chunk_index in summary.chunk_indexes:
+        offsets = chunk_index.message_index_offsets
+        if not offsets:
+            continue
+        stream.seek(min(offsets.values()))
+        block = stream.read(chunk_index.message_index_length)
+        pos = 0
+        while pos + 9 <= len(block):
+            opcode, length = struct.unpack_from("<BQ", block, pos)
+            body = pos + 9
+            if opcode == Opcode.MESSAGE_INDEX and length >= 6:
+                channel_id, records_length = struct.unpack_from("<HI", block, body)
+                raw = block[body + 6 : body + 6 + records_length]
+                if len(raw) >= 16:
+                    times = np.frombuffer(raw[: len(raw) // 16 * 16], dtype="<u8")[::2]
+                    lo, hi = int(times.min()), int(times.max())
+                    span = spans.setdefault(channel_id, [lo, hi])
+                    span[0], span[1] = min(span[0], lo), max(span[1], hi)
+            pos = body + length
+    return {cid: (lo / 1e9, hi / 1e9) for cid, (lo, hi) in spans.items()}
+
+
+def _scanned_channels(records: Iterator[Any]) -> dict[int, _ChannelInfo]:
+    """Channels with counts and spans from a walk over every record (no summary)."""
+    schemas: dict[int, Schema] = {}
+    infos: dict[int, _ChannelInfo] = {}
+    for record in records:
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            infos[record.id] = _ChannelInfo(record, schemas.get(record.schema_id), 0)
+        elif isinstance(record, McapMessage) and record.channel_id in infos:
+            info = infos[record.channel_id]
+            t = record.log_time / 1e9
+            info.count = (info.count or 0) + 1
+            info.first = t if info.first is None else min(info.first, t)
+            info.last = t if info.last is None else max(info.last, t)
+    return infos
 
 
 class _DamageError(Exception):

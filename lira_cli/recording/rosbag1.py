@@ -101,17 +101,7 @@ class Rosbag1Recording:
             self._scan_connections()
         else:
             self._reader = reader
-            for conn in reader.connections:
-                times = [entry.time for entry in reader.indexes.get(conn.id, [])]
-                self._connections[conn] = _Connection(
-                    conn,
-                    conn.topic,
-                    ros_type_name(conn.msgtype),
-                    conn.msgdef.data,
-                    len(times),
-                    min(times) / 1e9 if times else None,
-                    max(times) / 1e9 if times else None,
-                )
+            self._connections = _indexed_connections(reader)
 
     def close(self) -> None:
         """Close the bag."""
@@ -151,26 +141,9 @@ class Rosbag1Recording:
                 if kind == "msg" and payload[0] in wanted:
                     yield payload
             return
-        # Chunks are read once each, in file order, skipping those without a
-        # wanted connection. (rosbags' own reader merges by time and re-reads a
-        # chunk for every switch between overlapping chunks.)
         by_id = {key.id: key for key in keys}
-
-        def chunks() -> Iterator[tuple[Any, int, bytes]]:
-            with self.path.open("rb") as stream:
-                for info in self._reader.chunk_infos:
-                    if by_id.keys().isdisjoint(info.connection_counts):
-                        continue
-                    stream.seek(info.pos)
-                    record = _read_record(stream)
-                    if record is None:
-                        msg = "the file ends where the index says a chunk starts"
-                        raise EOFError(msg)
-                    for kind, payload in _records(BytesIO(_chunk_data(*record))):
-                        if kind == "msg" and payload[0] in by_id:
-                            yield by_id[payload[0]], payload[1], payload[2]
-
-        yield from until_damage(chunks(), self.report)
+        records = _indexed_messages(self.path, self._reader.chunk_infos, by_id)
+        yield from until_damage(records, self.report)
 
     def _scan_connections(self) -> None:
         for kind, payload in _scan_records(self.path, self.report):
@@ -185,6 +158,46 @@ class Rosbag1Recording:
                     self._connections[conn_id].saw(timestamp / 1e9)
         # The scan's damage is reported again when messages are read.
         self.report.damage = None
+
+
+def _indexed_connections(reader: Any) -> dict[Any, _Connection]:
+    """Connections with counts and spans from rosbags' index of an intact bag."""
+    connections = {}
+    for conn in reader.connections:
+        times = [entry.time for entry in reader.indexes.get(conn.id, [])]
+        connections[conn] = _Connection(
+            conn,
+            conn.topic,
+            ros_type_name(conn.msgtype),
+            conn.msgdef.data,
+            len(times),
+            min(times) / 1e9 if times else None,
+            max(times) / 1e9 if times else None,
+        )
+    return connections
+
+
+def _indexed_messages(
+    path: Path, chunk_infos: Any, by_id: dict[int, Any]
+) -> Iterator[tuple[Any, int, bytes]]:
+    """Messages of the wanted connections (by id), one indexed chunk at a time.
+
+    Chunks are read once each, in file order, skipping those without a
+    wanted connection. (rosbags' own reader merges by time and re-reads a
+    chunk for every switch between overlapping chunks.)
+    """
+    with path.open("rb") as stream:
+        for info in chunk_infos:
+            if by_id.keys().isdisjoint(info.connection_counts):
+                continue
+            stream.seek(info.pos)
+            record = _read_record(stream)
+            if record is None:
+                msg = "the file ends where the index says a chunk starts"
+                raise EOFError(msg)
+            for kind, payload in _records(BytesIO(_chunk_data(*record))):
+                if kind == "msg" and payload[0] in by_id:
+                    yield by_id[payload[0]], payload[1], payload[2]
 
 
 def _read_header(data: bytes) -> dict[str, bytes]:
