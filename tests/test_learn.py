@@ -342,14 +342,16 @@ def test_objects_named_like_robot_parts_are_still_candidates(tmp_path: Path, lir
 def test_franka_links_on_tf_without_a_hand_frame_are_not_candidates(
     tmp_path: Path, lira: Lira
 ) -> None:
-    from lira_cli.sim.conventions import _arm_links, _transform
+    from lira_cli.sim.conventions import arm_links, transform_fields
 
     layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
     timeline = pick_place(layout, "box", on_top_of(layout, "target"))
     messages = CONVENTIONS["franka_ros1"](timeline)
     for i in range(0, len(timeline.times), 7):
         t = float(timeline.times[i])
-        links = [_transform(t, p, c, e) for p, c, e in _arm_links(timeline.ee2base[i], t, "panda")]
+        links = [
+            transform_fields(t, p, c, e) for p, c, e in arm_links(timeline.ee2base[i], t, "panda")
+        ]
         for link in links:
             link["header"]["seq"] = 0
         messages.append(("/tf", "tf2_msgs/TFMessage", round(t * 1e9), {"transforms": links}))

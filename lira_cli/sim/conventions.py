@@ -54,7 +54,8 @@ def _pose_fields(transform: FloatArray) -> dict[str, Any]:
     }
 
 
-def _transform(t: float, parent: str, child: str, transform: FloatArray) -> dict[str, Any]:
+def transform_fields(t: float, parent: str, child: str, transform: FloatArray) -> dict[str, Any]:
+    """A ``geometry_msgs/TransformStamped`` (as fields) of ``child`` in ``parent`` at ``t``."""
     fields = _pose_fields(transform)
     return {
         "header": _header(t, parent),
@@ -75,7 +76,7 @@ def _joint_angles(t: float) -> list[float]:
     return [0.3 * np.sin(0.2 * t + i) for i in range(7)]
 
 
-def _arm_links(ee2base: FloatArray, t: float, arm: str) -> list[tuple[str, str, FloatArray]]:
+def arm_links(ee2base: FloatArray, t: float, arm: str) -> list[tuple[str, str, FloatArray]]:
     """Link frames ``arm_link0 .. arm_link8`` whose chain ends at the flange of ``ee2base``."""
     flange = ee2base @ invert_transforms((HAND_IN_FLANGE @ TCP_IN_HAND)[np.newaxis])[0]
     edges = []
@@ -117,7 +118,7 @@ def franka_ros1(
             "/tf_static",
             "tf2_msgs/TFMessage",
             _ns(t0),
-            {"transforms": [_transform(t0, "world", "panda_link0", BASE_IN_WORLD)]},
+            {"transforms": [transform_fields(t0, "world", "panda_link0", BASE_IN_WORLD)]},
         )
     )
     for i in _ticks(timeline, state_rate):
@@ -188,24 +189,26 @@ def ros2_tf(
     t0 = float(timeline.times[0])
     base = f"{arm}_link0"
     statics = [
-        _transform(t0, f"{arm}_link8", f"{arm}_hand", HAND_IN_FLANGE),
-        _transform(t0, f"{arm}_hand", f"{arm}_hand_tcp", TCP_IN_HAND),
+        transform_fields(t0, f"{arm}_link8", f"{arm}_hand", HAND_IN_FLANGE),
+        transform_fields(t0, f"{arm}_hand", f"{arm}_hand_tcp", TCP_IN_HAND),
     ]
     if objects != "apriltag":
-        statics.append(_transform(t0, "world", base, BASE_IN_WORLD))
+        statics.append(transform_fields(t0, "world", base, BASE_IN_WORLD))
     else:
-        statics.append(_transform(t0, base, "camera_link", CAMERA_IN_BASE))
+        statics.append(transform_fields(t0, base, "camera_link", CAMERA_IN_BASE))
         statics.append(
-            _transform(t0, "camera_link", "camera_color_optical_frame", OPTICAL_IN_CAMERA)
+            transform_fields(t0, "camera_link", "camera_color_optical_frame", OPTICAL_IN_CAMERA)
         )
     msgs.append(("/tf_static", "tf2_msgs/TFMessage", _ns(t0), {"transforms": statics}))
     for i in _ticks(timeline, tf_rate):
         t = float(timeline.times[i])
         width = float(timeline.width[i])
-        transforms = [_transform(t, p, c, e) for p, c, e in _arm_links(timeline.ee2base[i], t, arm)]
+        transforms = [
+            transform_fields(t, p, c, e) for p, c, e in arm_links(timeline.ee2base[i], t, arm)
+        ]
         for side, sign in (("left", 1.0), ("right", -1.0)):
             finger = pose(0.0, sign * width / 2, 0.0584, 0.0 if sign > 0 else np.pi)
-            transforms.append(_transform(t, f"{arm}_hand", f"{arm}_{side}finger", finger))
+            transforms.append(transform_fields(t, f"{arm}_hand", f"{arm}_{side}finger", finger))
         msgs.append(("/tf", "tf2_msgs/TFMessage", _ns(t), {"transforms": transforms}))
         msgs.append(
             (
@@ -235,11 +238,12 @@ def ros2_tf(
             continue
         if objects == "tf_world":
             items = [
-                _transform(t, "world", n, BASE_IN_WORLD @ p[i]) for n, p in timeline.objects.items()
+                transform_fields(t, "world", n, BASE_IN_WORLD @ p[i])
+                for n, p in timeline.objects.items()
             ]
         else:
             items = [
-                _transform(t, "camera_color_optical_frame", n, base2camera @ p[i])
+                transform_fields(t, "camera_color_optical_frame", n, base2camera @ p[i])
                 for n, p in timeline.objects.items()
             ]
         msgs.append(("/tf", "tf2_msgs/TFMessage", _ns(t) + 2000, {"transforms": items}))
