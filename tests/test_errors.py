@@ -15,42 +15,17 @@ import pytest
 from lira_cli.sim.conventions import Msg, franka_ros1
 from lira_cli.sim.motion import Teacher
 from lira_cli.sim.tasks import HOME, grasp_in
-
-from .conftest import (
-    CONVENTIONS,
+from tests.support import (
     START,
     Lira,
+    assert_clean_failure,
     box_layout,
     load,
-    on_top_of,
-    pick_place,
+    one_box_demo,
+    one_box_layout,
+    one_box_messages,
     write,
 )
-
-
-def demo_messages(seed: int = 1) -> list[Msg]:
-    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
-    return franka_ros1(pick_place(layout, "box", on_top_of(layout, "target"), seed=seed))
-
-
-def ros2_demo(tmp_path: Path) -> Path:
-    """A one-box pick and place as a ROS2 MCAP with /tf."""
-    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, 0.0))
-    timeline = pick_place(layout, "box", on_top_of(layout, "target"))
-    return write(tmp_path / "d.mcap", CONVENTIONS["ros2_tf"](timeline), "mcap")
-
-
-def assert_clean_failure(result: object, code: int, *fragments: str) -> str:
-    stderr: str = result.stderr  # type: ignore[attr-defined]
-    assert result.exit_code == code, stderr  # type: ignore[attr-defined]
-    # Warnings may come first; then exactly one error line (detail lines are indented).
-    errors = [line for line in stderr.splitlines() if line.startswith("lira: error: ")]
-    assert len(errors) == 1, stderr
-    assert all(line.startswith(("lira: ", "  ")) for line in stderr.splitlines()), stderr
-    assert "Traceback" not in stderr
-    for fragment in fragments:
-        assert fragment in stderr, stderr
-    return stderr
 
 
 @pytest.mark.parametrize("command", ["learn", "topics"])
@@ -93,7 +68,7 @@ def test_no_gripper_events(lira: Lira, tmp_path: Path) -> None:
 
 
 def test_no_end_effector_lists_what_was_found(lira: Lira, tmp_path: Path) -> None:
-    messages = [m for m in demo_messages() if m[1] != "franka_msgs/FrankaState"]
+    messages = [m for m in one_box_messages() if m[1] != "franka_msgs/FrankaState"]
     demo = write(tmp_path / "noee.bag", messages, "bag")
 
     assert_clean_failure(
@@ -108,7 +83,7 @@ def test_no_end_effector_lists_what_was_found(lira: Lira, tmp_path: Path) -> Non
 def test_an_ambiguous_end_effector_names_the_candidates_and_the_flag(
     lira: Lira, tmp_path: Path
 ) -> None:
-    messages = demo_messages()
+    messages = one_box_messages()
     second = [
         ("/arm2/franka_states", *m[1:]) for m in messages if m[1] == "franka_msgs/FrankaState"
     ]
@@ -127,7 +102,7 @@ def test_an_ambiguous_end_effector_names_the_candidates_and_the_flag(
 
 
 def test_a_frame_never_seen(lira: Lira, tmp_path: Path) -> None:
-    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    demo = one_box_demo(tmp_path / "d.bag")
 
     assert_clean_failure(
         lira("learn", demo, "--frame", "tf:shelf", "-o", tmp_path / "t.json"),
@@ -159,7 +134,7 @@ def _seen_only_early(messages: list[Msg]) -> list[Msg]:
 
 
 def test_a_frame_seen_only_outside_the_demonstration(lira: Lira, tmp_path: Path) -> None:
-    demo = write(tmp_path / "d.bag", _seen_only_early(demo_messages()), "bag")
+    demo = write(tmp_path / "d.bag", _seen_only_early(one_box_messages()), "bag")
     out = tmp_path / "t.json"
 
     assert_clean_failure(
@@ -198,7 +173,7 @@ def _corrupt_target(messages: list[Msg], keep: callable, edit: callable) -> list
 
 
 def test_nan_poses_are_dropped_with_a_warning(lira: Lira, tmp_path: Path) -> None:
-    messages = demo_messages()
+    messages = one_box_messages()
     t0 = messages[0][2]
 
     def nan(p: dict) -> None:
@@ -229,7 +204,7 @@ def test_non_unit_quaternions_are_normalised_with_a_warning(lira: Lira, tmp_path
             p["orientation"][k] *= 1.2
 
     demo = write(
-        tmp_path / "q.bag", _corrupt_target(demo_messages(), lambda t: False, stretch), "bag"
+        tmp_path / "q.bag", _corrupt_target(one_box_messages(), lambda t: False, stretch), "bag"
     )
     out = tmp_path / "t.json"
 
@@ -243,8 +218,8 @@ def test_non_unit_quaternions_are_normalised_with_a_warning(lira: Lira, tmp_path
 
 
 def test_demonstrations_that_disagree_show_their_events(lira: Lira, tmp_path: Path) -> None:
-    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
-    good = write(tmp_path / "good.bag", demo_messages(), "bag")
+    layout = one_box_layout()
+    good = one_box_demo(tmp_path / "good.bag")
     teacher = Teacher(START, HOME, layout, np.random.default_rng(4))
     teacher.pick("box", grasp_in(0.02), 0.05)
     teacher.hold(1.0)
@@ -260,7 +235,7 @@ def test_demonstrations_that_disagree_show_their_events(lira: Lira, tmp_path: Pa
 
 
 def test_an_invalid_task_file_lists_errors_field_by_field(lira: Lira, tmp_path: Path) -> None:
-    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    demo = one_box_demo(tmp_path / "d.bag")
     task = tmp_path / "task.json"
     assert lira("learn", demo, "-o", task).exit_code == 0
     data = load(task)
@@ -290,7 +265,7 @@ def test_a_task_file_that_is_not_json(lira: Lira, tmp_path: Path) -> None:
 
 
 def test_a_failed_learn_leaves_an_existing_task_untouched(lira: Lira, tmp_path: Path) -> None:
-    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    demo = one_box_demo(tmp_path / "d.bag")
     task = tmp_path / "task.json"
     assert lira("learn", demo, "-o", task).exit_code == 0
     before = task.read_bytes()
@@ -304,7 +279,7 @@ def test_a_failed_learn_leaves_an_existing_task_untouched(lira: Lira, tmp_path: 
 
 
 def test_learning_anew_over_feedback_needs_force(lira: Lira, tmp_path: Path) -> None:
-    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    demo = one_box_demo(tmp_path / "d.bag")
     task = tmp_path / "task.json"
     assert lira("learn", demo, "-o", task).exit_code == 0
     data = load(task)
@@ -328,7 +303,7 @@ def test_learning_anew_over_feedback_needs_force(lira: Lira, tmp_path: Path) -> 
 
 
 def test_usage_errors(lira: Lira, tmp_path: Path) -> None:
-    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    demo = one_box_demo(tmp_path / "d.bag")
 
     assert_clean_failure(lira("learn", demo, "--bogus"), 2, "--bogus")
     assert_clean_failure(
@@ -360,7 +335,7 @@ def test_traceback_flag_shows_the_stack(lira: Lira, chdir_tmp: Path) -> None:
 
 
 def test_the_installed_command_and_python_m(tmp_path: Path) -> None:
-    demo = ros2_demo(tmp_path)
+    demo = one_box_demo(tmp_path / "d.mcap", "ros2_tf", "mcap", seed=0)
     script = Path(sys.executable).with_name("lira")
     assert script.exists(), "the lira console script is not installed next to this Python"
     env = dict(os.environ, COLUMNS="120")
@@ -398,7 +373,7 @@ def test_the_installed_command_and_python_m(tmp_path: Path) -> None:
 
 
 def test_an_output_never_overwrites_an_input_or_a_foreign_file(lira: Lira, tmp_path: Path) -> None:
-    demo = ros2_demo(tmp_path)
+    demo = one_box_demo(tmp_path / "d.mcap", "ros2_tf", "mcap", seed=0)
     before = demo.read_bytes()
     notes = tmp_path / "notes.txt"
     notes.write_text("mine")
@@ -428,7 +403,7 @@ def test_flags_must_be_finite_numbers(lira: Lira, chdir_tmp: Path, flags: list[s
 
 
 def test_into_with_other_thresholds_says_what_the_task_used(lira: Lira, tmp_path: Path) -> None:
-    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    demo = one_box_demo(tmp_path / "d.bag")
     task = tmp_path / "task.json"
     assert lira("learn", demo, "-o", task).exit_code == 0
 
@@ -466,7 +441,7 @@ def test_into_with_other_thresholds_says_what_the_task_used(lira: Lira, tmp_path
 def test_a_task_file_must_be_consistent(
     lira: Lira, tmp_path: Path, edit: Any, fragment: str
 ) -> None:
-    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    demo = one_box_demo(tmp_path / "d.bag")
     task = tmp_path / "task.json"
     assert lira("learn", demo, "-o", task).exit_code == 0
     data = load(task)
@@ -477,7 +452,7 @@ def test_a_task_file_must_be_consistent(
 
 
 def test_a_task_file_with_nan_is_refused(lira: Lira, tmp_path: Path) -> None:
-    demo = write(tmp_path / "d.bag", demo_messages(), "bag")
+    demo = one_box_demo(tmp_path / "d.bag")
     task = tmp_path / "task.json"
     assert lira("learn", demo, "-o", task).exit_code == 0
     task.write_text(task.read_text().replace('"variance": null', '"variance": NaN', 1))

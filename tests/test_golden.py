@@ -7,11 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from .conftest import ROOT, Lira
+from tests.support import ROOT, Lira, sample_demos, sample_flags
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
-#: Flags each sample is learned with (as in sample_data/README.md).
-FLAGS = {"cucumber_box": ["--pairs"]}
 
 
 @pytest.mark.parametrize("name", ["boxes", "cucumber_box", "cup", "fruit"])
@@ -19,10 +17,10 @@ def test_learn_writes_the_golden_task_file(
     lira: Lira, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, name: str
 ) -> None:
     monkeypatch.chdir(ROOT)  # demonstrations are recorded by the path given
-    demos = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "sample_data" / name).glob("demo*"))
+    demos = [p.relative_to(ROOT) for p in sample_demos(name)]
     out = tmp_path / "task.json"
 
-    result = lira("learn", *demos, "-o", out, *FLAGS.get(name, []))
+    result = lira("learn", *demos, "-o", out, *sample_flags(name))
 
     assert result.exit_code == 0, result.stderr
     written = json.loads(out.read_text())

@@ -4,20 +4,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .conftest import SAMPLES, Lira
+import pytest
+
+from tests.support import Lira, copy_task
 
 
-def learned(lira: Lira, tmp_path: Path) -> Path:
-    out = tmp_path / "task.json"
-    result = lira(
-        "learn", SAMPLES / "boxes" / "demo1.bag", SAMPLES / "boxes" / "demo2.bag", "-o", out
-    )
-    assert result.exit_code == 0, result.stderr
-    return out
-
-
-def test_inspect_shows_actions_candidates_priors_and_reasons(lira: Lira, tmp_path: Path) -> None:
-    result = lira("inspect", learned(lira, tmp_path))
+def test_inspect_shows_actions_candidates_priors_and_reasons(
+    lira: Lira, learned: dict[str, Path]
+) -> None:
+    result = lira("inspect", learned["boxes"])
 
     assert result.exit_code == 0, result.stderr
     out = result.stdout
@@ -32,8 +27,8 @@ def test_inspect_shows_actions_candidates_priors_and_reasons(lira: Lira, tmp_pat
     assert "box_orange" in out
 
 
-def test_inspect_json_summarises_each_segment(lira: Lira, tmp_path: Path) -> None:
-    summary = lira.json("inspect", learned(lira, tmp_path))
+def test_inspect_json_summarises_each_segment(lira: Lira, learned: dict[str, Path]) -> None:
+    summary = lira.json("inspect", learned["boxes"])
 
     assert summary["base_frame"] == "panda_link0"
     first, second = summary["segments"]
@@ -49,8 +44,10 @@ def test_inspect_json_summarises_each_segment(lira: Lira, tmp_path: Path) -> Non
     assert summary["history"] == []
 
 
-def test_inspect_defaults_to_task_json(lira: Lira, tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
-    learned(lira, tmp_path)
+def test_inspect_defaults_to_task_json(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    copy_task(learned["boxes"], tmp_path)
     monkeypatch.chdir(tmp_path)
 
     assert lira("inspect").exit_code == 0

@@ -8,14 +8,19 @@ import numpy as np
 import pytest
 
 from lira_cli.sim import Container
-
-from .conftest import (
+from tests.support import (
     CONVENTIONS,
+    SAMPLES,
     START,
     Lira,
     box_layout,
+    learn_task,
     load,
     on_top_of,
+    one_box_demo,
+    one_box_layout,
+    one_box_messages,
+    one_box_timeline,
     pick_place,
     segment_candidates,
     valid,
@@ -38,19 +43,11 @@ MATRIX: list[tuple[str, Container, str]] = [
 ]
 
 
-def one_box(
-    tmp_path: Path, convention: str, container: Container, suffix: str, seed: int = 1
-) -> Path:
-    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
-    timeline = pick_place(layout, "box", on_top_of(layout, "target"), seed=seed)
-    return write(tmp_path / f"demo{suffix}", CONVENTIONS[convention](timeline), container)
-
-
 @pytest.mark.parametrize(("convention", "container", "suffix"), MATRIX)
 def test_one_box_pick_and_place_gives_grasp_then_release(
     tmp_path: Path, lira: Lira, convention: str, container: Container, suffix: str
 ) -> None:
-    demo = one_box(tmp_path, convention, container, suffix)
+    demo = one_box_demo(tmp_path / f"demo{suffix}", convention, container)
     out = tmp_path / "task.json"
 
     result = lira("learn", demo, "-o", out)
@@ -75,7 +72,7 @@ def test_one_box_pick_and_place_gives_grasp_then_release(
 def test_franka_defaults_pick_the_arm_base_and_the_gripper_topic(
     tmp_path: Path, lira: Lira
 ) -> None:
-    task = load_learned(lira, one_box(tmp_path, "franka_ros1", "bag", ".bag"), tmp_path)
+    task = learn_task(lira, one_box_demo(tmp_path / "demo.bag"), tmp_path).task
 
     assert task["base_frame"] == "panda_link0"
     roles = task["demonstrations"][0]["roles"]
@@ -90,7 +87,7 @@ def test_franka_defaults_pick_the_arm_base_and_the_gripper_topic(
 
 
 def test_ros2_tf_defaults_exclude_the_robot_and_keep_objects(tmp_path: Path, lira: Lira) -> None:
-    task = load_learned(lira, one_box(tmp_path, "ros2_tf", "mcap", ".mcap"), tmp_path)
+    task = learn_task(lira, one_box_demo(tmp_path / "demo.mcap", "ros2_tf", "mcap"), tmp_path).task
 
     assert task["demonstrations"][0]["roles"]["ee"] == "tf:panda_hand_tcp"
     assert task["base_frame"] == "panda_link0"
@@ -99,12 +96,12 @@ def test_ros2_tf_defaults_exclude_the_robot_and_keep_objects(tmp_path: Path, lir
 
 
 def test_goals_are_the_end_effector_pose_at_each_event(tmp_path: Path, lira: Lira) -> None:
-    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
+    layout = one_box_layout()
     place = on_top_of(layout, "target")
     timeline = pick_place(layout, "box", place, seed=3)
-    task = load_learned(
+    task = learn_task(
         lira, write(tmp_path / "d.mcap", CONVENTIONS["ros2_tf"](timeline), "mcap"), tmp_path
-    )
+    ).task
 
     place_goal = next(
         c for c in task["segments"][1]["candidates"] if c["frames"] == ["panda_link0"]
@@ -157,7 +154,7 @@ def test_three_demonstrations_leave_only_the_target_valid_for_the_place(
 
 
 def test_variance_is_null_with_one_demonstration(tmp_path: Path, lira: Lira) -> None:
-    task = load_learned(lira, one_box(tmp_path, "franka_ros1", "bag", ".bag"), tmp_path)
+    task = learn_task(lira, one_box_demo(tmp_path / "demo.bag"), tmp_path).task
 
     for segment in task["segments"]:
         assert all(
@@ -197,21 +194,20 @@ def test_into_keeps_eliminations_made_by_feedback(tmp_path: Path, lira: Lira) ->
 def test_a_trailing_move_becomes_a_segment_unless_it_is_too_small(
     tmp_path: Path, lira: Lira
 ) -> None:
-    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
-    timeline = pick_place(layout, "box", on_top_of(layout, "target"), retreat=0.15)
+    timeline = one_box_timeline(seed=0, retreat=0.15)
     demo = write(tmp_path / "retreat.bag", CONVENTIONS["franka_ros1"](timeline), "bag")
 
-    task = load_learned(lira, demo, tmp_path)
+    task = learn_task(lira, demo, tmp_path).task
     assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release", "none"]
 
-    task = load_learned(lira, demo, tmp_path, "--min-displacement", "0.2")
+    task = learn_task(lira, demo, tmp_path, "--min-displacement", "0.2").task
     assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
 
 
 def test_objects_of_different_widths_are_all_grasps(tmp_path: Path, lira: Lira) -> None:
-    demo = Path(__file__).resolve().parents[1] / "sample_data" / "fruit" / "demo1"
+    demo = SAMPLES / "fruit" / "demo1"
 
-    task = load_learned(lira, demo, tmp_path)
+    task = learn_task(lira, demo, tmp_path).task
 
     # A 4 cm cucumber and a 6.5 cm apple with an 8 cm gripper: four events.
     assert [e["kind"] for e in task["demonstrations"][0]["events"]] == [
@@ -225,9 +221,9 @@ def test_objects_of_different_widths_are_all_grasps(tmp_path: Path, lira: Lira) 
 
 
 def test_absolute_thresholds_are_used_when_given(tmp_path: Path, lira: Lira) -> None:
-    demo = one_box(tmp_path, "franka_ros1", "bag", ".bag")
+    demo = one_box_demo(tmp_path / "demo.bag")
 
-    task = load_learned(lira, demo, tmp_path, "--closed-below", "0.06", "--open-above", "0.07")
+    task = learn_task(lira, demo, tmp_path, "--closed-below", "0.06", "--open-above", "0.07").task
 
     assert task["parameters"]["closed_below"] == 0.06
     assert task["parameters"]["open_above"] == 0.07
@@ -236,9 +232,9 @@ def test_absolute_thresholds_are_used_when_given(tmp_path: Path, lira: Lira) -> 
 
 
 def test_explicit_roles_read_only_what_they_name(tmp_path: Path, lira: Lira) -> None:
-    demo = one_box(tmp_path, "franka_ros1", "bag", ".bag")
+    demo = one_box_demo(tmp_path / "demo.bag")
 
-    task = load_learned(
+    task = learn_task(
         lira,
         demo,
         tmp_path,
@@ -250,25 +246,17 @@ def test_explicit_roles_read_only_what_they_name(tmp_path: Path, lira: Lira) -> 
         "goal=/vrpn_client_node/target/pose",
         "--frame",
         "vrpn_client_node/box/pose",
-    )
+    ).task
 
     assert task["frames"] == ["panda_link0", "goal", "box"]
     assert task["demonstrations"][0]["roles"]["gripper"] == "/joint_states"
     assert valid(task, 1) == ["box"]
 
 
-def load_learned(lira: Lira, demo: Path, tmp_path: Path, *flags: str) -> dict:
-    out = tmp_path / "task.json"
-    result = lira("learn", demo, "-o", out, "--force", *flags)
-    assert result.exit_code == 0, result.stderr
-    return load(out)
-
-
 def test_transform_stamped_ee_bool_gripper_and_odometry_frames(tmp_path: Path, lira: Lira) -> None:
     from lira_cli.geometry.transforms import pq_from_transforms
 
-    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
-    timeline = pick_place(layout, "box", on_top_of(layout, "target"), seed=5)
+    timeline = one_box_timeline(seed=5)
     messages = []
     for i in range(0, len(timeline.times), 5):
         t_ns = round(timeline.times[i] * 1e9)
@@ -310,7 +298,7 @@ def test_transform_stamped_ee_bool_gripper_and_odometry_frames(tmp_path: Path, l
             )
     demo = write(tmp_path / "other_types.mcap", messages, "mcap")
 
-    task = load_learned(lira, demo, tmp_path)
+    task = learn_task(lira, demo, tmp_path).task
 
     assert task["base_frame"] == "robot_base"
     roles = task["demonstrations"][0]["roles"]
@@ -333,7 +321,7 @@ def test_objects_named_like_robot_parts_are_still_candidates(tmp_path: Path, lir
     timeline = pick_place(layout, "mug_handle", on_top_of(layout, "tray_K"))
     demo = write(tmp_path / "names.mcap", CONVENTIONS["ros2_tf"](timeline), "mcap")
 
-    task = load_learned(lira, demo, tmp_path)
+    task = learn_task(lira, demo, tmp_path).task
 
     assert task["frames"] == ["panda_link0", "mug_handle", "shelf_link2", "tray_K"]
     assert valid(task, 1) == ["mug_handle"]
@@ -344,8 +332,7 @@ def test_franka_links_on_tf_without_a_hand_frame_are_not_candidates(
 ) -> None:
     from lira_cli.sim.conventions import arm_links, transform_fields
 
-    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
-    timeline = pick_place(layout, "box", on_top_of(layout, "target"))
+    timeline = one_box_timeline(seed=0)
     messages = CONVENTIONS["franka_ros1"](timeline)
     for i in range(0, len(timeline.times), 7):
         t = float(timeline.times[i])
@@ -358,7 +345,7 @@ def test_franka_links_on_tf_without_a_hand_frame_are_not_candidates(
     messages.sort(key=lambda m: m[2])
     demo = write(tmp_path / "links.bag", messages, "bag")
 
-    task = load_learned(lira, demo, tmp_path)
+    task = learn_task(lira, demo, tmp_path).task
 
     assert task["frames"] == ["panda_link0", "box", "target"]
 
@@ -366,8 +353,7 @@ def test_franka_links_on_tf_without_a_hand_frame_are_not_candidates(
 def test_a_pose_topic_in_an_unconnected_frame_is_left_out_with_a_warning(
     tmp_path: Path, lira: Lira
 ) -> None:
-    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
-    messages = CONVENTIONS["franka_ros1"](pick_place(layout, "box", on_top_of(layout, "target")))
+    messages = one_box_messages("franka_ros1", seed=0)
     stray = [
         (
             "/vrpn_client_node/lamp/pose",
@@ -393,7 +379,7 @@ def test_a_pose_topic_in_an_unconnected_frame_is_left_out_with_a_warning(
 
 
 def test_the_same_recording_twice_is_a_warning(tmp_path: Path, lira: Lira) -> None:
-    demo = one_box(tmp_path, "franka_ros1", "bag", ".bag")
+    demo = one_box_demo(tmp_path / "demo.bag")
     out = tmp_path / "task.json"
 
     result = lira("learn", demo, demo, "-o", out)
@@ -403,8 +389,6 @@ def test_the_same_recording_twice_is_a_warning(tmp_path: Path, lira: Lira) -> No
 
 
 def test_into_ranks_without_what_the_teacher_ruled_out(tmp_path: Path, lira: Lira) -> None:
-    from .conftest import SAMPLES
-
     task = tmp_path / "task.json"
     boxes = SAMPLES / "boxes"
     assert (
@@ -429,7 +413,7 @@ def test_into_ranks_without_what_the_teacher_ruled_out(tmp_path: Path, lira: Lir
 def test_into_refuses_a_named_setting_that_differs_even_if_it_is_the_default(
     tmp_path: Path, lira: Lira
 ) -> None:
-    demo = one_box(tmp_path, "franka_ros1", "bag", ".bag")
+    demo = one_box_demo(tmp_path / "demo.bag")
     task = tmp_path / "task.json"
     assert lira("learn", demo, "-o", task, "--manipulation-distance", "0.03").exit_code == 0
 

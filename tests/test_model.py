@@ -9,8 +9,7 @@ import jsonschema
 import pytest
 
 from lira_cli.model.schemas import SCHEMAS, render
-
-from .conftest import ROOT, SAMPLES, Lira, load
+from tests.support import ROOT, SAMPLES, Lira, load
 
 
 def test_the_committed_schemas_match_the_models() -> None:
@@ -21,17 +20,11 @@ def test_the_committed_schemas_match_the_models() -> None:
         )
 
 
-def test_a_learned_task_validates_against_the_schema(lira: Lira, tmp_path: Path) -> None:
-    out = tmp_path / "task.json"
-    assert (
-        lira(
-            "learn", SAMPLES / "boxes" / "demo1.bag", SAMPLES / "boxes" / "demo2.bag", "-o", out
-        ).exit_code
-        == 0
-    )
+@pytest.mark.parametrize("name", ["boxes", "cucumber_box"])
+def test_a_learned_task_validates_against_the_schema(learned: dict[str, Path], name: str) -> None:
     schema = json.loads((ROOT / "schemas" / "task.schema.json").read_text())
 
-    jsonschema.validate(load(out), schema)
+    jsonschema.validate(load(learned[name]), schema)
 
 
 def test_the_contract_fields_are_spelled_as_documented(lira: Lira, tmp_path: Path) -> None:

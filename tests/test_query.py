@@ -23,28 +23,8 @@ from lira_cli.query import (
 )
 from lira_cli.query.scene import load_scene
 from lira_cli.sim.tasks import TASKS
-
-from . import teacher
-from .conftest import SAMPLES, Lira, load
-
-
-@pytest.fixture(scope="module")
-def learned(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """Every sample task learned once (cucumber_box with --pairs)."""
-    from typer.testing import CliRunner
-
-    from lira_cli.cli import app
-
-    folder = tmp_path_factory.mktemp("learned")
-    tasks = {}
-    for name in TASKS:
-        demos = sorted(str(p) for p in (SAMPLES / name).iterdir() if p.name.startswith("demo"))
-        out = folder / f"{name}.json"
-        flags = ["--pairs"] if name == "cucumber_box" else []
-        result = CliRunner().invoke(app, ["learn", *demos, "-o", str(out), *flags])
-        assert result.exit_code == 0, result.stderr
-        tasks[name] = out
-    return tasks
+from tests import teacher
+from tests.support import SAMPLES, Lira, copy_task, load
 
 
 def truth(name: str) -> dict[int, list[str]]:
@@ -277,20 +257,12 @@ def test_skip_leaves_the_segment_unresolved_and_learns_nothing(learned: dict[str
 # --- The command ------------------------------------------------------------
 
 
-def copy(task: Path, tmp_path: Path) -> Path:
-    out = tmp_path / "task.json"
-    out.write_text(task.read_text())
-    return out
-
-
 def test_text_prompt_with_plain_lines(lira: Lira, learned: dict[str, Path], tmp_path: Path) -> None:
-    task = copy(learned["boxes"], tmp_path)
+    task = copy_task(learned["boxes"], tmp_path)
     scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
 
-    result = lira.runner.invoke(
-        __import__("lira_cli.cli", fromlist=["app"]).app,
-        ["query", str(task), "--scene", str(scene), "--plan", str(tmp_path / "plan.json")],
-        input="what\nhelp\nn\n",
+    result = lira(
+        "query", task, "--scene", scene, "--plan", tmp_path / "plan.json", stdin="what\nhelp\nn\n"
     )
 
     assert result.exit_code == 0, result.stderr
@@ -316,23 +288,15 @@ def test_text_prompt_with_plain_lines(lira: Lira, learned: dict[str, Path], tmp_
     assert "box_green" in inspect.stdout
 
 
-def invoke(lira: Lira, args: list[str], text: str) -> Any:
-    from lira_cli.cli import app
-
-    return lira.runner.invoke(app, [str(a) for a in args], input=text)
-
-
 def test_end_of_input_is_quit_and_writes_nothing(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
-    task = copy(learned["boxes"], tmp_path)
+    task = copy_task(learned["boxes"], tmp_path)
     before = task.read_bytes()
     scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
 
     for text in ("", "quit\n"):
-        result = invoke(
-            lira, ["query", task, "--scene", scene, "--plan", tmp_path / "plan.json"], text
-        )
+        result = lira("query", task, "--scene", scene, "--plan", tmp_path / "plan.json", stdin=text)
         assert result.exit_code == 130
         assert "nothing written" in result.stderr
         assert task.read_bytes() == before
@@ -341,14 +305,14 @@ def test_end_of_input_is_quit_and_writes_nothing(
 
 def jsonl(lira: Lira, args: list[Any], answers: list[Any]) -> tuple[Any, list[dict[str, Any]]]:
     text = "".join((a if isinstance(a, str) else json.dumps(a)) + "\n" for a in answers)
-    result = invoke(lira, ["query", *args, "--protocol", "jsonl"], text)
+    result = lira("query", *args, "--protocol", "jsonl", stdin=text)
     return result, [json.loads(line) for line in result.stdout.splitlines()]
 
 
 def test_jsonl_protocol_lines_are_spelled_as_documented(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
-    task = copy(learned["boxes"], tmp_path)
+    task = copy_task(learned["boxes"], tmp_path)
     scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
 
     result, events = jsonl(
@@ -392,7 +356,7 @@ def test_jsonl_protocol_lines_are_spelled_as_documented(
 def test_jsonl_refuses_malformed_answers(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
-    task = copy(learned["boxes"], tmp_path)
+    task = copy_task(learned["boxes"], tmp_path)
     scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
     bad = [
         {"answer": "push", "direction": [0, 0, 0]},
@@ -420,7 +384,7 @@ def test_jsonl_refuses_malformed_answers(
 
 
 def test_dry_run_and_out(lira: Lira, learned: dict[str, Path], tmp_path: Path) -> None:
-    task = copy(learned["boxes"], tmp_path)
+    task = copy_task(learned["boxes"], tmp_path)
     before = task.read_bytes()
     scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
 
@@ -437,7 +401,7 @@ def test_dry_run_and_out(lira: Lira, learned: dict[str, Path], tmp_path: Path) -
 
 
 def test_a_scene_recording_and_at(lira: Lira, learned: dict[str, Path], tmp_path: Path) -> None:
-    task = copy(learned["boxes"], tmp_path)
+    task = copy_task(learned["boxes"], tmp_path)
     recording = SAMPLES / "boxes" / "scenes" / "stack_moved.bag"
 
     result, events = jsonl(lira, [task, "--scene", recording, "--at", "0.5"], [])
@@ -445,7 +409,7 @@ def test_a_scene_recording_and_at(lira: Lira, learned: dict[str, Path], tmp_path
     assert result.exit_code == 0, result.stderr
     assert [e["event"] for e in events] == ["resolved", "resolved", "done"]
     assert events[-1] == {"event": "done", "questions": 0, "written": None}
-    result = invoke(lira, ["query", task, "--scene", recording, "--at", "99"], "")
+    result = lira("query", task, "--scene", recording, "--at", "99")
     assert result.exit_code == 2
     assert "outside the recording" in result.stderr
 
@@ -453,7 +417,7 @@ def test_a_scene_recording_and_at(lira: Lira, learned: dict[str, Path], tmp_path
 def test_missing_scene_frames_are_a_warning_until_a_segment_has_none(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
-    task = copy(learned["boxes"], tmp_path)
+    task = copy_task(learned["boxes"], tmp_path)
     full = json.loads((SAMPLES / "boxes" / "scenes" / "stack_broken.json").read_text())
     without_green = dict(
         full,
@@ -475,7 +439,7 @@ def test_missing_scene_frames_are_a_warning_until_a_segment_has_none(
 
     without_black = dict(full, frames={k: v for k, v in full["frames"].items() if k != "box_black"})
     scene.write_text(json.dumps(without_black))
-    result = invoke(lira, ["query", task, "--scene", scene, "--protocol", "jsonl"], "")
+    result = lira("query", task, "--scene", scene, "--protocol", "jsonl")
     assert result.exit_code == 1
     assert "segment 1 has no valid candidate in this scene" in result.stderr
 
@@ -526,12 +490,12 @@ def test_missing_scene_frames_are_a_warning_until_a_segment_has_none(
 def test_bad_scenes(
     lira: Lira, learned: dict[str, Path], tmp_path: Path, content: str, fragment: str
 ) -> None:
-    task = copy(learned["boxes"], tmp_path)
+    task = copy_task(learned["boxes"], tmp_path)
     before = task.read_bytes()
     scene = tmp_path / "scene.json"
     scene.write_text(content)
 
-    result = invoke(lira, ["query", task, "--scene", scene], "")
+    result = lira("query", task, "--scene", scene)
 
     assert result.exit_code == 1
     assert fragment in result.stderr
@@ -540,22 +504,20 @@ def test_bad_scenes(
 
 
 def test_bad_query_input(lira: Lira, learned: dict[str, Path], tmp_path: Path) -> None:
-    task = copy(learned["boxes"], tmp_path)
+    task = copy_task(learned["boxes"], tmp_path)
     scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
     (tmp_path / "notatask.json").write_text(json.dumps({"hello": 1}))
 
-    assert invoke(lira, ["query", task], "").exit_code == 2
-    assert "--scene is required" in invoke(lira, ["query", task], "").stderr
-    result = invoke(lira, ["query", tmp_path / "notatask.json", "--scene", scene], "")
+    assert lira("query", task).exit_code == 2
+    assert "--scene is required" in lira("query", task).stderr
+    result = lira("query", tmp_path / "notatask.json", "--scene", scene)
     assert result.exit_code == 1
     assert "not a valid lira task file" in result.stderr
-    result = invoke(lira, ["query", task, "--scene", tmp_path / "nowhere.json"], "")
+    result = lira("query", task, "--scene", tmp_path / "nowhere.json")
     assert result.exit_code == 2
-    result = invoke(lira, ["query", task, "--scene", scene, "--grouping-distance", "0"], "")
+    result = lira("query", task, "--scene", scene, "--grouping-distance", "0")
     assert result.exit_code == 2
-    result = invoke(
-        lira, ["query", task, "--scene", SAMPLES / "cup" / "scenes" / "cup_moved.mcap"], ""
-    )
+    result = lira("query", task, "--scene", SAMPLES / "cup" / "scenes" / "cup_moved.mcap")
     assert result.exit_code == 1
     assert "names none of the task's frames" in result.stderr
 
@@ -581,13 +543,18 @@ def test_the_text_prompt_asks_as_many_questions_as_the_session(
         lines.append(_text_line(reply))
         s.answer(reply)
     # ...typed at the prompt.
-    task = copy(learned["fruit"], tmp_path)
+    task = copy_task(learned["fruit"], tmp_path)
     scene = SAMPLES / "fruit" / "scenes" / "crates_shuffled.json"
 
-    result = invoke(
-        lira,
-        ["query", task, "--scene", scene, "--feedback", mode, "--no-map"],
-        "\n".join(lines) + "\n",
+    result = lira(
+        "query",
+        task,
+        "--scene",
+        scene,
+        "--feedback",
+        mode,
+        "--no-map",
+        stdin="\n".join(lines) + "\n",
     )
 
     assert result.exit_code == 0, result.stderr
@@ -614,7 +581,7 @@ def test_a_program_speaks_the_jsonl_protocol(
     s = session(learned["fruit"], "fruit", "crates_shuffled", "move")
     teacher.run(s, truth("fruit"), "move")
     goals = {p.index: np.array(p.goal.position) for p in s.plan}
-    task = copy(learned["fruit"], tmp_path)
+    task = copy_task(learned["fruit"], tmp_path)
     scene = SAMPLES / "fruit" / "scenes" / "crates_shuffled.json"
     command = [
         sys.executable,
@@ -668,7 +635,7 @@ def test_a_program_speaks_the_jsonl_protocol(
 def test_outputs_are_checked_before_any_question(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
-    task = copy(learned["boxes"], tmp_path)
+    task = copy_task(learned["boxes"], tmp_path)
     before = task.read_bytes()
     scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
 
@@ -689,7 +656,7 @@ def test_outputs_are_checked_before_any_question(
 def test_notes_of_the_session_reach_stderr(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
-    task = copy(learned["fruit"], tmp_path)
+    task = copy_task(learned["fruit"], tmp_path)
     scene = SAMPLES / "fruit" / "scenes" / "crates_shuffled.json"
 
     result, _ = jsonl(lira, [task, "--scene", scene, "--dry-run"], [{"answer": "skip"}] * 2)
@@ -762,7 +729,7 @@ def test_a_stacked_pair_takes_the_base_x_not_sensor_noise(lira: Lira, tmp_path: 
 def test_a_dead_end_mid_query_still_reports_what_was_resolved(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
-    task = copy(learned["fruit"], tmp_path)
+    task = copy_task(learned["fruit"], tmp_path)
     data = load(task)
     for c in data["segments"][3]["candidates"]:
         if c["frames"] != ["cucumber"]:

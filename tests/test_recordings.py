@@ -15,34 +15,19 @@ from rosbags.rosbag1 import Writer as Bag1Writer
 from lira_cli.sim import registry
 from lira_cli.sim.conventions import Msg, ros2_tf
 from lira_cli.sim.franka_msgs import ROS2_TYPES
-from lira_cli.sim.motion import Timeline
 from lira_cli.writing import TypeRegistry
-
-from .conftest import (
+from tests.support import (
     CONVENTIONS,
     REAL,
+    SAMPLES,
     Lira,
-    box_layout,
+    learn_task,
     load,
-    on_top_of,
-    pick_place,
+    one_box_timeline,
     segment_candidates,
     valid,
     write,
 )
-
-
-def timeline(seed: int = 1, tail: float = 0.5) -> Timeline:
-    layout = box_layout(box=(0.45, -0.15, 0.3), target=(0.55, 0.15, -0.2))
-    return pick_place(layout, "box", on_top_of(layout, "target"), seed=seed, tail=tail)
-
-
-def learn_ok(lira: Lira, demo: Path, tmp_path: Path, *flags: str) -> tuple[dict[str, Any], str]:
-    out = tmp_path / "task.json"
-    result = lira("learn", demo, "-o", out, "--force", *flags)
-    assert result.exit_code == 0, result.stderr
-    return load(out), result.stderr
-
 
 # --- Real recordings made by other projects' tools ----------------------------
 
@@ -154,7 +139,7 @@ def test_ros2_mcap_written_by_mcap_ros2(tmp_path: Path, lira: Lira) -> None:
     with path.open("wb") as stream:
         writer = Ros2Writer(stream)
         schemas: dict[str, Any] = {}
-        for topic, msgtype, time_ns, fields in ros2_tf(timeline()):
+        for topic, msgtype, time_ns, fields in ros2_tf(one_box_timeline()):
             if msgtype not in schemas:
                 schemas[msgtype] = writer.register_msgdef(
                     defs.fullname(msgtype), defs.definition(msgtype)[0]
@@ -164,7 +149,7 @@ def test_ros2_mcap_written_by_mcap_ros2(tmp_path: Path, lira: Lira) -> None:
             )
         writer.finish()
 
-    task, _ = learn_ok(lira, path, tmp_path)
+    task, _ = learn_task(lira, path, tmp_path)
 
     assert valid(task, 1) == ["box"]
     assert segment_candidates(task, 2)["box"] == ("eliminated", "manipulated")
@@ -195,7 +180,7 @@ def _idl_text(*names: str) -> str:
 
 
 def test_ros2idl_schemas_with_pose_topics_and_a_float_gripper(tmp_path: Path, lira: Lira) -> None:
-    tl = timeline()
+    tl = one_box_timeline()
     defs = registry(2)
     path = tmp_path / "idl.mcap"
     pose_idl = _idl_text(
@@ -252,7 +237,7 @@ def test_ros2idl_schemas_with_pose_topics_and_a_float_gripper(tmp_path: Path, li
             )
         writer.finish()
 
-    task, _ = learn_ok(lira, path, tmp_path)
+    task, _ = learn_task(lira, path, tmp_path)
 
     assert task["base_frame"] == "panda_link0"
     assert task["demonstrations"][0]["roles"]["ee"] == "/robot/ee_pose"
@@ -261,7 +246,7 @@ def test_ros2idl_schemas_with_pose_topics_and_a_float_gripper(tmp_path: Path, li
 
 
 def test_franka_robot_state_of_franka_ros2(tmp_path: Path, lira: Lira) -> None:
-    tl = timeline()
+    tl = one_box_timeline()
     messages: list[Msg] = []
     for msg in ros2_tf(tl, objects="tf_world"):
         if msg[0] == "/tf":
@@ -297,7 +282,7 @@ def test_franka_robot_state_of_franka_ros2(tmp_path: Path, lira: Lira) -> None:
     messages.sort(key=lambda m: m[2])
     path = write(tmp_path / "franka2.mcap", messages, "mcap")
 
-    task, _ = learn_ok(lira, path, tmp_path)
+    task, _ = learn_task(lira, path, tmp_path)
 
     assert task["demonstrations"][0]["roles"]["ee"] == "/franka_robot_state_broadcaster/robot_state"
     assert task["base_frame"] == "panda_link0"
@@ -328,7 +313,7 @@ def test_ros1_bag_with_legacy_tf_several_publishers_and_no_leading_slashes(
                 )
             return conns[key]
 
-        for topic, msgtype, t_ns, fields in ros2_tf(timeline(), objects="tf_world"):
+        for topic, msgtype, t_ns, fields in ros2_tf(one_box_timeline(), objects="tf_world"):
             if topic in ("/tf", "/tf_static"):
                 for item in fields["transforms"]:
                     item["header"]["seq"] = 0
@@ -349,7 +334,7 @@ def test_ros1_bag_with_legacy_tf_several_publishers_and_no_leading_slashes(
     assert tf["connections"] == 2
     assert tf["types"] == ["tf/tfMessage"]
 
-    task, _ = learn_ok(lira, path, tmp_path)
+    task, _ = learn_task(lira, path, tmp_path)
 
     assert task["demonstrations"][0]["roles"]["gripper"] == "joint_states"
     assert task["demonstrations"][0]["roles"]["ee"] == "tf:panda_hand_tcp"
@@ -357,7 +342,7 @@ def test_ros1_bag_with_legacy_tf_several_publishers_and_no_leading_slashes(
 
 
 def test_a_channel_with_a_broken_schema_is_skipped_not_fatal(tmp_path: Path, lira: Lira) -> None:
-    messages = CONVENTIONS["ros2_tf"](timeline())
+    messages = CONVENTIONS["ros2_tf"](one_box_timeline())
     path = tmp_path / "broken.mcap"
     defs = registry(2)
     with path.open("wb") as stream:
@@ -387,7 +372,7 @@ def test_a_channel_with_a_broken_schema_is_skipped_not_fatal(tmp_path: Path, lir
     assert "no definition" in topics["/camera/empty"]["problem"]
     assert report["roles"]["ee"] == "tf:panda_hand_tcp"
 
-    task, _ = learn_ok(lira, path, tmp_path)
+    task, _ = learn_task(lira, path, tmp_path)
     assert valid(task, 1) == ["box"]
 
 
@@ -402,12 +387,12 @@ def test_a_truncated_recording_is_read_up_to_the_damage(
     tmp_path: Path, lira: Lira, container: Any, suffix: str
 ) -> None:
     convention = CONVENTIONS["franka_ros1" if container.startswith("bag") else "ros2_tf"]
-    full = write(tmp_path / f"full{suffix}", convention(timeline(tail=5.0)), container)
+    full = write(tmp_path / f"full{suffix}", convention(one_box_timeline(tail=5.0)), container)
     cut = tmp_path / f"cut{suffix}"
     data = full.read_bytes()
     cut.write_bytes(data[: int(len(data) * 0.8)])
 
-    task, stderr = learn_ok(lira, cut, tmp_path)
+    task, stderr = learn_task(lira, cut, tmp_path)
 
     assert "damaged" in stderr
     assert "recovered" in stderr
@@ -419,7 +404,7 @@ def test_a_recording_cut_before_any_message_fails(
     tmp_path: Path, lira: Lira, container: Any, suffix: str
 ) -> None:
     convention = CONVENTIONS["franka_ros1" if container.startswith("bag") else "ros2_tf"]
-    full = write(tmp_path / f"full{suffix}", convention(timeline()), container)
+    full = write(tmp_path / f"full{suffix}", convention(one_box_timeline()), container)
     cut = tmp_path / f"cut{suffix}"
     cut.write_bytes(full.read_bytes()[:600])
 
@@ -435,22 +420,26 @@ def test_a_rosbag2_compressed_per_file(tmp_path: Path, lira: Lira) -> None:
     from lira_cli.writing import write_rosbag2
 
     bag = tmp_path / "zipped"
-    write_rosbag2(bag, CONVENTIONS["ros2_tf"](timeline()), registry=registry(2), compression="file")
+    write_rosbag2(
+        bag, CONVENTIONS["ros2_tf"](one_box_timeline()), registry=registry(2), compression="file"
+    )
     assert [p.suffix for p in bag.iterdir() if p.name != "metadata.yaml"] == [".zstd"]
 
-    task, _ = learn_ok(lira, bag, tmp_path)
+    task, _ = learn_task(lira, bag, tmp_path)
 
     assert valid(task, 1) == ["box"]
     assert task["demonstrations"][0]["format"] == "rosbag2 (sqlite3)"
 
 
 def test_a_cut_rosbag2_with_mcap_storage(tmp_path: Path, lira: Lira) -> None:
-    bag = write(tmp_path / "bag", CONVENTIONS["ros2_tf"](timeline(tail=5.0)), "rosbag2-mcap")
+    bag = write(
+        tmp_path / "bag", CONVENTIONS["ros2_tf"](one_box_timeline(tail=5.0)), "rosbag2-mcap"
+    )
     storage = bag / "bag.mcap"
     data = storage.read_bytes()
     storage.write_bytes(data[: int(len(data) * 0.8)])
 
-    task, stderr = learn_ok(lira, bag, tmp_path)
+    task, stderr = learn_task(lira, bag, tmp_path)
 
     assert "damaged" in stderr
     assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
@@ -459,19 +448,19 @@ def test_a_cut_rosbag2_with_mcap_storage(tmp_path: Path, lira: Lira) -> None:
 def test_a_bag_directory_without_metadata_is_read_from_its_storage(
     tmp_path: Path, lira: Lira
 ) -> None:
-    bag = write(tmp_path / "bag", CONVENTIONS["ros2_tf"](timeline()), "rosbag2")
+    bag = write(tmp_path / "bag", CONVENTIONS["ros2_tf"](one_box_timeline()), "rosbag2")
     (bag / "metadata.yaml").unlink()
 
-    task, _ = learn_ok(lira, bag, tmp_path)
+    task, _ = learn_task(lira, bag, tmp_path)
     assert valid(task, 1) == ["box"]
 
     # The storage file on its own too.
-    task, _ = learn_ok(lira, bag / "bag.db3", tmp_path)
+    task, _ = learn_task(lira, bag / "bag.db3", tmp_path)
     assert valid(task, 1) == ["box"]
 
 
 def test_topics_json_lists_roles_counts_and_frames(tmp_path: Path, lira: Lira) -> None:
-    bag = write(tmp_path / "demo.bag", CONVENTIONS["franka_ros1"](timeline()), "bag")
+    bag = write(tmp_path / "demo.bag", CONVENTIONS["franka_ros1"](one_box_timeline()), "bag")
 
     report = lira.json("topics", bag)["recordings"][0]
 
@@ -496,7 +485,7 @@ def test_topics_json_lists_roles_counts_and_frames(tmp_path: Path, lira: Lira) -
 
 
 def test_topics_table_names_every_role(tmp_path: Path, lira: Lira) -> None:
-    mcap = write(tmp_path / "demo.mcap", CONVENTIONS["ros2_tf"](timeline()), "mcap")
+    mcap = write(tmp_path / "demo.mcap", CONVENTIONS["ros2_tf"](one_box_timeline()), "mcap")
 
     result = lira("topics", mcap)
 
@@ -515,7 +504,7 @@ def test_memory_does_not_grow_with_topics_lira_does_not_use(tmp_path: Path) -> N
 
     from lira_cli.demo.inventory import take_inventory
 
-    messages = CONVENTIONS["ros2_tf"](timeline())
+    messages = CONVENTIONS["ros2_tf"](one_box_timeline())
     plain = write(tmp_path / "plain.mcap", messages, "mcap")
     # 30 MB of 640x480 mono images at 10 Hz next to the same messages.
     image = {
@@ -554,8 +543,6 @@ def test_memory_does_not_grow_with_topics_lira_does_not_use(tmp_path: Path) -> N
 
 
 def test_sample_recordings_in_every_container_have_the_documented_roles(lira: Lira) -> None:
-    from .conftest import SAMPLES
-
     fruit = lira.json("topics", SAMPLES / "fruit" / "demo1")["recordings"][0]
     assert fruit["format"] == "rosbag2 (sqlite3)"
     assert fruit["roles"]["ee"] == "tf:fr3_hand_tcp"
@@ -566,15 +553,15 @@ def test_sample_recordings_in_every_container_have_the_documented_roles(lira: Li
 
 def test_copying_a_bag_keeps_its_fingerprint(tmp_path: Path, lira: Lira) -> None:
     bag = (
-        write(tmp_path / "a" / "demo", CONVENTIONS["ros2_tf"](timeline()), "rosbag2")
+        write(tmp_path / "a" / "demo", CONVENTIONS["ros2_tf"](one_box_timeline()), "rosbag2")
         if (tmp_path / "a").mkdir() is None
         else None
     )
     assert bag is not None
     copy = tmp_path / "b"
     shutil.copytree(bag, copy)
-    first, _ = learn_ok(lira, bag, tmp_path)
-    second, _ = learn_ok(lira, copy, tmp_path)
+    first, _ = learn_task(lira, bag, tmp_path)
+    second, _ = learn_task(lira, copy, tmp_path)
     assert first["demonstrations"][0]["sha256"] == second["demonstrations"][0]["sha256"]
 
 
@@ -584,7 +571,7 @@ def test_a_corrupt_chunk_is_damage_not_garbage(tmp_path: Path, lira: Lira) -> No
     full = tmp_path / "full.mcap"
     write_mcap(
         full,
-        CONVENTIONS["ros2_tf"](timeline(tail=6.0)),
+        CONVENTIONS["ros2_tf"](one_box_timeline(tail=6.0)),
         profile="ros2",
         registry=registry(2),
         chunk_size=32_000,
@@ -609,23 +596,21 @@ def test_a_corrupt_chunk_is_damage_not_garbage(tmp_path: Path, lira: Lira) -> No
 
 
 def test_a_db3_with_compressed_messages_and_no_metadata(tmp_path: Path, lira: Lira) -> None:
-    from .conftest import SAMPLES
-
     bag = tmp_path / "nometa"
     bag.mkdir()
     shutil.copy(SAMPLES / "fruit" / "demo1" / "demo1.db3", bag / "demo1.db3")
 
-    task, stderr = learn_ok(lira, bag, tmp_path)
+    task, stderr = learn_task(lira, bag, tmp_path)
 
     assert "could not be decoded" not in stderr
     assert len(task["segments"]) == 4
 
 
 def test_an_unusable_metadata_file_is_a_warning(tmp_path: Path, lira: Lira) -> None:
-    bag = write(tmp_path / "bag", CONVENTIONS["ros2_tf"](timeline()), "rosbag2")
+    bag = write(tmp_path / "bag", CONVENTIONS["ros2_tf"](one_box_timeline()), "rosbag2")
     (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: [not, a, mapping\n")
 
-    task, stderr = learn_ok(lira, bag, tmp_path)
+    task, stderr = learn_task(lira, bag, tmp_path)
 
     assert "metadata.yaml could not be used" in stderr
     assert valid(task, 1) == ["box"]

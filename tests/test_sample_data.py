@@ -8,26 +8,20 @@ import pytest
 
 from lira_cli.sim.__main__ import generate
 from lira_cli.sim.tasks import TASKS
-
-from .conftest import SAMPLES, Lira, load, segment_candidates, valid
-
-
-def demos(task: str) -> list[Path]:
-    return sorted(p for p in (SAMPLES / task).iterdir() if p.name.startswith("demo"))
+from tests.support import SAMPLES, Lira, load, sample_demos, sample_flags, segment_candidates, valid
 
 
 @pytest.mark.parametrize("name", sorted(TASKS))
 def test_each_sample_is_small_and_learns_its_answer(lira: Lira, tmp_path: Path, name: str) -> None:
     task_def = TASKS[name]
-    for path in demos(name):
+    for path in sample_demos(name):
         size = (
             sum(p.stat().st_size for p in path.rglob("*")) if path.is_dir() else path.stat().st_size
         )
         assert size < 1_000_000, path
     out = tmp_path / "task.json"
-    flags = ["--pairs"] if name == "cucumber_box" else []
 
-    result = lira("learn", *demos(name), "-o", out, *flags)
+    result = lira("learn", *sample_demos(name), "-o", out, *sample_flags(name))
 
     assert result.exit_code == 0, result.stderr
     task = load(out)
@@ -42,12 +36,10 @@ def test_each_sample_is_small_and_learns_its_answer(lira: Lira, tmp_path: Path, 
 
 
 def test_box_stacking_keeps_both_stacked_boxes_and_drops_the_base(
-    lira: Lira, tmp_path: Path
+    learned: dict[str, Path],
 ) -> None:
-    out = tmp_path / "task.json"
-    assert lira("learn", *demos("boxes"), "-o", out).exit_code == 0
+    task = load(learned["boxes"])
 
-    task = load(out)
     assert valid(task, 2) == ["box_green", "box_orange"]
     assert segment_candidates(task, 2)["panda_link0"] == ("eliminated", "variance")
 
