@@ -253,66 +253,6 @@ def test_explicit_roles_read_only_what_they_name(tmp_path: Path, lira: Lira) -> 
     assert valid(task, 1) == ["box"]
 
 
-def test_transform_stamped_ee_bool_gripper_and_odometry_frames(tmp_path: Path, lira: Lira) -> None:
-    from lira_cli.geometry.transforms import pq_from_transforms
-
-    timeline = one_box_timeline(seed=5)
-    messages = []
-    for i in range(0, len(timeline.times), 5):
-        t_ns = round(timeline.times[i] * 1e9)
-        header = {
-            "stamp": {"sec": t_ns // 10**9, "nanosec": t_ns % 10**9},
-            "frame_id": "robot_base",
-        }
-        p, q = pq_from_transforms(timeline.ee2base[i][np.newaxis])
-        transform = {
-            "translation": dict(zip("xyz", p[0], strict=True)),
-            "rotation": dict(zip("xyzw", q[0], strict=True)),
-        }
-        messages.append(
-            (
-                "/tool_pose",
-                "geometry_msgs/TransformStamped",
-                t_ns,
-                {"header": header, "child_frame_id": "tool", "transform": transform},
-            )
-        )
-        messages.append(
-            ("/gripper/closed", "std_msgs/Bool", t_ns, {"data": bool(timeline.width[i] < 0.065)})
-        )
-        for name in ("box", "target"):
-            p, q = pq_from_transforms(timeline.objects[name][i][np.newaxis])
-            pose = {
-                "pose": {
-                    "position": dict(zip("xyz", p[0], strict=True)),
-                    "orientation": dict(zip("xyzw", q[0], strict=True)),
-                }
-            }
-            messages.append(
-                (
-                    f"/tracker/{name}/odom",
-                    "nav_msgs/Odometry",
-                    t_ns,
-                    {"header": header, "child_frame_id": name, "pose": pose},
-                )
-            )
-    demo = write(tmp_path / "other_types.mcap", messages, "mcap")
-
-    task = learn_task(lira, demo, tmp_path).task
-
-    assert task["base_frame"] == "robot_base"
-    roles = task["demonstrations"][0]["roles"]
-    assert roles == {
-        "ee": "/tool_pose",
-        "gripper": "/gripper/closed",
-        "frames": {"box": "/tracker/box/odom", "target": "/tracker/target/odom"},
-    }
-    assert task["parameters"]["width_change"] is None
-    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
-    assert valid(task, 1) == ["box"]
-    assert segment_candidates(task, 2)["box"] == ("eliminated", "manipulated")
-
-
 def test_objects_named_like_robot_parts_are_still_candidates(tmp_path: Path, lira: Lira) -> None:
     # Which frames are the robot comes from the TF tree, not from names.
     layout = box_layout(

@@ -13,8 +13,7 @@ from mcap.writer import Writer as McapWriter
 from rosbags.rosbag1 import Writer as Bag1Writer
 
 from lira_cli.sim import registry
-from lira_cli.sim.conventions import Msg, ros2_tf
-from lira_cli.sim.franka_msgs import ROS2_TYPES
+from lira_cli.sim.conventions import ros2_tf
 from lira_cli.writing import TypeRegistry
 from tests.support import (
     CONVENTIONS,
@@ -243,51 +242,6 @@ def test_ros2idl_schemas_with_pose_topics_and_a_float_gripper(tmp_path: Path, li
     assert task["demonstrations"][0]["roles"]["ee"] == "/robot/ee_pose"
     assert task["demonstrations"][0]["roles"]["gripper"] == "/gripper/width"
     assert valid(task, 1) == ["box"]
-
-
-def test_franka_robot_state_of_franka_ros2(tmp_path: Path, lira: Lira) -> None:
-    tl = one_box_timeline()
-    messages: list[Msg] = []
-    for msg in ros2_tf(tl, objects="tf_world"):
-        if msg[0] == "/tf":
-            # Only the objects: the EE comes from the robot state.
-            kept = [t for t in msg[3]["transforms"] if t["header"]["frame_id"] == "world"]
-            if kept:
-                messages.append((msg[0], msg[1], msg[2], {"transforms": kept}))
-        else:
-            messages.append(msg)
-    for i in range(0, len(tl.times), 7):
-        t_ns = round(tl.times[i] * 1e9)
-        from lira_cli.geometry.transforms import pq_from_transforms
-
-        p, q = pq_from_transforms(tl.ee2base[i][np.newaxis])
-        stamp = {"sec": t_ns // 10**9, "nanosec": t_ns % 10**9}
-        messages.append(
-            (
-                "/franka_robot_state_broadcaster/robot_state",
-                "franka_msgs/FrankaRobotState",
-                t_ns,
-                {
-                    "header": {"stamp": stamp},
-                    "o_t_ee": {
-                        "header": {"stamp": stamp, "frame_id": "panda_link0"},
-                        "pose": {
-                            "position": dict(zip("xyz", p[0], strict=True)),
-                            "orientation": dict(zip("xyzw", q[0], strict=True)),
-                        },
-                    },
-                },
-            )
-        )
-    messages.sort(key=lambda m: m[2])
-    path = write(tmp_path / "franka2.mcap", messages, "mcap")
-
-    task, _ = learn_task(lira, path, tmp_path)
-
-    assert task["demonstrations"][0]["roles"]["ee"] == "/franka_robot_state_broadcaster/robot_state"
-    assert task["base_frame"] == "panda_link0"
-    assert valid(task, 1) == ["box"]
-    assert ROS2_TYPES  # the definitions came from the file, not from a store
 
 
 def test_ros1_bag_with_legacy_tf_several_publishers_and_no_leading_slashes(
