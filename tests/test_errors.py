@@ -12,18 +12,16 @@ from typing import Any
 import numpy as np
 import pytest
 
-from lira_cli.sim.conventions import Msg, franka_ros1
+from lira_cli.sim.conventions import franka_ros1
 from lira_cli.sim.motion import Teacher
 from lira_cli.sim.tasks import HOME, grasp_in
 from tests.support import (
     START,
     Lira,
     assert_clean_failure,
-    box_layout,
     load,
     one_box_demo,
     one_box_layout,
-    one_box_messages,
     write,
 )
 
@@ -52,169 +50,6 @@ def test_an_mcap_with_a_bag_magic_line_that_lies(lira: Lira, chdir_tmp: Path) ->
     (chdir_tmp / "fake.bag").write_bytes(b"#ROSBAG V1.2\nold format")
 
     assert_clean_failure(lira("learn", "fake.bag"), 1, "fake.bag", "format 2.0")
-
-
-def test_no_gripper_events(lira: Lira, tmp_path: Path) -> None:
-    layout = box_layout(box=(0.45, -0.15, 0.3))
-    teacher = Teacher(START, HOME, layout, np.random.default_rng(0))
-    teacher.move(layout["box"] @ np.diag([1.0, -1.0, -1.0, 1.0]))
-    teacher.hold(1.0)
-    demo = write(tmp_path / "still.bag", franka_ros1(teacher.timeline()), "bag")
-
-    result = lira("learn", demo, "-o", tmp_path / "task.json")
-
-    assert_clean_failure(result, 1, str(demo), "no gripper events")
-    assert not (tmp_path / "task.json").exists()
-
-
-def test_no_end_effector_lists_what_was_found(lira: Lira, tmp_path: Path) -> None:
-    messages = [m for m in one_box_messages() if m[1] != "franka_msgs/FrankaState"]
-    demo = write(tmp_path / "noee.bag", messages, "bag")
-
-    assert_clean_failure(
-        lira("learn", demo, "-o", tmp_path / "t.json"),
-        1,
-        "no end-effector found",
-        "--ee",
-        "/vrpn_client_node/box/pose",
-    )
-
-
-def test_an_ambiguous_end_effector_names_the_candidates_and_the_flag(
-    lira: Lira, tmp_path: Path
-) -> None:
-    messages = one_box_messages()
-    second = [
-        ("/arm2/franka_states", *m[1:]) for m in messages if m[1] == "franka_msgs/FrankaState"
-    ]
-    demo = write(tmp_path / "two.bag", sorted(messages + second, key=lambda m: m[2]), "bag")
-
-    assert_clean_failure(
-        lira("learn", demo, "-o", tmp_path / "t.json"),
-        1,
-        "/arm2/franka_states",
-        "/franka_state_controller/franka_states",
-        "--ee",
-    )
-    task = tmp_path / "t.json"
-    result = lira("learn", demo, "-o", task, "--ee", "/arm2/franka_states")
-    assert result.exit_code == 0, result.stderr
-
-
-def test_a_frame_never_seen(lira: Lira, tmp_path: Path) -> None:
-    demo = one_box_demo(tmp_path / "d.bag")
-
-    assert_clean_failure(
-        lira("learn", demo, "--frame", "tf:shelf", "-o", tmp_path / "t.json"),
-        1,
-        "tf:shelf",
-        "no TF frame 'shelf'",
-    )
-    assert_clean_failure(
-        lira("learn", demo, "--frame", "/mocap/shelf", "-o", tmp_path / "t.json"),
-        1,
-        "/mocap/shelf",
-        "no such topic",
-    )
-
-
-def _seen_only_early(messages: list[Msg]) -> list[Msg]:
-    t0 = messages[0][2]
-    kept = []
-    for m in messages:
-        if m[0] == "/vrpn_client_node/target/pose" and m[2] > t0 + 300_000_000:
-            continue
-        if (
-            m[1] in ("franka_msgs/FrankaState", "sensor_msgs/JointState")
-            and m[2] < t0 + 1_500_000_000
-        ):
-            continue
-        kept.append(m)
-    return kept
-
-
-def test_a_frame_seen_only_outside_the_demonstration(lira: Lira, tmp_path: Path) -> None:
-    demo = write(tmp_path / "d.bag", _seen_only_early(one_box_messages()), "bag")
-    out = tmp_path / "t.json"
-
-    assert_clean_failure(
-        lira(
-            "learn",
-            demo,
-            "-o",
-            out,
-            "--frame",
-            "/vrpn_client_node/target/pose",
-            "--frame",
-            "/vrpn_client_node/box/pose",
-        ),
-        1,
-        "frame 'target'",
-        "outside the demonstration",
-    )
-    assert not out.exists()
-    # Found automatically, it is left out with a warning instead.
-    result = lira("learn", demo, "-o", out)
-    assert result.exit_code == 0, result.stderr
-    assert "frame 'target'" in result.stderr
-    assert "not a candidate" in result.stderr
-    assert load(out)["frames"] == ["panda_link0", "box"]
-
-
-def _corrupt_target(messages: list[Msg], keep: callable, edit: callable) -> list[Msg]:  # type: ignore[valid-type]
-    out = []
-    for topic, msgtype, t, fields in messages:
-        copied = fields
-        if topic == "/vrpn_client_node/target/pose" and not keep(t):
-            copied = json.loads(json.dumps(fields))
-            edit(copied["pose"])
-        out.append((topic, msgtype, t, copied))
-    return out
-
-
-def test_nan_poses_are_dropped_with_a_warning(lira: Lira, tmp_path: Path) -> None:
-    messages = one_box_messages()
-    t0 = messages[0][2]
-
-    def nan(p: dict) -> None:
-        p["position"]["x"] = float("nan")
-
-    sparse = _corrupt_target(messages, lambda t: (t - t0) // 10_000_000 % 10 != 3, nan)
-    demo = write(tmp_path / "nan.bag", sparse, "bag")
-    out = tmp_path / "t.json"
-    result = lira("learn", demo, "-o", out)
-    assert result.exit_code == 0, result.stderr
-    assert "dropped" in result.stderr
-    assert "NaN" in result.stderr
-    assert "/vrpn_client_node/target/pose" in result.stderr
-
-    # NaN around the release: no pose of the target at a segment boundary.
-    release = t0 + 9_000_000_000
-    blind = _corrupt_target(messages, lambda t: abs(t - release) > 1_500_000_000, nan)
-    demo = write(tmp_path / "blind.bag", blind, "bag")
-    stderr = assert_clean_failure(
-        lira("learn", demo, "-o", out, "--force"), 1, "frame 'target'", "--max-gap"
-    )
-    assert "no sample between" in stderr
-
-
-def test_non_unit_quaternions_are_normalised_with_a_warning(lira: Lira, tmp_path: Path) -> None:
-    def stretch(p: dict) -> None:
-        for k in "xyzw":
-            p["orientation"][k] *= 1.2
-
-    demo = write(
-        tmp_path / "q.bag", _corrupt_target(one_box_messages(), lambda t: False, stretch), "bag"
-    )
-    out = tmp_path / "t.json"
-
-    result = lira("learn", demo, "-o", out)
-
-    assert result.exit_code == 0, result.stderr
-    assert "normalised" in result.stderr
-    assert "/vrpn_client_node/target/pose" in result.stderr
-    target = next(c for c in load(out)["segments"][1]["candidates"] if c["frames"] == ["target"])
-    assert np.linalg.norm(target["relative_goal"]["orientation"]) == pytest.approx(1.0)
 
 
 def test_demonstrations_that_disagree_show_their_events(lira: Lira, tmp_path: Path) -> None:

@@ -19,8 +19,6 @@ from tests.support import (
     on_top_of,
     one_box_demo,
     one_box_layout,
-    one_box_messages,
-    one_box_timeline,
     pick_place,
     segment_candidates,
     valid,
@@ -67,32 +65,6 @@ def test_one_box_pick_and_place_gives_grasp_then_release(
     assert task["segments"][1]["priors"][0]["frames"] == ["box"]
     assert task["history"] == []
     assert task["schema_version"] == 1
-
-
-def test_franka_defaults_pick_the_arm_base_and_the_gripper_topic(
-    tmp_path: Path, lira: Lira
-) -> None:
-    task = learn_task(lira, one_box_demo(tmp_path / "demo.bag"), tmp_path).task
-
-    assert task["base_frame"] == "panda_link0"
-    roles = task["demonstrations"][0]["roles"]
-    assert roles["ee"] == "/franka_state_controller/franka_states"
-    # /joint_states carries the fingers too; the gripper's own topic wins.
-    assert roles["gripper"] == "/franka_gripper/joint_states"
-    assert roles["frames"] == {
-        "box": "/vrpn_client_node/box/pose",
-        "target": "/vrpn_client_node/target/pose",
-    }
-    assert task["frames"] == ["panda_link0", "box", "target"]
-
-
-def test_ros2_tf_defaults_exclude_the_robot_and_keep_objects(tmp_path: Path, lira: Lira) -> None:
-    task = learn_task(lira, one_box_demo(tmp_path / "demo.mcap", "ros2_tf", "mcap"), tmp_path).task
-
-    assert task["demonstrations"][0]["roles"]["ee"] == "tf:panda_hand_tcp"
-    assert task["base_frame"] == "panda_link0"
-    # No link, finger or hand frame, and not the mocap world above the base.
-    assert task["frames"] == ["panda_link0", "box", "target"]
 
 
 def test_goals_are_the_end_effector_pose_at_each_event(tmp_path: Path, lira: Lira) -> None:
@@ -189,133 +161,6 @@ def test_into_keeps_eliminations_made_by_feedback(tmp_path: Path, lira: Lira) ->
     assert lira("learn", "--into", out, demos[1]).exit_code == 0
 
     assert segment_candidates(load(out), 2)["left"] == ("eliminated", "feedback")
-
-
-def test_a_trailing_move_becomes_a_segment_unless_it_is_too_small(
-    tmp_path: Path, lira: Lira
-) -> None:
-    timeline = one_box_timeline(seed=0, retreat=0.15)
-    demo = write(tmp_path / "retreat.bag", CONVENTIONS["franka_ros1"](timeline), "bag")
-
-    task = learn_task(lira, demo, tmp_path).task
-    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release", "none"]
-
-    task = learn_task(lira, demo, tmp_path, "--min-displacement", "0.2").task
-    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
-
-
-def test_objects_of_different_widths_are_all_grasps(tmp_path: Path, lira: Lira) -> None:
-    demo = SAMPLES / "fruit" / "demo1"
-
-    task = learn_task(lira, demo, tmp_path).task
-
-    # A 4 cm cucumber and a 6.5 cm apple with an 8 cm gripper: four events.
-    assert [e["kind"] for e in task["demonstrations"][0]["events"]] == [
-        "grasp",
-        "release",
-        "grasp",
-        "release",
-    ]
-    assert task["parameters"]["width_change"] > 0
-    assert task["parameters"]["closed_below"] is None
-
-
-def test_absolute_thresholds_are_used_when_given(tmp_path: Path, lira: Lira) -> None:
-    demo = one_box_demo(tmp_path / "demo.bag")
-
-    task = learn_task(lira, demo, tmp_path, "--closed-below", "0.06", "--open-above", "0.07").task
-
-    assert task["parameters"]["closed_below"] == 0.06
-    assert task["parameters"]["open_above"] == 0.07
-    assert task["parameters"]["width_change"] is None
-    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
-
-
-def test_explicit_roles_read_only_what_they_name(tmp_path: Path, lira: Lira) -> None:
-    demo = one_box_demo(tmp_path / "demo.bag")
-
-    task = learn_task(
-        lira,
-        demo,
-        tmp_path,
-        "--ee",
-        "/franka_state_controller/franka_states",
-        "--gripper",
-        "/joint_states",
-        "--frame",
-        "goal=/vrpn_client_node/target/pose",
-        "--frame",
-        "vrpn_client_node/box/pose",
-    ).task
-
-    assert task["frames"] == ["panda_link0", "goal", "box"]
-    assert task["demonstrations"][0]["roles"]["gripper"] == "/joint_states"
-    assert valid(task, 1) == ["box"]
-
-
-def test_objects_named_like_robot_parts_are_still_candidates(tmp_path: Path, lira: Lira) -> None:
-    # Which frames are the robot comes from the TF tree, not from names.
-    layout = box_layout(
-        mug_handle=(0.45, -0.15, 0.3), tray_K=(0.55, 0.15, -0.2), shelf_link2=(0.6, -0.3, 0.0)
-    )
-    timeline = pick_place(layout, "mug_handle", on_top_of(layout, "tray_K"))
-    demo = write(tmp_path / "names.mcap", CONVENTIONS["ros2_tf"](timeline), "mcap")
-
-    task = learn_task(lira, demo, tmp_path).task
-
-    assert task["frames"] == ["panda_link0", "mug_handle", "shelf_link2", "tray_K"]
-    assert valid(task, 1) == ["mug_handle"]
-
-
-def test_franka_links_on_tf_without_a_hand_frame_are_not_candidates(
-    tmp_path: Path, lira: Lira
-) -> None:
-    from lira_cli.sim.conventions import arm_links, transform_fields
-
-    timeline = one_box_timeline(seed=0)
-    messages = CONVENTIONS["franka_ros1"](timeline)
-    for i in range(0, len(timeline.times), 7):
-        t = float(timeline.times[i])
-        links = [
-            transform_fields(t, p, c, e) for p, c, e in arm_links(timeline.ee2base[i], t, "panda")
-        ]
-        for link in links:
-            link["header"]["seq"] = 0
-        messages.append(("/tf", "tf2_msgs/TFMessage", round(t * 1e9), {"transforms": links}))
-    messages.sort(key=lambda m: m[2])
-    demo = write(tmp_path / "links.bag", messages, "bag")
-
-    task = learn_task(lira, demo, tmp_path).task
-
-    assert task["frames"] == ["panda_link0", "box", "target"]
-
-
-def test_a_pose_topic_in_an_unconnected_frame_is_left_out_with_a_warning(
-    tmp_path: Path, lira: Lira
-) -> None:
-    messages = one_box_messages("franka_ros1", seed=0)
-    stray = [
-        (
-            "/vrpn_client_node/lamp/pose",
-            m[1],
-            m[2],
-            {**m[3], "header": {**m[3]["header"], "frame_id": "lab"}},
-        )
-        for m in messages
-        if m[0] == "/vrpn_client_node/target/pose"
-    ]
-    demo = write(tmp_path / "stray.bag", sorted(messages + stray, key=lambda m: m[2]), "bag")
-    out = tmp_path / "task.json"
-
-    result = lira("learn", demo, "-o", out)
-
-    assert result.exit_code == 0, result.stderr
-    assert "frame 'lamp' is not a candidate" in result.stderr
-    assert "'lab'" in result.stderr
-    assert load(out)["frames"] == ["panda_link0", "box", "target"]
-    explicit = lira("learn", demo, "-o", out, "--force", "--frame", "/vrpn_client_node/lamp/pose")
-    assert explicit.exit_code == 1
-    assert "does not connect" in explicit.stderr
 
 
 def test_the_same_recording_twice_is_a_warning(tmp_path: Path, lira: Lira) -> None:

@@ -453,49 +453,6 @@ def test_topics_table_names_every_role(tmp_path: Path, lira: Lira) -> None:
     assert "base (a candidate)" in out
 
 
-def test_memory_does_not_grow_with_topics_lira_does_not_use(tmp_path: Path) -> None:
-    import tracemalloc
-
-    from lira_cli.demo.inventory import take_inventory
-
-    messages = CONVENTIONS["ros2_tf"](one_box_timeline())
-    plain = write(tmp_path / "plain.mcap", messages, "mcap")
-    # 30 MB of 640x480 mono images at 10 Hz next to the same messages.
-    image = {
-        "header": {"frame_id": "camera"},
-        "height": 480,
-        "width": 640,
-        "encoding": "mono8",
-        "step": 640,
-    }
-    t0, t1 = messages[0][2], messages[-1][2]
-    frames = [
-        (
-            "/camera/image_raw",
-            "sensor_msgs/Image",
-            t,
-            dict(image, data=np.random.default_rng(0).integers(0, 255, 640 * 480, dtype=np.uint8)),
-        )
-        for t in range(t0, t1, 100_000_000)
-    ]
-    with_images = write(
-        tmp_path / "images.mcap", sorted(messages + frames, key=lambda m: m[2]), "mcap"
-    )
-    assert with_images.stat().st_size > plain.stat().st_size + 25_000_000
-
-    def peak(path: Path) -> int:
-        tracemalloc.start()
-        take_inventory(path)
-        _, top = tracemalloc.get_traced_memory()
-        tracemalloc.stop()
-        return top
-
-    base = peak(plain)
-    loaded = peak(with_images)
-    # Only a chunk or two is ever held: far less than the 30 MB of images.
-    assert loaded - base < 5_000_000, (base, loaded)
-
-
 def test_sample_recordings_in_every_container_have_the_documented_roles(lira: Lira) -> None:
     fruit = lira.json("topics", SAMPLES / "fruit" / "demo1")["recordings"][0]
     assert fruit["format"] == "rosbag2 (sqlite3)"

@@ -1,6 +1,8 @@
-"""Gripper events: hysteresis and dwell keep noise and slow closings to one event each."""
+"""Gripper events: hysteresis and dwell keep noise and slow closings to one event each; thresholds."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +12,19 @@ from hypothesis import strategies as st
 from lira_cli.demo.events import Thresholds, auto_thresholds, detect_events
 from lira_cli.errors import DataError, UsageError
 from lira_cli.geometry.tracks import GripperTrack
+from lira_cli.sim.conventions import franka_ros1
+from lira_cli.sim.motion import Teacher
+from lira_cli.sim.tasks import HOME
+from tests.support import (
+    SAMPLES,
+    START,
+    Lira,
+    assert_clean_failure,
+    box_layout,
+    learn_task,
+    one_box_demo,
+    write,
+)
 
 RATE = 30.0
 
@@ -134,3 +149,43 @@ def test_a_gripper_that_never_moves() -> None:
 def test_thresholds_go_together() -> None:
     with pytest.raises(UsageError):
         auto_thresholds([], closed_below=0.05)
+
+
+def test_a_recording_whose_gripper_never_closes_is_refused(lira: Lira, tmp_path: Path) -> None:
+    layout = box_layout(box=(0.45, -0.15, 0.3))
+    teacher = Teacher(START, HOME, layout, np.random.default_rng(0))
+    teacher.move(layout["box"] @ np.diag([1.0, -1.0, -1.0, 1.0]))
+    teacher.hold(1.0)
+    demo = write(tmp_path / "still.bag", franka_ros1(teacher.timeline()), "bag")
+
+    result = lira("learn", demo, "-o", tmp_path / "task.json")
+
+    assert_clean_failure(result, 1, str(demo), "no gripper events")
+    assert not (tmp_path / "task.json").exists()
+
+
+def test_objects_of_different_widths_are_all_grasps(tmp_path: Path, lira: Lira) -> None:
+    demo = SAMPLES / "fruit" / "demo1"
+
+    task = learn_task(lira, demo, tmp_path).task
+
+    # A 4 cm cucumber and a 6.5 cm apple with an 8 cm gripper: four events.
+    assert [e["kind"] for e in task["demonstrations"][0]["events"]] == [
+        "grasp",
+        "release",
+        "grasp",
+        "release",
+    ]
+    assert task["parameters"]["width_change"] > 0
+    assert task["parameters"]["closed_below"] is None
+
+
+def test_absolute_thresholds_are_used_when_given(tmp_path: Path, lira: Lira) -> None:
+    demo = one_box_demo(tmp_path / "demo.bag")
+
+    task = learn_task(lira, demo, tmp_path, "--closed-below", "0.06", "--open-above", "0.07").task
+
+    assert task["parameters"]["closed_below"] == 0.06
+    assert task["parameters"]["open_above"] == 0.07
+    assert task["parameters"]["width_change"] is None
+    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
