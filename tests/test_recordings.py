@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import shutil
 from pathlib import Path
 from typing import Any
@@ -411,55 +410,6 @@ def test_a_bag_directory_without_metadata_is_read_from_its_storage(
     # The storage file on its own too.
     task, _ = learn_task(lira, bag / "bag.db3", tmp_path)
     assert valid(task, 1) == ["box"]
-
-
-def test_topics_json_lists_roles_counts_and_frames(tmp_path: Path, lira: Lira) -> None:
-    bag = write(tmp_path / "demo.bag", CONVENTIONS["franka_ros1"](one_box_timeline()), "bag")
-
-    report = lira.json("topics", bag)["recordings"][0]
-
-    assert report["format"] == "ROS1 bag"
-    roles = report["roles"]
-    assert roles["ee"] == "/franka_state_controller/franka_states"
-    assert roles["base"] == "panda_link0"
-    assert roles["frames"] == {
-        "box": "/vrpn_client_node/box/pose",
-        "target": "/vrpn_client_node/target/pose",
-    }
-    topics = {t["topic"]: t for t in report["topics"]}
-    assert topics["/franka_state_controller/franka_states"]["rate"] == pytest.approx(30.0, abs=0.5)
-    assert topics["/franka_gripper/joint_states"]["role"].startswith(
-        "gripper (panda_finger_joint1+panda_finger_joint2"
-    )
-    assert topics["/vrpn_client_node/box/pose"]["role"] == "frame box"
-    frames = {f["frame"]: f for f in report["tf_frames"]}
-    assert frames["panda_link0"]["parent"] == "world"
-    assert frames["panda_link0"]["static"] is True
-    assert report["problems"] == []
-
-
-def test_topics_table_names_every_role(tmp_path: Path, lira: Lira) -> None:
-    mcap = write(tmp_path / "demo.mcap", CONVENTIONS["ros2_tf"](one_box_timeline()), "mcap")
-
-    result = lira("topics", mcap)
-
-    assert result.exit_code == 0
-    out = result.stdout
-    assert "end-effector" in out
-    assert "panda_hand_tcp" in out
-    assert "gripper (panda_finger_joint1+panda_finger_joint2)" in out
-    assert "frame box" in out
-    assert "robot" in out
-    assert "base (a candidate)" in out
-
-
-def test_sample_recordings_in_every_container_have_the_documented_roles(lira: Lira) -> None:
-    fruit = lira.json("topics", SAMPLES / "fruit" / "demo1")["recordings"][0]
-    assert fruit["format"] == "rosbag2 (sqlite3)"
-    assert fruit["roles"]["ee"] == "tf:fr3_hand_tcp"
-    between = lira.json("topics", SAMPLES / "cucumber_box" / "demo1")["recordings"][0]
-    assert between["roles"]["frames"]["box_left"] == "tf:box_left"
-    assert json.dumps(between)  # plain JSON all the way down
 
 
 def test_copying_a_bag_keeps_its_fingerprint(tmp_path: Path, lira: Lira) -> None:

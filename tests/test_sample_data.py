@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -56,3 +57,12 @@ def test_the_simulator_makes_the_same_samples_again(tmp_path: Path) -> None:
     assert made == sorted(
         p.relative_to(SAMPLES) for p in SAMPLES.rglob("*") if p.is_file() and p.name != "README.md"
     )
+
+
+def test_sample_recordings_in_every_container_have_the_documented_roles(lira: Lira) -> None:
+    fruit = lira.json("topics", SAMPLES / "fruit" / "demo1")["recordings"][0]
+    assert fruit["format"] == "rosbag2 (sqlite3)"
+    assert fruit["roles"]["ee"] == "tf:fr3_hand_tcp"
+    between = lira.json("topics", SAMPLES / "cucumber_box" / "demo1")["recordings"][0]
+    assert between["roles"]["frames"]["box_left"] == "tf:box_left"
+    assert json.dumps(between)  # plain JSON all the way down
