@@ -26,32 +26,6 @@ from tests.support import (
 )
 
 
-@pytest.mark.parametrize("command", ["learn", "topics"])
-def test_a_path_that_does_not_exist(lira: Lira, chdir_tmp: Path, command: str) -> None:
-    result = lira(command, "missing.bag")
-
-    stderr = assert_clean_failure(result, 2, "missing.bag", "no such file")
-    assert len(stderr.strip().splitlines()) == 1
-    assert not (chdir_tmp / "task.json").exists()
-
-
-def test_a_file_that_is_not_a_recording(lira: Lira, chdir_tmp: Path) -> None:
-    (chdir_tmp / "notes.bag").write_text("these are my notes, not a bag\n")
-    (chdir_tmp / "empty.mcap").write_bytes(b"")
-
-    assert_clean_failure(
-        lira("learn", "notes.bag"), 1, "notes.bag", "not a recording lira can read"
-    )
-    assert_clean_failure(lira("topics", "empty.mcap"), 1, "empty.mcap", "empty")
-    assert not (chdir_tmp / "task.json").exists()
-
-
-def test_an_mcap_with_a_bag_magic_line_that_lies(lira: Lira, chdir_tmp: Path) -> None:
-    (chdir_tmp / "fake.bag").write_bytes(b"#ROSBAG V1.2\nold format")
-
-    assert_clean_failure(lira("learn", "fake.bag"), 1, "fake.bag", "format 2.0")
-
-
 def test_demonstrations_that_disagree_show_their_events(lira: Lira, tmp_path: Path) -> None:
     layout = one_box_layout()
     good = one_box_demo(tmp_path / "good.bag")

@@ -1,0 +1,92 @@
+"""Damaged recordings: read up to the damage with a warning, or one clear error when nothing is left."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from lira_cli.sim import registry
+from tests.support import CONVENTIONS, Lira, learn_task, load, one_box_timeline, write
+
+
+@pytest.mark.parametrize(
+    ("container", "suffix"),
+    [("mcap", ".mcap"), ("bag", ".bag"), ("bag-lz4", ".bag"), ("bag-bz2", ".bag")],
+)
+def test_a_truncated_recording_is_read_up_to_the_damage(
+    tmp_path: Path, lira: Lira, container: Any, suffix: str
+) -> None:
+    convention = CONVENTIONS["franka_ros1" if container.startswith("bag") else "ros2_tf"]
+    full = write(tmp_path / f"full{suffix}", convention(one_box_timeline(tail=5.0)), container)
+    cut = tmp_path / f"cut{suffix}"
+    data = full.read_bytes()
+    cut.write_bytes(data[: int(len(data) * 0.8)])
+
+    task, stderr = learn_task(lira, cut, tmp_path)
+
+    assert "damaged" in stderr
+    assert "recovered" in stderr
+    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
+
+
+@pytest.mark.parametrize(("container", "suffix"), [("mcap", ".mcap"), ("bag", ".bag")])
+def test_a_recording_cut_before_any_message_fails(
+    tmp_path: Path, lira: Lira, container: Any, suffix: str
+) -> None:
+    convention = CONVENTIONS["franka_ros1" if container.startswith("bag") else "ros2_tf"]
+    full = write(tmp_path / f"full{suffix}", convention(one_box_timeline()), container)
+    cut = tmp_path / f"cut{suffix}"
+    cut.write_bytes(full.read_bytes()[:600])
+
+    result = lira("learn", cut, "-o", tmp_path / "task.json")
+
+    assert result.exit_code == 1
+    assert str(cut) in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "task.json").exists()
+
+
+def test_a_cut_rosbag2_with_mcap_storage(tmp_path: Path, lira: Lira) -> None:
+    bag = write(
+        tmp_path / "bag", CONVENTIONS["ros2_tf"](one_box_timeline(tail=5.0)), "rosbag2-mcap"
+    )
+    storage = bag / "bag.mcap"
+    data = storage.read_bytes()
+    storage.write_bytes(data[: int(len(data) * 0.8)])
+
+    task, stderr = learn_task(lira, bag, tmp_path)
+
+    assert "damaged" in stderr
+    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
+
+
+def test_a_corrupt_chunk_is_damage_not_garbage(tmp_path: Path, lira: Lira) -> None:
+    from lira_cli.writing import write_mcap
+
+    full = tmp_path / "full.mcap"
+    write_mcap(
+        full,
+        CONVENTIONS["ros2_tf"](one_box_timeline(tail=6.0)),
+        profile="ros2",
+        registry=registry(2),
+        chunk_size=32_000,
+    )
+    data = bytearray(full.read_bytes())
+    middle = int(len(data) * 0.85)
+    data[middle : middle + 200] = bytes(200)
+    corrupt = tmp_path / "corrupt.mcap"
+    corrupt.write_bytes(bytes(data))
+
+    result = lira("learn", corrupt, "-o", tmp_path / "task.json")
+
+    assert "damaged" in result.stderr
+    assert "RuntimeWarning" not in result.stderr
+    assert "inf)" not in result.stderr
+    assert "Traceback" not in result.stderr
+    assert result.exit_code == 0, result.stderr
+    assert [s["action_at_end"] for s in load(tmp_path / "task.json")["segments"]] == [
+        "grasp",
+        "release",
+    ]

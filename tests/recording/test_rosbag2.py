@@ -1,0 +1,81 @@
+"""rosbag2 directories: compression, missing or unusable metadata, the storage file on its own."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from lira_cli.sim import registry
+from tests.support import (
+    CONVENTIONS,
+    SAMPLES,
+    Lira,
+    learn_task,
+    one_box_demo,
+    one_box_timeline,
+    valid,
+)
+
+
+def test_a_rosbag2_compressed_per_file(tmp_path: Path, lira: Lira) -> None:
+    from lira_cli.writing import write_rosbag2
+
+    bag = tmp_path / "zipped"
+    write_rosbag2(
+        bag, CONVENTIONS["ros2_tf"](one_box_timeline()), registry=registry(2), compression="file"
+    )
+    assert [p.suffix for p in bag.iterdir() if p.name != "metadata.yaml"] == [".zstd"]
+
+    task, _ = learn_task(lira, bag, tmp_path)
+
+    assert valid(task, 1) == ["box"]
+    assert task["demonstrations"][0]["format"] == "rosbag2 (sqlite3)"
+
+
+def test_a_bag_directory_without_metadata_is_read_from_its_storage(
+    tmp_path: Path, lira: Lira
+) -> None:
+    bag = one_box_demo(tmp_path / "bag", "ros2_tf", "rosbag2")
+    (bag / "metadata.yaml").unlink()
+
+    task, _ = learn_task(lira, bag, tmp_path)
+    assert valid(task, 1) == ["box"]
+
+    # The storage file on its own too.
+    task, _ = learn_task(lira, bag / "bag.db3", tmp_path)
+    assert valid(task, 1) == ["box"]
+
+
+def test_a_db3_with_compressed_messages_and_no_metadata(tmp_path: Path, lira: Lira) -> None:
+    bag = tmp_path / "nometa"
+    bag.mkdir()
+    shutil.copy(SAMPLES / "fruit" / "demo1" / "demo1.db3", bag / "demo1.db3")
+
+    task, stderr = learn_task(lira, bag, tmp_path)
+
+    assert "could not be decoded" not in stderr
+    assert len(task["segments"]) == 4
+
+
+def test_an_unusable_metadata_file_is_a_warning(tmp_path: Path, lira: Lira) -> None:
+    bag = one_box_demo(tmp_path / "bag", "ros2_tf", "rosbag2")
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: [not, a, mapping\n")
+
+    task, stderr = learn_task(lira, bag, tmp_path)
+
+    assert "metadata.yaml could not be used" in stderr
+    assert valid(task, 1) == ["box"]
+
+
+def test_copying_a_bag_keeps_its_fingerprint(tmp_path: Path, lira: Lira) -> None:
+    bag = (
+        one_box_demo(tmp_path / "a" / "demo", "ros2_tf", "rosbag2")
+        if (tmp_path / "a").mkdir() is None
+        else None
+    )
+    assert bag is not None
+    copy = tmp_path / "b"
+    shutil.copytree(bag, copy)
+    first, _ = learn_task(lira, bag, tmp_path)
+    second, _ = learn_task(lira, copy, tmp_path)
+    assert first["demonstrations"][0]["sha256"] == second["demonstrations"][0]["sha256"]
