@@ -106,6 +106,29 @@ def one_box_demo(
     return write(path, one_box_messages(convention, seed), container)
 
 
+def three_demos(folder: Path) -> list[Path]:
+    """Three demonstrations (franka_ros1 bags) of putting ``box`` on ``target``.
+
+    Every box stands somewhere else each time, so only ``target`` keeps the
+    place goal still: the base, ``left`` and ``right`` do not.
+    """
+    rng = np.random.default_rng(7)
+    paths = []
+    for i in range(3):
+        spots = rng.uniform([0.35, -0.3, -0.5], [0.7, 0.3, 0.5], size=(4, 3))
+        layout = box_layout(
+            box=triple(spots[0]),
+            target=triple(spots[1]),
+            left=triple(spots[2]),
+            right=triple(spots[3]),
+        )
+        timeline = pick_place(
+            layout, "box", on_top_of(layout, "target"), seed=10 + i, start=START + 100 * i
+        )
+        paths.append(write(folder / f"demo{i}.bag", CONVENTIONS["franka_ros1"](timeline), "bag"))
+    return paths
+
+
 # --- The sample data -----------------------------------------------------------
 
 

@@ -9,38 +9,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 
-from lira_cli.sim.conventions import franka_ros1
-from lira_cli.sim.motion import Teacher
-from lira_cli.sim.tasks import HOME, grasp_in
-from tests.support import (
-    START,
-    Lira,
-    assert_clean_failure,
-    load,
-    one_box_demo,
-    one_box_layout,
-    write,
-)
-
-
-def test_demonstrations_that_disagree_show_their_events(lira: Lira, tmp_path: Path) -> None:
-    layout = one_box_layout()
-    good = one_box_demo(tmp_path / "good.bag")
-    teacher = Teacher(START, HOME, layout, np.random.default_rng(4))
-    teacher.pick("box", grasp_in(0.02), 0.05)
-    teacher.hold(1.0)
-    partial = write(tmp_path / "partial.bag", franka_ros1(teacher.timeline()), "bag")
-    out = tmp_path / "t.json"
-
-    stderr = assert_clean_failure(lira("learn", good, partial, "-o", out), 1, "disagree")
-
-    lines = stderr.splitlines()
-    assert any(str(good) in line and "grasp" in line and "release" in line for line in lines)
-    assert any(str(partial) in line and "grasp" in line and "release" not in line for line in lines)
-    assert not out.exists()
+from tests.support import Lira, assert_clean_failure, load, one_box_demo
 
 
 def test_an_invalid_task_file_lists_errors_field_by_field(lira: Lira, tmp_path: Path) -> None:
@@ -209,20 +180,6 @@ def test_flags_must_be_finite_numbers(lira: Lira, chdir_tmp: Path, flags: list[s
     (chdir_tmp / "d.bag").write_text("never read: the flags are checked first")
 
     assert_clean_failure(lira("learn", "d.bag", *flags), 2, flags[0])
-
-
-def test_into_with_other_thresholds_says_what_the_task_used(lira: Lira, tmp_path: Path) -> None:
-    demo = one_box_demo(tmp_path / "d.bag")
-    task = tmp_path / "task.json"
-    assert lira("learn", demo, "-o", task).exit_code == 0
-
-    stderr = assert_clean_failure(
-        lira("learn", "--into", task, demo, "--closed-below", "0.01", "--open-above", "0.02"),
-        2,
-        "--closed-below 0.01",
-    )
-    assert "automatic gripper events" in stderr
-    assert "None" not in stderr
 
 
 @pytest.mark.parametrize(

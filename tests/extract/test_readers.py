@@ -9,14 +9,7 @@ import numpy as np
 from lira_cli.geometry.transforms import pq_from_transforms
 from lira_cli.sim.conventions import Msg, ros2_tf
 from lira_cli.sim.franka_msgs import ROS2_TYPES
-from tests.support import (
-    Lira,
-    learn_task,
-    one_box_timeline,
-    segment_candidates,
-    valid,
-    write,
-)
+from tests.support import Lira, learn_task, one_box_timeline, segment_candidates, valid, write
 
 
 def test_the_franka_ros2_robot_state_gives_the_end_effector(tmp_path: Path, lira: Lira) -> None:

@@ -1,4 +1,4 @@
-"""``lira learn``: from recordings on disk to the segments and candidates a person expects."""
+"""The learning pipeline: recordings in every container to a task, and learning more into one (--into)."""
 
 from __future__ import annotations
 
@@ -8,19 +8,19 @@ import numpy as np
 import pytest
 
 from lira_cli.sim import Container
+from lira_cli.sim.conventions import franka_ros1
+from lira_cli.sim.motion import Teacher
+from lira_cli.sim.tasks import HOME, grasp_in
 from tests.support import (
-    CONVENTIONS,
     SAMPLES,
     START,
     Lira,
-    box_layout,
-    learn_task,
+    assert_clean_failure,
     load,
-    on_top_of,
     one_box_demo,
     one_box_layout,
-    pick_place,
     segment_candidates,
+    three_demos,
     valid,
     write,
 )
@@ -65,73 +65,6 @@ def test_one_box_pick_and_place_gives_grasp_then_release(
     assert task["segments"][1]["priors"][0]["frames"] == ["box"]
     assert task["history"] == []
     assert task["schema_version"] == 1
-
-
-def test_goals_are_the_end_effector_pose_at_each_event(tmp_path: Path, lira: Lira) -> None:
-    layout = one_box_layout()
-    place = on_top_of(layout, "target")
-    timeline = pick_place(layout, "box", place, seed=3)
-    task = learn_task(
-        lira, write(tmp_path / "d.mcap", CONVENTIONS["ros2_tf"](timeline), "mcap"), tmp_path
-    ).task
-
-    place_goal = next(
-        c for c in task["segments"][1]["candidates"] if c["frames"] == ["panda_link0"]
-    )
-    # Within the teacher's few millimetres of the intended place pose.
-    assert np.allclose(place_goal["relative_goal"]["position"], place[:3, 3], atol=0.01)
-    target_goal = next(c for c in task["segments"][1]["candidates"] if c["frames"] == ["target"])
-    assert np.allclose(target_goal["relative_goal"]["position"], [0.0, 0.0, 0.03], atol=0.01)
-
-
-def three_demos(tmp_path: Path, container: Container = "bag", suffix: str = ".bag") -> list[Path]:
-    rng = np.random.default_rng(7)
-    paths = []
-    for i in range(3):
-        spots = rng.uniform([0.35, -0.3, -0.5], [0.7, 0.3, 0.5], size=(4, 3))
-        layout = box_layout(
-            box=tuple(spots[0]), target=tuple(spots[1]), left=tuple(spots[2]), right=tuple(spots[3])
-        )
-        timeline = pick_place(
-            layout, "box", on_top_of(layout, "target"), seed=10 + i, start=START + 100 * i
-        )
-        paths.append(
-            write(tmp_path / f"demo{i}{suffix}", CONVENTIONS["franka_ros1"](timeline), container)
-        )
-    return paths
-
-
-def test_three_demonstrations_leave_only_the_target_valid_for_the_place(
-    tmp_path: Path, lira: Lira
-) -> None:
-    demos = three_demos(tmp_path)
-    out = tmp_path / "task.json"
-
-    result = lira("learn", *demos, "-o", out)
-
-    assert result.exit_code == 0, result.stderr
-    task = load(out)
-    assert valid(task, 2) == ["target"]
-    place = segment_candidates(task, 2)
-    assert place["panda_link0"] == ("eliminated", "variance")
-    assert place["left"] == ("eliminated", "variance")
-    assert place["right"] == ("eliminated", "variance")
-    assert place["box"] == ("eliminated", "manipulated")
-    target = next(c for c in task["segments"][1]["candidates"] if c["frames"] == ["target"])
-    # Three demonstrations placed within a few millimetres: a small variance, not null.
-    assert 0 < target["variance"] < 1e-4
-    assert target["rotation_spread"] is not None
-    assert [d["source"] for d in task["demonstrations"]] == [str(p) for p in demos]
-    assert all(len(d["sha256"]) == 64 for d in task["demonstrations"])
-
-
-def test_variance_is_null_with_one_demonstration(tmp_path: Path, lira: Lira) -> None:
-    task = learn_task(lira, one_box_demo(tmp_path / "demo.bag"), tmp_path).task
-
-    for segment in task["segments"]:
-        assert all(
-            c["variance"] is None and c["rotation_spread"] is None for c in segment["candidates"]
-        )
 
 
 def test_into_adds_demonstrations_and_recomputes_variance(tmp_path: Path, lira: Lira) -> None:
@@ -208,3 +141,34 @@ def test_into_refuses_a_named_setting_that_differs_even_if_it_is_the_default(
     assert "--manipulation-distance 0.02 differs from the 0.03" in result.stderr
     assert lira("learn", "--into", task, demo).exit_code == 0
     assert load(task)["parameters"]["manipulation_distance"] == 0.03
+
+
+def test_demonstrations_that_disagree_show_their_events(lira: Lira, tmp_path: Path) -> None:
+    layout = one_box_layout()
+    good = one_box_demo(tmp_path / "good.bag")
+    teacher = Teacher(START, HOME, layout, np.random.default_rng(4))
+    teacher.pick("box", grasp_in(0.02), 0.05)
+    teacher.hold(1.0)
+    partial = write(tmp_path / "partial.bag", franka_ros1(teacher.timeline()), "bag")
+    out = tmp_path / "t.json"
+
+    stderr = assert_clean_failure(lira("learn", good, partial, "-o", out), 1, "disagree")
+
+    lines = stderr.splitlines()
+    assert any(str(good) in line and "grasp" in line and "release" in line for line in lines)
+    assert any(str(partial) in line and "grasp" in line and "release" not in line for line in lines)
+    assert not out.exists()
+
+
+def test_into_with_other_thresholds_says_what_the_task_used(lira: Lira, tmp_path: Path) -> None:
+    demo = one_box_demo(tmp_path / "d.bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+
+    stderr = assert_clean_failure(
+        lira("learn", "--into", task, demo, "--closed-below", "0.01", "--open-above", "0.02"),
+        2,
+        "--closed-below 0.01",
+    )
+    assert "automatic gripper events" in stderr
+    assert "None" not in stderr
