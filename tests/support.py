@@ -195,6 +195,19 @@ def assert_clean_failure(result: Result, code: int, *fragments: str) -> str:
     return stderr
 
 
+def query_jsonl(
+    lira: Lira, args: Sequence[str | Path], answers: Sequence[object]
+) -> tuple[Result, list[dict[str, Any]]]:
+    """``lira query ARGS --protocol jsonl`` answering ``answers`` (text as is, the rest as JSON).
+
+    Returns:
+        The result and every event line it printed on stdout, parsed.
+    """
+    text = "".join((a if isinstance(a, str) else json.dumps(a)) + "\n" for a in answers)
+    result = lira("query", *args, "--protocol", "jsonl", stdin=text)
+    return result, [json.loads(line) for line in result.stdout.splitlines()]
+
+
 # --- Reading what lira wrote ---------------------------------------------------------
 
 

@@ -1,0 +1,83 @@
+"""The teacher's answers: what label, push, move and skip eliminate, and which answers are refused."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from lira_cli.model import Answer
+from lira_cli.query import Ask, Invalid, Resolved
+from tests.query import teacher
+
+
+def test_label_no_eliminates_the_proposed_group_only(learned: dict[str, Path]) -> None:
+    s = teacher.broken_stack(learned)
+    assert s.pending.group == [["box_green"]]
+
+    events = s.answer(Answer(kind="no"))
+
+    assert [type(e) for e in events][:1] == [Resolved]
+    entry = s.model.history[-1]
+    assert entry.answer.kind == "no"
+    assert entry.proposed == [["box_green"]]
+    assert entry.eliminated == [["box_green"]]
+    assert entry.scene.endswith("stack_broken.json")
+    assert entry.feedback == "label"
+    green = next(c for c in s.model.segments[1].candidates if c.frames == ["box_green"])
+    assert (green.status, green.reason) == ("eliminated", "feedback")
+
+
+def test_a_push_the_wrong_way_is_refused_and_changes_nothing(learned: dict[str, Path]) -> None:
+    s = teacher.broken_stack(learned, "push")
+    orange = np.array(teacher.true_goal(s, ["box_orange"]))
+    away = tuple(float(v) for v in np.array(s.pending.goal.position) - orange)
+
+    events = s.answer(Answer(kind="push", direction=away))
+
+    assert isinstance(events[0], Invalid)
+    assert "direction" in events[0].message
+    assert events[1] == s.pending
+    assert s.model.history == []
+    assert [type(e) for e in s.answer(Answer(kind="push", direction=(0.0, 0.0, 0.0)))] == [
+        Invalid,
+        Ask,
+    ]
+
+
+def test_a_huge_push_is_only_a_direction(learned: dict[str, Path]) -> None:
+    s = teacher.broken_stack(learned, "push")
+    orange = np.array(teacher.true_goal(s, ["box_orange"]))
+    towards = orange - np.array(s.pending.goal.position)
+    huge = tuple(float(v) for v in towards / np.abs(towards).max() * 1e308)
+
+    events = s.answer(Answer(kind="push", direction=huge))
+
+    assert isinstance(events[0], Resolved)
+    assert events[0].group == [["box_orange"]]
+
+
+def test_a_move_far_from_every_goal_asks_again(learned: dict[str, Path]) -> None:
+    s = teacher.broken_stack(learned, "move")
+
+    events = s.answer(Answer(kind="move", position=(2.0, 2.0, 2.0)))
+
+    assert isinstance(events[0], Invalid)
+    assert "no candidate goal within 0.100 m" in events[0].message
+    assert s.pending is not None
+    assert s.model.history == []
+    orange = teacher.true_goal(s, ["box_orange"])
+    events = s.answer(Answer(kind="move", position=tuple(float(v) + 0.03 for v in orange)))
+    assert isinstance(events[0], Resolved)
+    assert events[0].group == [["box_orange"]]
+
+
+def test_skip_leaves_the_segment_unresolved_and_learns_nothing(learned: dict[str, Path]) -> None:
+    s = teacher.broken_stack(learned)
+
+    events = s.answer(Answer(kind="skip"))
+
+    assert events[0] == Resolved(segment=2, group=None, goal=None, asked=True)
+    assert s.plan[1].status == "unresolved"
+    assert s.model.history[-1].eliminated == []
+    assert len(s.model.segments[1].valid()) == 2
