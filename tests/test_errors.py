@@ -7,41 +7,10 @@ import os
 import subprocess
 import sys
 from pathlib import Path
-from typing import Any
 
 import pytest
 
 from tests.support import Lira, assert_clean_failure, load, one_box_demo
-
-
-def test_an_invalid_task_file_lists_errors_field_by_field(lira: Lira, tmp_path: Path) -> None:
-    demo = one_box_demo(tmp_path / "d.bag")
-    task = tmp_path / "task.json"
-    assert lira("learn", demo, "-o", task).exit_code == 0
-    data = load(task)
-    data["segments"][0]["candidates"][0]["status"] = "maybe"
-    data["segments"][1]["duration"] = "long"
-    task.write_text(json.dumps(data))
-
-    stderr = assert_clean_failure(lira("inspect", task), 1, str(task), "2 errors")
-
-    assert "segments[0].candidates[0].status" in stderr
-    assert "segments[1].duration" in stderr
-
-
-def test_a_task_file_from_a_newer_lira(lira: Lira, tmp_path: Path) -> None:
-    task = tmp_path / "task.json"
-    task.write_text(json.dumps({"schema_version": 7}))
-
-    assert_clean_failure(lira("inspect", task), 1, "newer lira", "schema_version 7", "upgrade")
-
-
-def test_a_task_file_that_is_not_json(lira: Lira, tmp_path: Path) -> None:
-    task = tmp_path / "task.json"
-    task.write_text("{not json")
-
-    assert_clean_failure(lira("inspect", task), 1, "not valid JSON")
-    assert_clean_failure(lira("learn", "--into", task, tmp_path / "x.bag"), 1, "not valid JSON")
 
 
 def test_a_failed_learn_leaves_an_existing_task_untouched(lira: Lira, tmp_path: Path) -> None:
@@ -180,51 +149,3 @@ def test_flags_must_be_finite_numbers(lira: Lira, chdir_tmp: Path, flags: list[s
     (chdir_tmp / "d.bag").write_text("never read: the flags are checked first")
 
     assert_clean_failure(lira("learn", "d.bag", *flags), 2, flags[0])
-
-
-@pytest.mark.parametrize(
-    ("edit", "fragment"),
-    [
-        (
-            lambda t: t["segments"][1]["candidates"][0]["relative_goal"].update(
-                orientation=[0, 0, 0, 0]
-            ),
-            "not all zeros",
-        ),
-        (
-            lambda t: t["segments"][1]["candidates"][0].update(status="valid", reason="variance"),
-            "a valid candidate has no reason",
-        ),
-        (lambda t: t["segments"][1].update(index=7), "segments[1].index is 7"),
-        (
-            lambda t: t["segments"][0]["candidates"][0].update(frames=["box", "box"]),
-            "two different frames",
-        ),
-        (lambda t: t["segments"][0]["candidates"][0].update(frames=["shelf"]), "not in frames"),
-        (lambda t: t.update(frames=[]), "must start with the base frame"),
-    ],
-)
-def test_a_task_file_must_be_consistent(
-    lira: Lira, tmp_path: Path, edit: Any, fragment: str
-) -> None:
-    demo = one_box_demo(tmp_path / "d.bag")
-    task = tmp_path / "task.json"
-    assert lira("learn", demo, "-o", task).exit_code == 0
-    data = load(task)
-    edit(data)
-    task.write_text(json.dumps(data))
-
-    assert_clean_failure(lira("inspect", task), 1, fragment)
-
-
-def test_a_task_file_with_nan_is_refused(lira: Lira, tmp_path: Path) -> None:
-    demo = one_box_demo(tmp_path / "d.bag")
-    task = tmp_path / "task.json"
-    assert lira("learn", demo, "-o", task).exit_code == 0
-    task.write_text(task.read_text().replace('"variance": null', '"variance": NaN', 1))
-
-    assert_clean_failure(lira("inspect", task), 1, "finite")
-
-
-def test_inspect_on_a_directory(lira: Lira, tmp_path: Path) -> None:
-    assert_clean_failure(lira("inspect", tmp_path), 2, "is a directory")

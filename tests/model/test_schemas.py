@@ -54,30 +54,6 @@ def test_the_contract_fields_are_spelled_as_documented(lira: Lira, tmp_path: Pat
     assert segment["index"] == 1
 
 
-def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
-    import os
-
-    from lira_cli.errors import ModelError
-    from lira_cli.model import write_atomic
-
-    target = tmp_path / "task.json"
-    target.write_text("old")
-
-    def disk_full(fd: int) -> None:
-        raise OSError(28, "No space left on device")
-
-    monkeypatch.setattr(os, "fsync", disk_full)
-    with pytest.raises(ModelError, match="No space left on device"):
-        write_atomic(target, "new")
-    assert target.read_text() == "old"
-    assert [p.name for p in tmp_path.iterdir()] == ["task.json"]
-
-    monkeypatch.undo()
-    write_atomic(target, "new")
-    assert target.read_text() == "new"
-    assert [p.name for p in tmp_path.iterdir()] == ["task.json"]
-
-
 def test_an_output_in_a_missing_folder_is_a_clear_error(lira: Lira, tmp_path: Path) -> None:
     result = lira(
         "learn", SAMPLES / "cup" / "demo1.mcap", "-o", tmp_path / "no" / "such" / "task.json"

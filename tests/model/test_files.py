@@ -1,0 +1,113 @@
+"""Task files: read and validated with one line per bad field, written atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from lira_cli.errors import ModelError
+from lira_cli.model import write_atomic
+from tests.support import Lira, assert_clean_failure, load, one_box_demo
+
+
+def test_an_invalid_task_file_lists_errors_field_by_field(lira: Lira, tmp_path: Path) -> None:
+    demo = one_box_demo(tmp_path / "d.bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    data = load(task)
+    data["segments"][0]["candidates"][0]["status"] = "maybe"
+    data["segments"][1]["duration"] = "long"
+    task.write_text(json.dumps(data))
+
+    stderr = assert_clean_failure(lira("inspect", task), 1, str(task), "2 errors")
+
+    assert "segments[0].candidates[0].status" in stderr
+    assert "segments[1].duration" in stderr
+
+
+def test_a_task_file_from_a_newer_lira(lira: Lira, tmp_path: Path) -> None:
+    task = tmp_path / "task.json"
+    task.write_text(json.dumps({"schema_version": 7}))
+
+    assert_clean_failure(lira("inspect", task), 1, "newer lira", "schema_version 7", "upgrade")
+
+
+def test_a_task_file_that_is_not_json(lira: Lira, tmp_path: Path) -> None:
+    task = tmp_path / "task.json"
+    task.write_text("{not json")
+
+    assert_clean_failure(lira("inspect", task), 1, "not valid JSON")
+    assert_clean_failure(lira("learn", "--into", task, tmp_path / "x.bag"), 1, "not valid JSON")
+
+
+@pytest.mark.parametrize(
+    ("edit", "fragment"),
+    [
+        (
+            lambda t: t["segments"][1]["candidates"][0]["relative_goal"].update(
+                orientation=[0, 0, 0, 0]
+            ),
+            "not all zeros",
+        ),
+        (
+            lambda t: t["segments"][1]["candidates"][0].update(status="valid", reason="variance"),
+            "a valid candidate has no reason",
+        ),
+        (lambda t: t["segments"][1].update(index=7), "segments[1].index is 7"),
+        (
+            lambda t: t["segments"][0]["candidates"][0].update(frames=["box", "box"]),
+            "two different frames",
+        ),
+        (lambda t: t["segments"][0]["candidates"][0].update(frames=["shelf"]), "not in frames"),
+        (lambda t: t.update(frames=[]), "must start with the base frame"),
+    ],
+)
+def test_a_task_file_must_be_consistent(
+    lira: Lira, tmp_path: Path, edit: Any, fragment: str
+) -> None:
+    demo = one_box_demo(tmp_path / "d.bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    data = load(task)
+    edit(data)
+    task.write_text(json.dumps(data))
+
+    assert_clean_failure(lira("inspect", task), 1, fragment)
+
+
+def test_a_task_file_with_nan_is_refused(lira: Lira, tmp_path: Path) -> None:
+    demo = one_box_demo(tmp_path / "d.bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    task.write_text(task.read_text().replace('"variance": null', '"variance": NaN', 1))
+
+    assert_clean_failure(lira("inspect", task), 1, "finite")
+
+
+def test_a_directory_given_as_a_task_file_is_a_usage_error(lira: Lira, tmp_path: Path) -> None:
+    assert_clean_failure(lira("inspect", tmp_path), 2, "is a directory")
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_temporary(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    target = tmp_path / "task.json"
+    target.write_text("old")
+
+    def disk_full(fd: int) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", disk_full)
+    with pytest.raises(ModelError, match="No space left on device"):
+        write_atomic(target, "new")
+    assert target.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["task.json"]
+
+    monkeypatch.undo()
+    write_atomic(target, "new")
+    assert target.read_text() == "new"
+    assert [p.name for p in tmp_path.iterdir()] == ["task.json"]
