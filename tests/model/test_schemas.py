@@ -52,13 +52,3 @@ def test_the_contract_fields_are_spelled_as_documented(lira: Lira, tmp_path: Pat
     )
     assert set(candidate["relative_goal"]) == {"position", "orientation"}
     assert segment["index"] == 1
-
-
-def test_an_output_in_a_missing_folder_is_a_clear_error(lira: Lira, tmp_path: Path) -> None:
-    result = lira(
-        "learn", SAMPLES / "cup" / "demo1.mcap", "-o", tmp_path / "no" / "such" / "task.json"
-    )
-
-    assert result.exit_code == 2
-    assert "does not exist" in result.stderr
-    assert "Traceback" not in result.stderr

@@ -1,4 +1,4 @@
-"""``lira query``: projection, grouping, the three feedback modes, and knowledge across scenes."""
+"""``lira query``: the text prompt, the JSONL protocol, --dry-run/--out/--plan, and the map."""
 
 from __future__ import annotations
 
@@ -134,7 +134,9 @@ def test_jsonl_refuses_malformed_answers(
     assert "Traceback" not in result.stderr
 
 
-def test_dry_run_and_out(lira: Lira, learned: dict[str, Path], tmp_path: Path) -> None:
+def test_dry_run_writes_nothing_and_out_writes_elsewhere(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
     task = copy_task(learned["boxes"], tmp_path)
     before = task.read_bytes()
     scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
@@ -151,7 +153,9 @@ def test_dry_run_and_out(lira: Lira, learned: dict[str, Path], tmp_path: Path) -
     assert len(load(other)["history"]) == 1
 
 
-def test_bad_query_input(lira: Lira, learned: dict[str, Path], tmp_path: Path) -> None:
+def test_a_bad_task_scene_or_flag_is_refused_with_its_exit_code(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
     task = copy_task(learned["boxes"], tmp_path)
     scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
     (tmp_path / "notatask.json").write_text(json.dumps({"hello": 1}))
@@ -278,27 +282,6 @@ def test_a_program_speaks_the_jsonl_protocol(
     assert events[-1] == {"event": "done", "questions": questions, "written": str(task)}
     resolved = {e["segment"]: e["group"] for e in events if e["event"] == "resolved"}
     assert all(teacher.truth("fruit")[k] in group for k, group in resolved.items())
-
-
-def test_outputs_are_checked_before_any_question(
-    lira: Lira, learned: dict[str, Path], tmp_path: Path
-) -> None:
-    task = copy_task(learned["boxes"], tmp_path)
-    before = task.read_bytes()
-    scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
-
-    for flags, fragment in (
-        (["--plan", tmp_path / "missing" / "plan.json"], "does not exist"),
-        (["--plan", task], "would overwrite the input"),
-        (["--out", tmp_path / "missing" / "out.json"], "does not exist"),
-        (["--grouping-distance", "nan"], "finite"),
-        (["--move-tolerance", "nan"], "finite"),
-    ):
-        result, events = query_jsonl(lira, [task, "--scene", scene, *flags], [{"answer": "no"}])
-        assert result.exit_code == 2, result.stderr
-        assert fragment in result.stderr
-        assert events == []
-        assert task.read_bytes() == before
 
 
 def test_notes_of_the_session_reach_stderr(

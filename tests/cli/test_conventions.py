@@ -1,4 +1,4 @@
-"""Bad input: one clear line on stderr, the right exit code, no traceback, nothing half-written."""
+"""What every command does alike: one error line on stderr, exit code 2 for usage, --traceback."""
 
 from __future__ import annotations
 
@@ -13,45 +13,7 @@ import pytest
 from tests.support import Lira, assert_clean_failure, load, one_box_demo
 
 
-def test_a_failed_learn_leaves_an_existing_task_untouched(lira: Lira, tmp_path: Path) -> None:
-    demo = one_box_demo(tmp_path / "d.bag")
-    task = tmp_path / "task.json"
-    assert lira("learn", demo, "-o", task).exit_code == 0
-    before = task.read_bytes()
-    (tmp_path / "bad.bag").write_text("nope")
-
-    result = lira("learn", tmp_path / "bad.bag", "-o", task, "--force")
-
-    assert result.exit_code == 1
-    assert task.read_bytes() == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.bag", "d.bag", "task.json"]
-
-
-def test_learning_anew_over_feedback_needs_force(lira: Lira, tmp_path: Path) -> None:
-    demo = one_box_demo(tmp_path / "d.bag")
-    task = tmp_path / "task.json"
-    assert lira("learn", demo, "-o", task).exit_code == 0
-    data = load(task)
-    data["history"] = [
-        {
-            "timestamp": "2026-12-13T00:00:00+00:00",
-            "scene": "s.json",
-            "segment": 2,
-            "feedback": "label",
-            "proposed": [["panda_link0"]],
-            "answer": {"kind": "no"},
-            "eliminated": [["panda_link0"]],
-        }
-    ]
-    task.write_text(json.dumps(data))
-
-    assert_clean_failure(
-        lira("learn", demo, "-o", task), 2, "1 answers of the teacher", "--into", "--force"
-    )
-    assert lira("learn", demo, "-o", task, "--force").exit_code == 0
-
-
-def test_usage_errors(lira: Lira, tmp_path: Path) -> None:
+def test_impossible_flags_are_usage_errors_naming_the_flag(lira: Lira, tmp_path: Path) -> None:
     demo = one_box_demo(tmp_path / "d.bag")
 
     assert_clean_failure(lira("learn", demo, "--bogus"), 2, "--bogus")
@@ -83,7 +45,7 @@ def test_traceback_flag_shows_the_stack(lira: Lira, chdir_tmp: Path) -> None:
     assert "lira: error: notes.bag: not a recording" in result.stderr
 
 
-def test_the_installed_command_and_python_m(tmp_path: Path) -> None:
+def test_the_installed_command_and_python_m_lira_cli_behave_alike(tmp_path: Path) -> None:
     demo = one_box_demo(tmp_path / "d.mcap", "ros2_tf", "mcap", seed=0)
     script = Path(sys.executable).with_name("lira")
     assert script.exists(), "the lira console script is not installed next to this Python"
@@ -119,21 +81,6 @@ def test_the_installed_command_and_python_m(tmp_path: Path) -> None:
     )
     assert module.returncode == 0, module.stderr
     assert json.loads(module.stdout)["segments"][0]["valid"][0]["name"] == "box"
-
-
-def test_an_output_never_overwrites_an_input_or_a_foreign_file(lira: Lira, tmp_path: Path) -> None:
-    demo = one_box_demo(tmp_path / "d.mcap", "ros2_tf", "mcap", seed=0)
-    before = demo.read_bytes()
-    notes = tmp_path / "notes.txt"
-    notes.write_text("mine")
-
-    assert_clean_failure(lira("learn", demo, "-o", demo), 2, "would overwrite the input")
-    assert_clean_failure(lira("learn", demo, "-o", demo, "--force"), 2, "would overwrite the input")
-    assert_clean_failure(lira("learn", demo, "-o", notes), 2, "is not a lira task file", "--force")
-    assert_clean_failure(lira("learn", demo, "-o", tmp_path), 2, "is a directory")
-    assert demo.read_bytes() == before
-    assert notes.read_text() == "mine"
-    assert lira("learn", demo, "-o", notes, "--force").exit_code == 0
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,100 @@
+"""Outputs are checked before any work: never over an input, a foreign file or feedback, never half-written."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from tests.support import (
+    SAMPLES,
+    Lira,
+    assert_clean_failure,
+    copy_task,
+    load,
+    one_box_demo,
+    query_jsonl,
+)
+
+
+def test_a_failed_learn_leaves_an_existing_task_untouched(lira: Lira, tmp_path: Path) -> None:
+    demo = one_box_demo(tmp_path / "d.bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    before = task.read_bytes()
+    (tmp_path / "bad.bag").write_text("nope")
+
+    result = lira("learn", tmp_path / "bad.bag", "-o", task, "--force")
+
+    assert result.exit_code == 1
+    assert task.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.bag", "d.bag", "task.json"]
+
+
+def test_learning_anew_over_feedback_needs_force(lira: Lira, tmp_path: Path) -> None:
+    demo = one_box_demo(tmp_path / "d.bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    data = load(task)
+    data["history"] = [
+        {
+            "timestamp": "2026-12-13T00:00:00+00:00",
+            "scene": "s.json",
+            "segment": 2,
+            "feedback": "label",
+            "proposed": [["panda_link0"]],
+            "answer": {"kind": "no"},
+            "eliminated": [["panda_link0"]],
+        }
+    ]
+    task.write_text(json.dumps(data))
+
+    assert_clean_failure(
+        lira("learn", demo, "-o", task), 2, "1 answers of the teacher", "--into", "--force"
+    )
+    assert lira("learn", demo, "-o", task, "--force").exit_code == 0
+
+
+def test_an_output_never_overwrites_an_input_or_a_foreign_file(lira: Lira, tmp_path: Path) -> None:
+    demo = one_box_demo(tmp_path / "d.mcap", "ros2_tf", "mcap", seed=0)
+    before = demo.read_bytes()
+    notes = tmp_path / "notes.txt"
+    notes.write_text("mine")
+
+    assert_clean_failure(lira("learn", demo, "-o", demo), 2, "would overwrite the input")
+    assert_clean_failure(lira("learn", demo, "-o", demo, "--force"), 2, "would overwrite the input")
+    assert_clean_failure(lira("learn", demo, "-o", notes), 2, "is not a lira task file", "--force")
+    assert_clean_failure(lira("learn", demo, "-o", tmp_path), 2, "is a directory")
+    assert demo.read_bytes() == before
+    assert notes.read_text() == "mine"
+    assert lira("learn", demo, "-o", notes, "--force").exit_code == 0
+
+
+def test_an_output_in_a_missing_folder_is_a_clear_error(lira: Lira, tmp_path: Path) -> None:
+    result = lira(
+        "learn", SAMPLES / "cup" / "demo1.mcap", "-o", tmp_path / "no" / "such" / "task.json"
+    )
+
+    assert result.exit_code == 2
+    assert "does not exist" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_outputs_are_checked_before_any_question(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    before = task.read_bytes()
+    scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
+
+    for flags, fragment in (
+        (["--plan", tmp_path / "missing" / "plan.json"], "does not exist"),
+        (["--plan", task], "would overwrite the input"),
+        (["--out", tmp_path / "missing" / "out.json"], "does not exist"),
+        (["--grouping-distance", "nan"], "finite"),
+        (["--move-tolerance", "nan"], "finite"),
+    ):
+        result, events = query_jsonl(lira, [task, "--scene", scene, *flags], [{"answer": "no"}])
+        assert result.exit_code == 2, result.stderr
+        assert fragment in result.stderr
+        assert events == []
+        assert task.read_bytes() == before
