@@ -17,6 +17,7 @@ from typer.testing import CliRunner, Result
 
 from lira_cli.cli import app
 from lira_cli.geometry.transforms import FloatArray
+from lira_cli.model import Pose
 from lira_cli.sim import Container, write_recording
 from lira_cli.sim.conventions import Msg, franka_ros1, ros2_tf
 from lira_cli.sim.motion import Teacher, Timeline, pose, translate
@@ -235,6 +236,12 @@ def valid(task: dict[str, Any], index: int) -> list[str]:
     return [
         name for name, (status, _) in segment_candidates(task, index).items() if status == "valid"
     ]
+
+
+def goal_position(goal: Pose | None) -> FloatArray:
+    """The position of a goal that must be there (a resolved segment's, a question's)."""
+    assert goal is not None
+    return np.array(goal.position, dtype=np.float64)
 
 
 def triple(values: Iterable[float] | FloatArray) -> tuple[float, float, float]:

@@ -9,9 +9,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from lira_cli.model import Answer
+from lira_cli.model import Answer, Feedback
 from tests.query import teacher
-from tests.support import SAMPLES, Lira, copy_task, load, query_jsonl
+from tests.support import SAMPLES, Lira, copy_task, goal_position, load, query_jsonl
 
 
 def test_text_prompt_with_plain_lines(lira: Lira, learned: dict[str, Path], tmp_path: Path) -> None:
@@ -184,7 +184,7 @@ def _text_line(answer: Answer) -> str:
 
 @pytest.mark.parametrize(("mode", "questions"), [("label", 8), ("push", 4), ("move", 2)])
 def test_the_text_prompt_asks_as_many_questions_as_the_session(
-    lira: Lira, learned: dict[str, Path], tmp_path: Path, mode: str, questions: int
+    lira: Lira, learned: dict[str, Path], tmp_path: Path, mode: Feedback, questions: int
 ) -> None:
     # The truthful teacher's answers, worked out on the session itself...
     s = teacher.sample_session(learned["fruit"], "fruit", "crates_shuffled", mode)
@@ -232,7 +232,7 @@ def test_a_program_speaks_the_jsonl_protocol(
     # The program knows the right goal of each segment (it watched the teacher).
     s = teacher.sample_session(learned["fruit"], "fruit", "crates_shuffled", "move")
     teacher.run(s, teacher.truth("fruit"), "move")
-    goals = {p.index: np.array(p.goal.position) for p in s.plan}
+    goals = {p.index: goal_position(p.goal) for p in s.plan}
     task = copy_task(learned["fruit"], tmp_path)
     scene = SAMPLES / "fruit" / "scenes" / "crates_shuffled.json"
     command = [

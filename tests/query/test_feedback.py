@@ -9,10 +9,12 @@ import numpy as np
 from lira_cli.model import Answer
 from lira_cli.query import Ask, Invalid, Resolved
 from tests.query import teacher
+from tests.support import goal_position, triple
 
 
 def test_label_no_eliminates_the_proposed_group_only(learned: dict[str, Path]) -> None:
     s = teacher.broken_stack(learned)
+    assert s.pending is not None
     assert s.pending.group == [["box_green"]]
 
     events = s.answer(Answer(kind="no"))
@@ -30,8 +32,9 @@ def test_label_no_eliminates_the_proposed_group_only(learned: dict[str, Path]) -
 
 def test_a_push_the_wrong_way_is_refused_and_changes_nothing(learned: dict[str, Path]) -> None:
     s = teacher.broken_stack(learned, "push")
-    orange = np.array(teacher.true_goal(s, ["box_orange"]))
-    away = tuple(float(v) for v in np.array(s.pending.goal.position) - orange)
+    orange = teacher.true_goal(s, ["box_orange"])
+    assert s.pending is not None
+    away = triple(goal_position(s.pending.goal) - orange)
 
     events = s.answer(Answer(kind="push", direction=away))
 
@@ -47,9 +50,10 @@ def test_a_push_the_wrong_way_is_refused_and_changes_nothing(learned: dict[str, 
 
 def test_a_huge_push_is_only_a_direction(learned: dict[str, Path]) -> None:
     s = teacher.broken_stack(learned, "push")
-    orange = np.array(teacher.true_goal(s, ["box_orange"]))
-    towards = orange - np.array(s.pending.goal.position)
-    huge = tuple(float(v) for v in towards / np.abs(towards).max() * 1e308)
+    orange = teacher.true_goal(s, ["box_orange"])
+    assert s.pending is not None
+    towards = orange - goal_position(s.pending.goal)
+    huge = triple(towards / np.abs(towards).max() * 1e308)
 
     events = s.answer(Answer(kind="push", direction=huge))
 
@@ -67,7 +71,7 @@ def test_a_move_far_from_every_goal_asks_again(learned: dict[str, Path]) -> None
     assert s.pending is not None
     assert s.model.history == []
     orange = teacher.true_goal(s, ["box_orange"])
-    events = s.answer(Answer(kind="move", position=tuple(float(v) + 0.03 for v in orange)))
+    events = s.answer(Answer(kind="move", position=triple(orange + 0.03)))
     assert isinstance(events[0], Resolved)
     assert events[0].group == [["box_orange"]]
 

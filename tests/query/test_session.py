@@ -9,11 +9,13 @@ import numpy as np
 import pytest
 
 from lira_cli.demo.roles import RoleSpec
-from lira_cli.model import load_model
+from lira_cli.model import Feedback, load_model
 from lira_cli.query import QuerySettings, Resolved, Session, load_scene
 from lira_cli.sim.tasks import TASKS
 from tests.query import teacher
-from tests.support import SAMPLES
+from tests.support import SAMPLES, goal_position
+
+MODES: tuple[Feedback, ...] = ("label", "push", "move")
 
 
 def test_cup_moved_off_the_coaster_needs_no_question_for_the_grasp(
@@ -29,13 +31,13 @@ def test_cup_moved_off_the_coaster_needs_no_question_for_the_grasp(
     assert resolved[0].group == [["cup"]]
     # The cup's new place, not the coaster's.
     cup = load_scene(SAMPLES / "cup" / "scenes" / "cup_moved.json", RoleSpec()).frames["cup"]
-    assert np.linalg.norm(np.array(resolved[0].goal.position) - cup[:3, 3]) < 0.04
+    assert np.linalg.norm(goal_position(resolved[0].goal) - cup[:3, 3]) < 0.04
     assert s.questions == 0
 
 
 @pytest.mark.parametrize("mode", ["label", "push", "move"])
 def test_box_stacking_asks_only_once_the_stack_is_broken(
-    learned: dict[str, Path], mode: str
+    learned: dict[str, Path], mode: Feedback
 ) -> None:
     model = load_model(learned["boxes"])
     asked = []
@@ -54,7 +56,7 @@ def test_box_stacking_asks_only_once_the_stack_is_broken(
 
 
 @pytest.mark.parametrize(("mode", "questions"), [("label", 8), ("push", 4), ("move", 2)])
-def test_fruit_into_four_crates(learned: dict[str, Path], mode: str, questions: int) -> None:
+def test_fruit_into_four_crates(learned: dict[str, Path], mode: Feedback, questions: int) -> None:
     s = teacher.sample_session(learned["fruit"], "fruit", "crates_shuffled", mode)
 
     assert teacher.run(s, teacher.truth("fruit"), mode) == questions
@@ -72,7 +74,7 @@ def test_push_and_move_need_fewer_questions_than_label(learned: dict[str, Path])
             teacher.truth("fruit"),
             mode,
         )
-        for mode in ("label", "push", "move")
+        for mode in MODES
     }
 
     assert counts["move"] < counts["push"] < counts["label"]
@@ -80,7 +82,7 @@ def test_push_and_move_need_fewer_questions_than_label(learned: dict[str, Path])
 
 @pytest.mark.parametrize(("mode", "questions"), [("label", 3), ("push", 2), ("move", 1)])
 def test_cucumber_between_two_edges_generalises_to_other_boxes(
-    learned: dict[str, Path], mode: str, questions: int
+    learned: dict[str, Path], mode: Feedback, questions: int
 ) -> None:
     first = teacher.sample_session(learned["cucumber_box"], "cucumber_box", "bigger_box", mode)
 
@@ -92,9 +94,9 @@ def test_cucumber_between_two_edges_generalises_to_other_boxes(
         first.model,
         load_scene(SAMPLES / "cucumber_box" / "scenes" / "other_box.json", RoleSpec()),
         QuerySettings(feedback=mode),
-    )  # type: ignore[arg-type]
+    )
     assert teacher.run(second, teacher.truth("cucumber_box"), mode) == 0
-    goal = np.array(second.plan[1].goal.position)
+    goal = goal_position(second.plan[1].goal)
     scene = load_scene(SAMPLES / "cucumber_box" / "scenes" / "other_box.json", RoleSpec()).frames
     middle = (scene["box_left"][:3, 3] + scene["box_right"][:3, 3]) / 2
     assert np.linalg.norm(goal[:2] - middle[:2]) < 0.01
@@ -102,7 +104,7 @@ def test_cucumber_between_two_edges_generalises_to_other_boxes(
 
 @pytest.mark.parametrize("name", ["cup", "boxes", "fruit"])
 @pytest.mark.parametrize("mode", ["label", "push", "move"])
-def test_knowledge_grows_across_scenes(learned: dict[str, Path], name: str, mode: str) -> None:
+def test_knowledge_grows_across_scenes(learned: dict[str, Path], name: str, mode: Feedback) -> None:
     model = load_model(learned[name])
     scenes = list(TASKS[name].scenes)
     scenes += scenes[:1]  # and once more where it started
@@ -112,7 +114,7 @@ def test_knowledge_grows_across_scenes(learned: dict[str, Path], name: str, mode
             model,
             load_scene(SAMPLES / name / "scenes" / f"{scene}.json", RoleSpec()),
             QuerySettings(feedback=mode),
-        )  # type: ignore[arg-type]
+        )
         teacher.run(s, teacher.truth(name), mode)
         teacher.assert_truthful_plan(s, name)
         model = s.model
@@ -130,6 +132,7 @@ def test_goals_have_one_sign_and_no_negative_zeros(learned: dict[str, Path]) -> 
     s = teacher.sample_session(learned["boxes"], "boxes", "stack_moved")
     s.start()
     for step in s.plan:
+        assert step.goal is not None
         q = step.goal.orientation
         assert not any(str(v) == "-0.0" for v in q)
         first = next(v for v in (q[3], q[0], q[1], q[2]) if abs(v) > 1e-12)

@@ -31,7 +31,7 @@ def test_ros2_mcap_written_by_mcap_ros2(tmp_path: Path, lira: Lira) -> None:
             writer.write_message(
                 topic, schemas[msgtype], _ros2_dict(fields), log_time=time_ns, publish_time=time_ns
             )
-        writer.finish()
+        writer.finish()  # type: ignore[no-untyped-call]  # not annotated upstream
 
     task, _ = learn_task(lira, path, tmp_path)
 
@@ -119,7 +119,7 @@ def test_ros2idl_schemas_with_pose_topics_and_a_float_gripper(tmp_path: Path, li
                 defs.serialize("std_msgs/Float64", {"data": float(tl.width[i])}),
                 t_ns,
             )
-        writer.finish()
+        writer.finish()  # type: ignore[no-untyped-call]  # not annotated upstream
 
     task, _ = learn_task(lira, path, tmp_path)
 
@@ -203,7 +203,7 @@ def test_a_channel_with_a_broken_schema_is_skipped_not_fatal(tmp_path: Path, lir
             writer.add_message(ids[(topic, msgtype)], t_ns, defs.serialize(msgtype, fields), t_ns)
             writer.add_message(bad_channel, t_ns, b"\x00\x01\x00\x00garbage", t_ns)
             writer.add_message(empty_channel, t_ns, b"\x00\x01\x00\x00", t_ns)
-        writer.finish()
+        writer.finish()  # type: ignore[no-untyped-call]  # not annotated upstream
 
     report = lira.json("topics", path)["recordings"][0]
     topics = {t["topic"]: t for t in report["topics"]}

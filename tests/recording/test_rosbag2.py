@@ -68,12 +68,9 @@ def test_an_unusable_metadata_file_is_a_warning(tmp_path: Path, lira: Lira) -> N
 
 
 def test_copying_a_bag_keeps_its_fingerprint(tmp_path: Path, lira: Lira) -> None:
-    bag = (
-        one_box_demo(tmp_path / "a" / "demo", "ros2_tf", "rosbag2")
-        if (tmp_path / "a").mkdir() is None
-        else None
-    )
-    assert bag is not None
+    (tmp_path / "a").mkdir()
+    bag = one_box_demo(tmp_path / "a" / "demo", "ros2_tf", "rosbag2")
+    assert bag.is_dir()
     copy = tmp_path / "b"
     shutil.copytree(bag, copy)
     first, _ = learn_task(lira, bag, tmp_path)
