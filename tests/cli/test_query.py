@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
+from lira_cli.cli.frontends import render_map
 from lira_cli.model import Answer, Feedback
 from tests.query import teacher
 from tests.support import SAMPLES, Lira, copy_task, goal_position, load, query_jsonl
@@ -226,9 +229,6 @@ def test_the_text_prompt_asks_as_many_questions_as_the_session(
 def test_a_program_speaks_the_jsonl_protocol(
     learned: dict[str, Path], tmp_path: Path, mode: str, questions: int
 ) -> None:
-    import subprocess
-    import sys
-
     # The program knows the right goal of each segment (it watched the teacher).
     s = teacher.sample_session(learned["fruit"], "fruit", "crates_shuffled", "move")
     teacher.run(s, teacher.truth("fruit"), "move")
@@ -298,8 +298,6 @@ def test_notes_of_the_session_reach_stderr(
 
 
 def test_the_map_numbers_the_other_groups_from_one(learned: dict[str, Path]) -> None:
-    from lira_cli.cli.frontends import render_map
-
     s = teacher.broken_stack(learned)
     drawing = "\n".join(render_map(s))
 

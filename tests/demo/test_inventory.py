@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tracemalloc
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -84,8 +85,6 @@ def test_non_unit_quaternions_are_normalised_with_a_warning(lira: Lira, tmp_path
 
 
 def test_memory_does_not_grow_with_topics_lira_does_not_use(tmp_path: Path) -> None:
-    import tracemalloc
-
     messages = CONVENTIONS["ros2_tf"](one_box_timeline())
     plain = write(tmp_path / "plain.mcap", messages, "mcap")
     # 30 MB of 640x480 mono images at 10 Hz next to the same messages.

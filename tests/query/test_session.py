@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from lira_cli.demo.roles import RoleSpec
+from lira_cli.geometry.transforms import mean_quaternion
 from lira_cli.model import Feedback, load_model
 from lira_cli.query import QuerySettings, Resolved, Session, load_scene
 from lira_cli.sim.tasks import TASKS
@@ -126,8 +127,6 @@ def test_knowledge_grows_across_scenes(learned: dict[str, Path], name: str, mode
 
 
 def test_goals_have_one_sign_and_no_negative_zeros(learned: dict[str, Path]) -> None:
-    from lira_cli.geometry.transforms import mean_quaternion
-
     assert mean_quaternion([[-1.0, 0.0, 0.0, 0.0]]).tolist() == [1.0, 0.0, 0.0, 0.0]
     s = teacher.sample_session(learned["boxes"], "boxes", "stack_moved")
     s.start()

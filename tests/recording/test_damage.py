@@ -8,6 +8,7 @@ from typing import Any
 import pytest
 
 from lira_cli.sim import registry
+from lira_cli.writing import write_mcap
 from tests.support import CONVENTIONS, Lira, learn_task, load, one_box_timeline, write
 
 
@@ -63,8 +64,6 @@ def test_a_cut_rosbag2_with_mcap_storage(tmp_path: Path, lira: Lira) -> None:
 
 
 def test_a_corrupt_chunk_is_damage_not_garbage(tmp_path: Path, lira: Lira) -> None:
-    from lira_cli.writing import write_mcap
-
     full = tmp_path / "full.mcap"
     write_mcap(
         full,

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 from mcap.writer import Writer as McapWriter
+from mcap_ros2.writer import Writer as Ros2Writer
 from rosbags.rosbag1 import Writer as Bag1Writer
 
 from lira_cli.sim import registry
@@ -16,8 +17,6 @@ from tests.support import CONVENTIONS, Lira, learn_task, one_box_timeline, segme
 
 
 def test_ros2_mcap_written_by_mcap_ros2(tmp_path: Path, lira: Lira) -> None:
-    from mcap_ros2.writer import Writer as Ros2Writer
-
     path = tmp_path / "mcap_ros2.mcap"
     defs = registry(2)
     with path.open("wb") as stream:

@@ -6,6 +6,7 @@ import shutil
 from pathlib import Path
 
 from lira_cli.sim import registry
+from lira_cli.writing import write_rosbag2
 from tests.support import (
     CONVENTIONS,
     SAMPLES,
@@ -18,8 +19,6 @@ from tests.support import (
 
 
 def test_a_rosbag2_compressed_per_file(tmp_path: Path, lira: Lira) -> None:
-    from lira_cli.writing import write_rosbag2
-
     bag = tmp_path / "zipped"
     write_rosbag2(
         bag, CONVENTIONS["ros2_tf"](one_box_timeline()), registry=registry(2), compression="file"
