@@ -16,7 +16,7 @@ def test_the_committed_schemas_match_the_models() -> None:
     for name in SCHEMAS:
         committed = (ROOT / "schemas" / name).read_text(encoding="utf-8")
         assert committed == render(name), (
-            f"schemas/{name} is stale: run python -m lira_cli.schemas schemas"
+            f"schemas/{name} is stale: run python -m lira_cli.model.schemas schemas"
         )
 
 

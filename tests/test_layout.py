@@ -1,0 +1,84 @@
+"""The package's layering: which subpackage may import what (README, Development)."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "lira_cli"
+
+#: Subpackage (or top-level module) to the lira subpackages it may import.
+MAY_IMPORT: dict[str, set[str]] = {
+    "errors": set(),
+    "geometry": {"errors"},
+    "recording": {"errors"},
+    "extract": {"errors", "geometry", "recording"},
+    "model": {"errors", "geometry"},
+    "demo": {"errors", "geometry", "recording", "extract", "model"},
+    "learn": {"errors", "geometry", "demo", "model"},
+    "query": {"errors", "geometry", "demo", "learn", "model"},
+    "study": {"errors", "geometry", "model", "query"},
+    "writing": {"errors", "recording"},
+    "sim": {"errors", "geometry", "writing"},
+    "survey": {"errors", "demo", "extract", "recording"},
+}
+#: Third-party libraries and the only places that may import them.
+LIBRARIES = {
+    "mcap": {"recording", "writing"},
+    "rosbags": {"recording", "writing"},
+    "typer": {"cli"},
+    "rich": {"cli"},
+}
+
+
+def _imports(path: Path) -> list[tuple[str, int]]:
+    """Absolute names of every module ``path`` imports (relative ones resolved), with levels."""
+    module = path.relative_to(PACKAGE.parent).with_suffix("")
+    parts = list(module.parts)
+    package = parts if path.name == "__init__.py" else parts[:-1]
+    if path.name == "__init__.py":
+        package = parts[:-1]
+    names = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names += [(alias.name, 0) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[: len(package) - (node.level - 1)]
+                target = ".".join([*base, *([node.module] if node.module else [])])
+                if not node.module:
+                    names += [(f"{target}.{alias.name}", node.level) for alias in node.names]
+                    continue
+            else:
+                target = node.module or ""
+            names.append((target, node.level))
+    return names
+
+
+def _room(path: Path) -> str:
+    relative = path.relative_to(PACKAGE)
+    return relative.parts[0].removesuffix(".py")
+
+
+MODULES = sorted(p for p in PACKAGE.rglob("*.py") if _room(p) not in ("__init__", "__main__"))
+
+
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_each_module_imports_only_what_its_layer_may(path: Path) -> None:
+    room = _room(path)
+    allowed = MAY_IMPORT.get(room)
+    for name, _ in _imports(path):
+        top = name.split(".")[0]
+        if top in LIBRARIES:
+            assert room in LIBRARIES[top], f"{path.relative_to(PACKAGE)} imports {name}"
+        if (
+            top == "lira_cli"
+            and allowed is not None
+            and name not in ("lira_cli", "lira_cli.__version__")
+        ):
+            other = name.split(".")[1]
+            assert other == room or other in allowed, (
+                f"{path.relative_to(PACKAGE)} ({room}) imports {name}"
+            )
