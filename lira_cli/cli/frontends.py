@@ -155,6 +155,7 @@ def event_json(event: Event, written: str | None = None) -> dict[str, Any]:
             "group": event.group,
             "groups_left": event.groups_left,
             "feedback": event.feedback,
+            "reason": event.reason,
         }
     if isinstance(event, Resolved):
         return {
@@ -358,6 +359,8 @@ class TextPrompt:
             self.console.print(
                 f"  it depends on: {', '.join(candidate_name(c) for c in event.group)}"
             )
+            if event.reason:
+                self.console.print(f"  why: {event.reason}", markup=False)
             self.console.print(
                 f"  {others} other group{'s' if others != 1 else ''} of candidates "
                 f"remain{'s' if others == 1 else ''}"

@@ -49,7 +49,7 @@ def build_segments(
     priors = manipulation_prior(demos, drafts)
     earlier_feedback(previous, drafts)
     for row in drafts:
-        rank_by_variance(row, parameters.variance_tolerance)
+        rank_by_variance(row, parameters.variance_tolerance, len(demos))
     return [_segment(demos, k, row, priors[k]) for k, row in enumerate(drafts)]
 
 

@@ -1,12 +1,57 @@
-"""Ranking by inter-demonstration variance (C.1)."""
+"""Ranking by inter-demonstration variance (C.1), with a test scaled to the observed noise.
+
+Each candidate's variance is the trace of the sample covariance of its
+relative goals over ``n`` demonstrations: for a candidate that is right, it
+measures only how precisely the teacher placed the goal, and it has about
+``3 (n - 1)`` degrees of freedom. Under the hypothesis that a candidate is
+as right as the best one, the ratio of its variance to the lowest follows an
+F distribution with ``(3 (n - 1), 3 (n - 1))`` degrees of freedom. So:
+
+- a candidate is kept when its variance is at most :func:`keep_ratio` (the
+  99th percentile of that distribution) times the lowest, or at most
+  ``variance_tolerance`` (m²) above it: differences below the tolerance mean
+  nothing, however noise-free the best candidate was;
+- a candidate eliminated by this test but within :func:`doubt_ratio` (the
+  99.99th percentile) of the lowest is *doubtful*: in a new scene where its
+  goal parts from the kept ones, the query asks to confirm before executing.
+
+With two demonstrations the ratios are 29.5 and 659; with three, 8.5 and 45.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from functools import lru_cache
+
+from ..model import Candidate
 from .candidates import Draft
 
+#: Below this, a candidate's variance is as low as the best one's (p of the F test).
+KEEP_LEVEL = 0.01
+#: Below this, an eliminated candidate is certainly worse; above it, it is doubtful.
+DOUBT_LEVEL = 1e-4
 
-def rank_by_variance(row: list[Draft], tolerance: float) -> None:
-    """Eliminate the candidates of one segment more than ``tolerance`` (m²) above its lowest variance.
+
+@lru_cache(maxsize=64)
+def _ratio(n_demos: int, level: float) -> float:
+    from scipy.stats import f  # noqa: PLC0415 - scipy.stats is slow to import; only ranking needs it
+
+    dof = 3 * max(n_demos - 1, 1)
+    return float(f.ppf(1.0 - level, dof, dof))
+
+
+def keep_ratio(n_demos: int) -> float:
+    """Variance ratio to the lowest up to which a candidate is kept."""
+    return _ratio(n_demos, KEEP_LEVEL)
+
+
+def doubt_ratio(n_demos: int) -> float:
+    """Variance ratio to the lowest up to which an eliminated candidate is doubtful."""
+    return _ratio(n_demos, DOUBT_LEVEL)
+
+
+def rank_by_variance(row: list[Draft], tolerance: float, n_demos: int) -> None:
+    """Eliminate the candidates of one segment whose variance is clearly above the lowest.
 
     Candidates already eliminated (by a prior or the teacher) neither take
     part nor set the lowest variance.
@@ -14,11 +59,25 @@ def rank_by_variance(row: list[Draft], tolerance: float) -> None:
     variances = [d.variance for d in row if d.reason is None and d.variance is not None]
     if not variances:
         return
-    lowest = min(variances)
+    bar = max(min(variances) * keep_ratio(n_demos), min(variances) + tolerance)
     for draft in row:
-        if (
-            draft.reason is None
-            and draft.variance is not None
-            and draft.variance > lowest + tolerance
-        ):
+        if draft.reason is None and draft.variance is not None and draft.variance > bar:
             draft.reason = "variance"
+
+
+def doubtful(candidates: Sequence[Candidate], n_demos: int) -> list[int]:
+    """Indices of candidates the variance test eliminated, but not beyond doubt.
+
+    The lowest variance is taken over the candidates the test compared (valid
+    or eliminated by variance), as when learning.
+    """
+    compared = [c.variance for c in candidates if c.reason in (None, "variance")]
+    known = [v for v in compared if v is not None]
+    if not known or n_demos < 2:
+        return []
+    bar = min(known) * doubt_ratio(n_demos)
+    return [
+        i
+        for i, c in enumerate(candidates)
+        if c.reason == "variance" and c.variance is not None and c.variance <= bar
+    ]

@@ -17,6 +17,8 @@ class Ask:
     group: list[list[str]]
     groups_left: int
     feedback: Feedback
+    #: Why this group is proposed ("proposed first: its goal is 2 cm from box3's origin").
+    reason: str = ""
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,21 @@
-"""What each kind of answer means for the groups of a question: one handler per answer kind.
+"""What each kind of answer means for the candidates in question: one handler per answer kind.
 
-A handler only decides; the session applies the decision (eliminates,
-records, moves on). Label feedback is ``yes``/``no``; push feedback points
-from the proposed goal towards the right one; move feedback gives the right
-goal's position. ``skip`` leaves the segment unresolved.
+A handler only decides; the question applies the decision. What each answer
+means:
+
+- ``yes``: the goal executed is right (within the teacher's tolerance). Every
+  candidate whose goal lies farther than the grouping distance D from it is
+  eliminated; candidates within D stay valid, since the teacher cannot tell
+  them apart here.
+- ``no``: the goal executed is wrong: every member of the proposed group
+  (all within D/2 of it) is eliminated.
+- ``push DIRECTION``: the right goal lies that way from the goal executed:
+  every candidate whose goal is not ahead of it (behind the plane through it,
+  across the direction) is eliminated, and the group of the candidate most in
+  the direction (the nearest one among equally aligned) is proposed next.
+- ``move POSITION``: the right goal is there: the candidate goal nearest to
+  the position, if within the move tolerance, is executed as a "yes".
+- ``skip``: the segment stays unresolved; nothing is eliminated.
 """
 
 from __future__ import annotations
@@ -13,24 +25,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry.transforms import FloatArray
 from ..model import Answer, AnswerKind
 from .grouping import Group
 from .settings import QuerySettings
 
+#: Cosines closer than this count as one line when a push chooses the next group.
+SAME_LINE = 1e-3
+
 
 @dataclass(frozen=True)
 class Keep:
-    """The group is right: every other group is eliminated."""
+    """The goal of ``candidate`` is right: it is executed."""
 
-    group: int
+    candidate: int
 
 
 @dataclass(frozen=True)
 class Reject:
-    """These groups are wrong; ``next_group`` is the one to propose next (None: the most likely)."""
+    """These candidates are wrong; the group of ``next_candidate`` is proposed next (None: the most likely)."""
 
-    groups: frozenset[int]
-    next_group: int | None = None
+    candidates: frozenset[int]
+    next_candidate: int | None = None
 
 
 @dataclass(frozen=True)
@@ -45,32 +61,43 @@ class Refuse:
     message: str
 
 
+@dataclass(frozen=True)
+class Situation:
+    """What an answer is about.
+
+    Attributes:
+        groups: The groups in question.
+        proposed: Index of the proposed group.
+        candidates: ``(n,)`` indices of every candidate in question.
+        positions: ``(n, 3)`` their goals.
+        settings: Grouping distance and move tolerance.
+    """
+
+    groups: Sequence[Group]
+    proposed: int
+    candidates: Sequence[int]
+    positions: FloatArray
+    settings: QuerySettings
+
+
 Decision = Keep | Reject | Skip | Refuse
-Handler = Callable[[Answer, Sequence[Group], int, QuerySettings], Decision]
+Handler = Callable[[Answer, Situation], Decision]
 
 
-def _yes(
-    answer: Answer, groups: Sequence[Group], proposed: int, settings: QuerySettings
-) -> Decision:
-    return Keep(proposed)
+def _yes(answer: Answer, s: Situation) -> Decision:
+    return Keep(s.groups[s.proposed].centre)
 
 
-def _no(
-    answer: Answer, groups: Sequence[Group], proposed: int, settings: QuerySettings
-) -> Decision:
-    return Reject(frozenset({proposed}))
+def _no(answer: Answer, s: Situation) -> Decision:
+    return Reject(frozenset(s.groups[s.proposed].members))
 
 
-def _skip(
-    answer: Answer, groups: Sequence[Group], proposed: int, settings: QuerySettings
-) -> Decision:
+def _skip(answer: Answer, s: Situation) -> Decision:
     return Skip()
 
 
-def _push(
-    answer: Answer, groups: Sequence[Group], proposed: int, settings: QuerySettings
-) -> Decision:
-    """Every group behind the push is wrong; the next proposal is the one most in its direction."""
+def _push(answer: Answer, s: Situation) -> Decision:
+    """Every candidate not ahead of the goal executed is wrong."""
     direction = np.array(answer.direction or (0.0, 0.0, 0.0))
     largest = float(np.abs(direction).max()) if np.isfinite(direction).all() else 0.0
     if largest > 0.0:
@@ -79,39 +106,37 @@ def _push(
     if largest == 0.0 or length < 1e-9:
         return Refuse("a push needs a direction of non-zero length, e.g. push +x or push 0.1 0 0")
     direction /= length
-    origin = groups[proposed].position
-    ahead = {
-        i: float(
-            np.dot(g.position - origin, direction) / max(np.linalg.norm(g.position - origin), 1e-12)
-        )
-        for i, g in enumerate(groups)
-        if i != proposed and np.dot(g.position - origin, direction) > 0
-    }
-    if not ahead:
+    offsets = s.positions - s.groups[s.proposed].position
+    along = offsets @ direction
+    distances = np.linalg.norm(offsets, axis=1)
+    ahead = along > 1e-9 * np.maximum(distances, 1.0)
+    if not ahead.any():
         return Refuse(
             "no candidate goal lies in the direction pushed; push towards the right goal, or answer no"
         )
-    behind = frozenset(range(len(groups))) - set(ahead)
-    return Reject(behind, next_group=max(ahead, key=lambda i: ahead[i]))
+    cosines = np.where(ahead, along / np.maximum(distances, 1e-12), -np.inf)
+    aligned = np.flatnonzero(cosines >= cosines.max() - SAME_LINE)
+    nearest = int(aligned[np.argmin(distances[aligned])])
+    behind = frozenset(int(c) for c, a in zip(s.candidates, ahead, strict=True) if not a)
+    return Reject(behind, next_candidate=int(s.candidates[nearest]))
 
 
-def _move(
-    answer: Answer, groups: Sequence[Group], proposed: int, settings: QuerySettings
-) -> Decision:
-    """The group nearest to where the teacher moved the arm is right, if it is near enough."""
+def _move(answer: Answer, s: Situation) -> Decision:
+    """The candidate goal nearest to where the teacher moved the arm is right, if near enough."""
     target = np.array(answer.position or (np.nan, np.nan, np.nan))
     if not np.isfinite(target).all():
         return Refuse("a move needs a finite position X Y Z in the base frame")
-    distances = [float(np.linalg.norm(g.position - target)) for g in groups]
+    distances = np.linalg.norm(s.positions - target, axis=1)
     nearest = int(np.argmin(distances))
-    radius = settings.move_radius
+    radius = s.settings.move_radius
     if distances[nearest] > radius:
-        names = ", ".join("+".join(f) for f in groups[nearest].frames)
+        group = next(g for g in s.groups if int(s.candidates[nearest]) in g.members)
+        names = ", ".join("+".join(f) for f in group.frames)
         return Refuse(
             f"no candidate goal within {radius:.3f} m of ({target[0]:.3f} {target[1]:.3f} {target[2]:.3f}); "
             f"the nearest is {distances[nearest]:.3f} m away ({names})"
         )
-    return Keep(nearest)
+    return Keep(int(s.candidates[nearest]))
 
 
 #: One handler per kind of answer.
@@ -124,8 +149,6 @@ HANDLERS: dict[AnswerKind, Handler] = {
 }
 
 
-def decide(
-    answer: Answer, groups: Sequence[Group], proposed: int, settings: QuerySettings
-) -> Decision:
-    """What ``answer`` to the question about group ``proposed`` means."""
-    return HANDLERS[answer.kind](answer, groups, proposed, settings)
+def decide(answer: Answer, situation: Situation) -> Decision:
+    """What ``answer`` to the question about the proposed group means."""
+    return HANDLERS[answer.kind](answer, situation)

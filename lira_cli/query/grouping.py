@@ -1,31 +1,39 @@
 """Candidates projected into the scene and grouped where their goals coincide (C.3).
 
+A group is built around one member's goal, the best ranked candidate not yet
+grouped, as a ball of radius D/2 (half the grouping distance): every member
+lies within D/2 of the goal executed for the group, so the group's diameter
+is at most D as the paper asks, and a "yes" never executes a goal more than
+D/2 from the candidate the teacher meant. The goal executed is exactly the
+centre's goal, never an average that no candidate predicts.
+
 Arrays in, arrays out: positions ``(n, 3)`` and quaternions ``(n, 4)`` in
 the base frame, one row per candidate.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 from ..errors import SceneError
 from ..geometry.transforms import (
     DEGENERATE_LENGTH,
     FloatArray,
-    mean_quaternion,
+    geodesic_angles,
     pair_frames,
     pq_from_transforms,
 )
 from ..model import Candidate, Pose, Segment, pose_from_pq, transforms_from_poses
+from .priors import origin_distances, weights
 from .settings import QuerySettings
 
 BoolArray = npt.NDArray[np.bool_]
+IntArray = npt.NDArray[np.int64]
 
 
 def project_goals(
@@ -72,80 +80,143 @@ def project_goals(
 
 
 def group_goals(
-    positions: FloatArray, quats: FloatArray, distance: float, angle: float | None = None
-) -> npt.NDArray[np.int64]:
-    """Connected components of goals closer than ``distance`` (and ``angle`` rad, if given).
+    positions: FloatArray,
+    quats: FloatArray,
+    distance: float,
+    angle: float | None = None,
+    order: Sequence[int] | None = None,
+) -> IntArray:
+    """Greedy balls: each group centred on the best ranked goal not yet grouped.
+
+    Args:
+        positions: ``(n, 3)`` goals.
+        quats: ``(n, 4)`` their orientations.
+        distance: The grouping distance D: members lie within D/2 of their centre.
+        angle: If given, members also turn at most ``angle / 2`` from their centre.
+        order: Candidate rows from the best ranked; default ``0 .. n-1``.
 
     Returns:
-        ``(n,)`` group labels, numbered in order of first appearance.
+        ``(n,)`` group labels, numbered in the order the groups were formed;
+        the first row of each label in ``order`` is its centre.
     """
     n = len(positions)
+    labels = np.full(n, -1, dtype=np.int64)
     if n == 0:
-        return np.zeros(0, dtype=np.int64)
-    gaps = np.linalg.norm(positions[:, np.newaxis] - positions[np.newaxis], axis=2)
-    close = gaps < distance
-    if angle is not None:
-        dots = np.abs(quats @ quats.T).clip(max=1.0)
-        close &= 2.0 * np.arccos(dots) < angle
-    _, labels = connected_components(csr_matrix(close), directed=False)
-    # Renumber by first member so group order follows model order.
-    order = {label: i for i, label in enumerate(dict.fromkeys(labels.tolist()))}
-    return np.array([order[label] for label in labels.tolist()], dtype=np.int64)
+        return labels
+    tree = cKDTree(positions)
+    label = 0
+    for centre in order if order is not None else range(n):
+        if labels[centre] >= 0:
+            continue
+        near = np.asarray(tree.query_ball_point(positions[centre], distance / 2.0), dtype=np.int64)
+        near = near[labels[near] < 0]
+        if angle is not None:
+            near = near[geodesic_angles(quats[near], quats[centre]) <= angle / 2.0 + 1e-12]
+        labels[near] = label
+        labels[centre] = label
+        label += 1
+    return labels
 
 
 @dataclass
 class Group:
-    """Candidates whose goals coincide in the scene.
+    """Candidates whose goals coincide in the scene, around one of them.
 
     Attributes:
-        members: Indices of the candidates in their segment.
-        goal: The goal executed for the group, in the base frame.
-        frames: Each member's frame names.
+        members: Indices of the candidates in their segment, the centre first.
+        goal: The centre's goal, executed for the group, in the base frame.
+        frames: Each member's frame names, the centre first.
         variance: The lowest variance among the members (0 with one demonstration).
+        weight: The sum of the members' prior weights.
+        origin_distance: Distance (m) from the centre's goal to its frame's origin.
+        doubtful: Every member was ruled out by the variance test alone (a group
+            the demonstrations do not prefer, asked about only to confirm).
     """
 
     members: list[int]
     goal: Pose
     frames: list[list[str]]
     variance: float
+    weight: float
+    origin_distance: float
+    doubtful: bool = False
 
     @property
     def position(self) -> FloatArray:
         """The group's goal position."""
         return np.array(self.goal.position)
 
+    @property
+    def centre(self) -> int:
+        """Index in the segment of the candidate whose goal is executed."""
+        return self.members[0]
 
-def candidate_groups(
+
+@dataclass
+class Placed:
+    """The candidates of a segment that can be placed in the scene.
+
+    Attributes:
+        indices: ``(n,)`` candidate indices in the segment.
+        positions: ``(n, 3)`` goals in the base frame.
+        quats: ``(n, 4)`` goal orientations.
+        weights: ``(n,)`` prior weights.
+        distances: ``(n,)`` goal distance to the nearest origin of the candidate's frames.
+        doubtful: ``(n,)`` ruled out by the variance test only, and kept to confirm.
+    """
+
+    indices: IntArray
+    positions: FloatArray
+    quats: FloatArray
+    weights: FloatArray
+    distances: FloatArray
+    doubtful: BoolArray
+
+    def rows(self, candidates: Collection[int]) -> IntArray:
+        """Rows of these candidate indices."""
+        wanted = set(candidates)
+        return np.array([r for r, i in enumerate(self.indices) if i in wanted], dtype=np.int64)
+
+
+def place_candidates(
     segment: Segment,
     frame2base: dict[str, FloatArray],
     base: str,
-    settings: QuerySettings,
     source: str,
-) -> list[Group]:
-    """The groups of a segment's valid candidates in a scene.
+    previous: Collection[str] = (),
+    doubtful: Collection[int] = (),
+) -> Placed:
+    """The valid candidates of a segment (and the ``doubtful`` ones) placed in a scene.
 
     Args:
         segment: The segment.
         frame2base: ``(4, 4)`` poses of the frames that are free in the scene.
         base: The base frame.
-        settings: Grouping distance and angle.
         source: The scene, for messages.
+        previous: Frames of the previous grasp or release (temporal prior).
+        doubtful: Indices of candidates ruled out by variance alone, to confirm.
 
     Raises:
         SceneError: No valid candidate is left, or none can be placed in this scene.
     """
     valid = [i for i, c in enumerate(segment.candidates) if c.status == "valid"]
-    candidates = [segment.candidates[i] for i in valid]
-    if not candidates:
+    if not valid:
         msg = (
             f"{source}: segment {segment.index} has no valid candidate left in the task "
             "(every one was eliminated); learn the task again"
         )
         raise SceneError(msg)
+    chosen = valid + [i for i in doubtful if i not in valid]
+    candidates = [segment.candidates[i] for i in chosen]
     positions, quats, available = project_goals(candidates, frame2base, base)
-    if not available.any():
+    if not available[: len(valid)].any():
         missing = sorted(
-            {f for c in candidates for f in c.frames if f not in frame2base and f != base}
+            {
+                f
+                for c in candidates[: len(valid)]
+                for f in c.frames
+                if f not in frame2base and f != base
+            }
         )
         why = (
             f"they need {', '.join(missing)}, which the scene does not have (or which is in the gripper)"
@@ -155,28 +226,81 @@ def candidate_groups(
         msg = f"{source}: segment {segment.index} has no valid candidate in this scene: {why}"
         raise SceneError(msg)
     rows = np.flatnonzero(available)
+    kept = [candidates[r] for r in rows]
+    distances = origin_distances(kept, positions[rows], frame2base, base)
+    return Placed(
+        indices=np.array(chosen, dtype=np.int64)[rows],
+        positions=positions[rows],
+        quats=quats[rows],
+        weights=weights(kept, distances, previous),
+        distances=distances,
+        doubtful=rows >= len(valid),
+    )
+
+
+def rank_order(segment: Segment, placed: Placed) -> list[int]:
+    """Rows from the best ranked: valid before doubtful, lower variance, higher prior weight."""
+    variances = [segment.candidates[i].variance for i in placed.indices.tolist()]
+    return sorted(
+        range(len(placed.indices)),
+        key=lambda r: (
+            bool(placed.doubtful[r]),
+            variances[r] if variances[r] is not None else 0.0,
+            -float(placed.weights[r]),
+            int(placed.indices[r]),
+        ),
+    )
+
+
+def candidate_groups(
+    segment: Segment, placed: Placed, settings: QuerySettings, among: Collection[int] | None = None
+) -> list[Group]:
+    """The groups of the placed candidates (only those in ``among``, if given), in rank order."""
+    rows = placed.rows(among) if among is not None else np.arange(len(placed.indices))
+    if len(rows) == 0:
+        return []
+    order = [r for r in rank_order(segment, placed) if r in set(rows.tolist())]
+    local = {r: k for k, r in enumerate(rows.tolist())}
     labels = group_goals(
-        positions[rows], quats[rows], settings.grouping_distance, settings.grouping_angle
+        placed.positions[rows],
+        placed.quats[rows],
+        settings.grouping_distance,
+        settings.grouping_angle,
+        [local[r] for r in order],
     )
     groups = []
     for label in range(int(labels.max()) + 1):
-        members = rows[labels == label]
-        chosen = [candidates[m] for m in members]
+        members = [r for r in order if labels[local[r]] == label]
+        centre = members[0]
+        chosen = [segment.candidates[int(placed.indices[r])] for r in members]
         variances = [c.variance for c in chosen if c.variance is not None]
         groups.append(
             Group(
-                members=[valid[m] for m in members],
-                goal=pose_from_pq(positions[members].mean(axis=0), mean_quaternion(quats[members])),
+                members=[int(placed.indices[r]) for r in members],
+                goal=pose_from_pq(placed.positions[centre], placed.quats[centre]),
                 frames=[list(c.frames) for c in chosen],
                 variance=min(variances) if variances else 0.0,
+                weight=float(placed.weights[members].sum()),
+                origin_distance=float(placed.distances[centre]),
+                doubtful=bool(placed.doubtful[members].all()),
             )
         )
     return groups
 
 
 def proposal_order(groups: Sequence[Group]) -> list[int]:
-    """Groups from the most likely: largest, then lower variance, then model order."""
+    """Groups from the most likely: the demonstrations' choice, prior weight, size, variance.
+
+    Asking in order of decreasing probability minimises the expected number of
+    yes/no questions; with equal priors that is the largest group first.
+    """
     return sorted(
         range(len(groups)),
-        key=lambda g: (-len(groups[g].members), groups[g].variance, min(groups[g].members)),
+        key=lambda g: (
+            groups[g].doubtful,
+            -groups[g].weight,
+            -len(groups[g].members),
+            groups[g].variance,
+            min(groups[g].members),
+        ),
     )

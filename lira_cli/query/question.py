@@ -1,41 +1,77 @@
-"""The open question of one segment: its groups, the one proposed, and what answers remove."""
+"""The open question of one segment: the candidates still in question, their groups, the
+one proposed, and what answers remove."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import datetime, timezone
 
-from ..model import Answer, Feedback, HistoryEntry, PlanSegment, Segment
+import numpy as np
+
+from ..model import Answer, Feedback, HistoryEntry, PlanSegment, Segment, pose_from_pq
 from .events import Ask
-from .feedback import Decision, Keep, Reject, decide
-from .grouping import Group, proposal_order
+from .feedback import Decision, Keep, Reject, Situation, decide
+from .grouping import Group, Placed, candidate_groups, proposal_order
 from .settings import QuerySettings
+
+
+def _name(frames: list[str]) -> str:
+    return "+".join(frames)
 
 
 @dataclass
 class Question:
-    """One segment while its groups are in question.
+    """One segment while its candidates are in question.
 
     Attributes:
         segment: The segment (of the session's copy of the task).
-        groups: The groups still in question.
-        proposed: Index of the group proposed next, None to propose the most likely.
+        placed: Its candidates placed in the scene.
+        settings: Grouping and feedback.
+        live: Indices of the candidates still in question.
+        groups: Their groups.
+        proposed: Index of the group proposed, None until a question is asked.
         asked: The teacher has been asked about this segment.
+        kept: The group accepted by a "yes" (or a move), once there is one.
     """
 
     segment: Segment
-    groups: list[Group]
+    placed: Placed
+    settings: QuerySettings
+    live: set[int] = field(default_factory=set)
+    groups: list[Group] = field(default_factory=list)
     proposed: int | None = None
     asked: bool = False
+    kept: Group | None = None
+    _prefer: int | None = None
+
+    def __post_init__(self) -> None:
+        if not self.live:
+            self.live = set(self.placed.indices.tolist())
+        self._regroup()
 
     @property
     def settled(self) -> bool:
-        """One group is left: its goal needs no question."""
-        return len(self.groups) == 1
+        """The segment's goal needs no (more) question."""
+        if self.kept is not None:
+            return True
+        # The last group is executed unasked, unless only the variance test's doubt keeps it.
+        return len(self.groups) == 1 and not self.groups[0].doubtful
+
+    @property
+    def resolution(self) -> Group:
+        """The group whose goal is executed once settled."""
+        return self.kept if self.kept is not None else self.groups[0]
+
+    def _regroup(self) -> None:
+        self.groups = candidate_groups(self.segment, self.placed, self.settings, self.live)
+        prefer = self._prefer
+        self.proposed = next(
+            (g for g, group in enumerate(self.groups) if prefer in group.members), None
+        )
 
     def ask(self, feedback: Feedback) -> Ask:
-        """Propose a group (the chosen one, else the most likely)."""
+        """Propose a group (the one a push pointed at, else the most likely)."""
+        first = not self.asked
         if self.proposed is None:
             self.proposed = proposal_order(self.groups)[0]
         group = self.groups[self.proposed]
@@ -47,44 +83,93 @@ class Question:
             group=group.frames,
             groups_left=len(self.groups),
             feedback=feedback,
+            reason=self._reason(group, first),
         )
 
-    def eliminate(self, groups: Iterable[int]) -> list[list[str]]:
-        """Mark every member of these groups eliminated by feedback; their frame names."""
-        eliminated = []
-        for g in sorted(groups):
-            for m in self.groups[g].members:
-                candidate = self.segment.candidates[m]
-                candidate.status = "eliminated"
-                candidate.reason = "feedback"
-                eliminated.append(list(candidate.frames))
-        return eliminated
+    def _reason(self, group: Group, first: bool) -> str:
+        """Why this group is proposed, for the prompt."""
+        names = ", ".join(_name(f) for f in group.frames)
+        if group.doubtful:
+            return (
+                f"the demonstrations ruled out {names} by their variance, but not beyond doubt; "
+                "is it right?"
+            )
+        if all(g.doubtful for g in self.groups if g is not group):
+            return f"the demonstrations prefer {names}; confirm"
+        if self._prefer is not None and self._prefer in group.members:
+            return "the candidate goal most in the direction pushed"
+        where = "proposed first" if first else "the most likely left"
+        origin = _name(group.frames[0])
+        return f"{where}: its goal is {100.0 * group.origin_distance:.0f} cm from {origin}'s origin"
 
-    def drop(self, groups: Iterable[int], next_group: int | None) -> None:
-        """Remove these groups from the question; ``next_group`` is proposed next, if given."""
-        dropped = set(groups)
-        chosen = self.groups[next_group] if next_group is not None else None
-        self.groups = [g for i, g in enumerate(self.groups) if i not in dropped]
-        self.proposed = self.groups.index(chosen) if chosen is not None else None
+    def _situation(self) -> Situation:
+        assert self.proposed is not None
+        rows = self.placed.rows(self.live)
+        return Situation(
+            self.groups,
+            self.proposed,
+            [int(i) for i in self.placed.indices[rows]],
+            self.placed.positions[rows],
+            self.settings,
+        )
 
-    def apply(self, answer: Answer, settings: QuerySettings) -> tuple[Decision, list[list[str]]]:
+    def apply(self, answer: Answer) -> tuple[Decision, list[list[str]]]:
         """Decide what ``answer`` means and eliminate accordingly.
 
         Returns:
-            ``(decision, eliminated)``: after a :class:`Keep`, every other group
-            is eliminated; after a :class:`Reject`, its groups are eliminated
-            and leave the question.
+            ``(decision, eliminated)``: the decision and the frames of every
+            candidate it eliminated.
         """
-        assert self.proposed is not None
-        decision = decide(answer, self.groups, self.proposed, settings)
+        decision = decide(answer, self._situation())
         if isinstance(decision, Keep):
-            others = set(range(len(self.groups))) - {decision.group}
-            return decision, self.eliminate(others)
+            return decision, self._keep(decision.candidate)
         if isinstance(decision, Reject):
-            eliminated = self.eliminate(decision.groups)
-            self.drop(decision.groups, decision.next_group)
+            eliminated = self._eliminate(decision.candidates)
+            self.live -= set(decision.candidates)
+            self._prefer = decision.next_candidate
+            self._regroup()
             return decision, eliminated
         return decision, []
+
+    def _keep(self, candidate: int) -> list[list[str]]:
+        """Execute ``candidate``'s goal: eliminate every goal farther than D from it."""
+        rows = self.placed.rows(self.live)
+        row = int(self.placed.rows([candidate])[0])
+        gaps = np.linalg.norm(self.placed.positions[rows] - self.placed.positions[row], axis=1)
+        indices = [int(i) for i in self.placed.indices[rows]]
+        near = [
+            i
+            for i, gap in zip(indices, gaps, strict=True)
+            if gap <= self.settings.grouping_distance
+        ]
+        far = [i for i in indices if i not in near]
+        # What the teacher accepted is right here even if the variance test doubted it.
+        for i in near:
+            c = self.segment.candidates[i]
+            if c.reason == "variance":
+                c.status, c.reason = "valid", None
+        members = [candidate, *(i for i in near if i != candidate)]
+        chosen = [self.segment.candidates[i] for i in members]
+        variances = [c.variance for c in chosen if c.variance is not None]
+        self.kept = Group(
+            members=members,
+            goal=pose_from_pq(self.placed.positions[row], self.placed.quats[row]),
+            frames=[list(c.frames) for c in chosen],
+            variance=min(variances) if variances else 0.0,
+            weight=0.0,
+            origin_distance=float(self.placed.distances[row]),
+        )
+        return self._eliminate(far)
+
+    def _eliminate(self, candidates: set[int] | frozenset[int] | list[int]) -> list[list[str]]:
+        """Mark these candidates eliminated by feedback; their frame names."""
+        eliminated = []
+        for i in sorted(candidates):
+            candidate = self.segment.candidates[i]
+            candidate.status = "eliminated"
+            candidate.reason = "feedback"
+            eliminated.append(list(candidate.frames))
+        return eliminated
 
     def history_entry(
         self,

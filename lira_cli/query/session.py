@@ -16,10 +16,11 @@ from dataclasses import dataclass, field
 
 from ..errors import SceneError
 from ..geometry.transforms import FloatArray
+from ..learn.ranking import doubtful
 from ..model import Answer, Plan, PlanSegment, TaskModel
 from .events import Ask, Done, Event, Invalid, Resolved
 from .feedback import Keep, Refuse, Skip
-from .grouping import Group, candidate_groups
+from .grouping import Group, place_candidates
 from .question import Question
 from .scene import Scene, check_scene
 from .settings import QuerySettings
@@ -67,6 +68,7 @@ class Session:
         self.unsent: list[Event] = []
         self._index = 0
         self._question: Question | None = None
+        self._previous: set[str] = set()
 
     @property
     def finished(self) -> bool:
@@ -100,7 +102,7 @@ class Session:
         if self.pending is None or q is None or q.proposed is None:
             return [Invalid("there is no question to answer")]
         proposed = q.groups[q.proposed].frames
-        decision, eliminated = q.apply(answer, self.settings)
+        decision, eliminated = q.apply(answer)
         if isinstance(decision, Refuse):
             return [Invalid(decision.message), self.pending]
         self.model.history.append(
@@ -110,7 +112,7 @@ class Session:
         if isinstance(decision, Skip):
             return self._run(self._resolve(q, None))
         if isinstance(decision, Keep):
-            return self._run(self._resolve(q, q.groups[decision.group]))
+            return self._run(self._resolve(q, q.resolution))
         return self._run([])
 
     def _run(self, events: list[Event]) -> list[Event]:
@@ -125,8 +127,15 @@ class Session:
                     self.unsent = events
                     raise
             if q.settled:
-                events += self._resolve(q, q.groups[0])
+                events += self._resolve(q, q.resolution)
                 continue
+            if not q.groups:
+                self.unsent = events
+                msg = (
+                    f"{self.scene.source}: segment {q.segment.index}: every candidate goal was "
+                    "rejected in this scene; demonstrate the task in it (lira learn --into)"
+                )
+                raise SceneError(msg)
             self.questions += 1
             self.pending = q.ask(self.settings.feedback)
             events.append(self.pending)
@@ -136,14 +145,15 @@ class Session:
 
     def _open(self) -> Question:
         segment = self.model.segments[self._index]
-        groups = candidate_groups(
+        placed = place_candidates(
             segment,
             self.world.free_poses(),
             self.model.base_frame,
-            self.settings,
             self.scene.source,
+            previous=self._previous,
+            doubtful=doubtful(segment.candidates, len(self.model.demonstrations)),
         )
-        return Question(segment, groups)
+        return Question(segment, placed, self.settings)
 
     def _resolve(self, q: Question, group: Group | None) -> list[Event]:
         """Settle the segment on ``group`` (None: skipped), move the scene on, go to the next."""
@@ -151,7 +161,9 @@ class Session:
         self._index += 1
         following = self.model.segments[self._index] if not self.finished else None
         goal = group.goal if group is not None else None
-        self.world.advance(q.segment, following, goal)
+        moved = self.world.advance(q.segment, following, goal)
+        # The temporal prior: the next segment tends to use this segment's frame or the one moved.
+        self._previous = {*(group.frames[0] if group else ()), *moved}
         self._question = None
         self.pending = None
         return [Resolved(q.segment.index, group.frames if group else None, goal, q.asked)]

@@ -40,17 +40,24 @@ class World:
         carried = set(self.carried)
         return {f: p for f, p in self.poses.items() if f not in carried}
 
-    def advance(self, segment: Segment, following: Segment | None, goal_pose: Pose | None) -> None:
+    def advance(
+        self, segment: Segment, following: Segment | None, goal_pose: Pose | None
+    ) -> list[str]:
         """Execute a segment's goal (None: skipped): grasp or release at its end.
 
         Args:
             segment: The segment just resolved.
             following: The next segment, whose ``manipulated`` prior names what is grasped.
             goal_pose: The goal executed, or None when the segment was skipped.
+
+        Returns:
+            The frames grasped or released.
         """
         goal = transforms_from_poses([goal_pose])[0] if goal_pose is not None else None
+        moved: list[str] = []
         if segment.action_at_end == "grasp":
-            for frame in self._grasped(following, goal):
+            moved = self._grasped(following, goal)
+            for frame in moved:
                 if goal is None:
                     self.notes.append(
                         f"segment {segment.index} was skipped: where {frame} is from now on is unknown"
@@ -61,6 +68,7 @@ class World:
                         _Carried(frame, invert_transforms(goal[np.newaxis])[0] @ self.poses[frame])
                     )
         elif segment.action_at_end == "release":
+            moved = self.carried
             for carried in self._carried:
                 if goal is None:
                     self.notes.append(
@@ -70,6 +78,7 @@ class World:
                 else:
                     self.poses[carried.frame] = goal @ carried.frame_in_ee
             self._carried = []
+        return moved
 
     def _grasped(self, following: Segment | None, goal: FloatArray | None) -> list[str]:
         """What a grasp takes: what the demonstrations carried next, else the nearest free frame."""
