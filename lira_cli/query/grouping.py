@@ -29,7 +29,7 @@ from ..geometry.transforms import (
     pq_from_transforms,
 )
 from ..model import Candidate, Pose, Segment, pose_from_pq, transforms_from_poses
-from .priors import origin_distances, weights
+from .priors import group_weight, origin_distances, weights
 from .settings import QuerySettings
 
 BoolArray = npt.NDArray[np.bool_]
@@ -171,6 +171,7 @@ class Placed:
     weights: FloatArray
     distances: FloatArray
     doubtful: BoolArray
+    static: frozenset[str] = frozenset()
 
     def rows(self, candidates: Collection[int]) -> IntArray:
         """Rows of these candidate indices."""
@@ -185,6 +186,7 @@ def place_candidates(
     source: str,
     previous: Collection[str] = (),
     doubtful: Collection[int] = (),
+    static: Collection[str] = (),
 ) -> Placed:
     """The valid candidates of a segment (and the ``doubtful`` ones) placed in a scene.
 
@@ -195,6 +197,7 @@ def place_candidates(
         source: The scene, for messages.
         previous: Frames of the previous grasp or release (temporal prior).
         doubtful: Indices of candidates ruled out by variance alone, to confirm.
+        static: Frames that stay put (pairs with them weigh less).
 
     Raises:
         SceneError: No valid candidate is left, or none can be placed in this scene.
@@ -232,9 +235,10 @@ def place_candidates(
         indices=np.array(chosen, dtype=np.int64)[rows],
         positions=positions[rows],
         quats=quats[rows],
-        weights=weights(kept, distances, previous),
+        weights=weights(kept, distances, previous, static),
         distances=distances,
         doubtful=rows >= len(valid),
+        static=frozenset(static),
     )
 
 
@@ -280,7 +284,7 @@ def candidate_groups(
                 goal=pose_from_pq(placed.positions[centre], placed.quats[centre]),
                 frames=[list(c.frames) for c in chosen],
                 variance=min(variances) if variances else 0.0,
-                weight=float(placed.weights[members].sum()),
+                weight=group_weight(chosen, placed.weights[members], placed.static),
                 origin_distance=float(placed.distances[centre]),
                 doubtful=bool(placed.doubtful[members].all()),
             )

@@ -10,8 +10,14 @@
   object was put). Candidates on such a frame weigh :data:`TEMPORAL_FACTOR`
   times more.
 
-A group's weight is the sum of its members' weights: with equal weights,
-the most likely group is the largest, as in the paper.
+- **Pairs need two objects**: a pair with a frame that stays put (the base,
+  a camera on its mount) mostly repeats what its other frame predicts and is
+  rarely what a teacher means; it weighs :data:`STATIC_PAIR_FACTOR` as much.
+
+A group's weight is the sum of its members' weights, counting once the
+candidates that differ only by frames that stay put (``box+camera`` and
+``box`` predict the same goal wherever the camera is fixed): with equal
+weights, the most likely group is the largest, as in the paper.
 """
 
 from __future__ import annotations
@@ -27,6 +33,8 @@ from ..model import Candidate
 ORIGIN_SCALE = 0.02
 #: Weight factor of candidates on the frame of the previous grasp or release.
 TEMPORAL_FACTOR = 2.0
+#: Weight factor of a pair with a frame that stays put.
+STATIC_PAIR_FACTOR = 0.25
 
 
 def _to_segment(point: FloatArray, a: FloatArray, b: FloatArray) -> float:
@@ -61,9 +69,49 @@ def origin_distances(
 
 
 def weights(
-    candidates: Sequence[Candidate], distances: FloatArray, previous: Collection[str]
+    candidates: Sequence[Candidate],
+    distances: FloatArray,
+    previous: Collection[str],
+    static: Collection[str] = (),
 ) -> FloatArray:
-    """``(n,)`` prior weight of each candidate (relative: only their order and sums matter)."""
-    temporal = np.array([bool(set(c.frames) & set(previous)) for c in candidates], dtype=bool)
+    """``(n,)`` prior weight of each candidate (relative: only their order and sums matter).
+
+    Args:
+        candidates: The candidates.
+        distances: Their goals' distances to their frames' origins.
+        previous: Frames of the previous grasp or release.
+        static: Frames that stay put (the base, frames that never moved).
+    """
     w = np.exp(-np.where(np.isfinite(distances), distances, 1e3) / ORIGIN_SCALE)
-    return np.asarray(np.where(temporal, TEMPORAL_FACTOR * w, w), dtype=np.float64)
+    for i, c in enumerate(candidates):
+        if set(c.frames) & set(previous):
+            w[i] *= TEMPORAL_FACTOR
+        if len(c.frames) == 2 and set(c.frames) & set(static):
+            w[i] *= STATIC_PAIR_FACTOR
+    return np.asarray(w, dtype=np.float64)
+
+
+def group_weight(
+    candidates: Sequence[Candidate], member_weights: FloatArray, static: Collection[str]
+) -> float:
+    """Sum of the members' weights, the heaviest of each set of candidates on the same moving frames."""
+    best: dict[tuple[str, ...], float] = {}
+    for c, w in zip(candidates, member_weights.tolist(), strict=True):
+        support = tuple(sorted(set(c.frames) - set(static)))
+        best[support] = max(best.get(support, 0.0), float(w))
+    return float(sum(best.values()))
+
+
+def static_frames(
+    frame2base: dict[str, FloatArray],
+    demonstrated: Sequence[dict[str, FloatArray]],
+    base: str,
+    tolerance: float = 0.01,
+) -> set[str]:
+    """The base and the frames that are where every demonstration had them (within ``tolerance`` m)."""
+    static = {base}
+    for name, pose in frame2base.items():
+        seen = [d[name] for d in demonstrated if name in d]
+        if seen and all(np.linalg.norm(p[:3, 3] - pose[:3, 3]) <= tolerance for p in seen):
+            static.add(name)
+    return static

@@ -99,8 +99,13 @@ class Question:
         if self._prefer is not None and self._prefer in group.members:
             return "the candidate goal most in the direction pushed"
         where = "proposed first" if first else "the most likely left"
-        origin = _name(group.frames[0])
-        return f"{where}: its goal is {100.0 * group.origin_distance:.0f} cm from {origin}'s origin"
+        frames = group.frames[0]
+        origin = (
+            f"the line between {frames[0]} and {frames[1]}"
+            if len(frames) == 2
+            else f"{frames[0]}'s origin"
+        )
+        return f"{where}: its goal is {100.0 * group.origin_distance:.0f} cm from {origin}"
 
     def _situation(self) -> Situation:
         assert self.proposed is not None

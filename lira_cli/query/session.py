@@ -17,10 +17,11 @@ from dataclasses import dataclass, field
 from ..errors import SceneError
 from ..geometry.transforms import FloatArray
 from ..learn.ranking import doubtful
-from ..model import Answer, Plan, PlanSegment, TaskModel
+from ..model import Answer, Plan, PlanSegment, TaskModel, transforms_from_poses
 from .events import Ask, Done, Event, Invalid, Resolved
 from .feedback import Keep, Refuse, Skip
 from .grouping import Group, place_candidates
+from .priors import static_frames
 from .question import Question
 from .scene import Scene, check_scene
 from .settings import QuerySettings
@@ -69,6 +70,21 @@ class Session:
         self._index = 0
         self._question: Question | None = None
         self._previous: set[str] = set()
+        # Frames where every demonstration started with them: they stay put.
+        starts = [
+            dict(
+                zip(
+                    d.segments[0].frame_poses,
+                    transforms_from_poses(list(d.segments[0].frame_poses.values())),
+                    strict=True,
+                )
+            )
+            for d in self.model.demonstrations
+            if d.segments and d.segments[0].frame_poses
+        ]
+        self._static = static_frames(poses, starts, self.model.base_frame)
+        #: Per segment resolved, the free frames' poses it was resolved in.
+        self.scene_at: list[dict[str, FloatArray]] = []
 
     @property
     def finished(self) -> bool:
@@ -152,12 +168,14 @@ class Session:
             self.scene.source,
             previous=self._previous,
             doubtful=doubtful(segment.candidates, len(self.model.demonstrations)),
+            static=self._static,
         )
         return Question(segment, placed, self.settings)
 
     def _resolve(self, q: Question, group: Group | None) -> list[Event]:
         """Settle the segment on ``group`` (None: skipped), move the scene on, go to the next."""
         self.plan.append(q.plan_segment(group))
+        self.scene_at.append({f: p.copy() for f, p in self.world.free_poses().items()})
         self._index += 1
         following = self.model.segments[self._index] if not self.finished else None
         goal = group.goal if group is not None else None

@@ -1,0 +1,59 @@
+"""A truthful teacher: it knows the frame it meant in each segment and answers accordingly."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry.transforms import FloatArray
+from ..model import Answer, Feedback
+from ..query import Ask, Session, project_goals
+
+
+@dataclass(frozen=True)
+class TruthfulTeacher:
+    """Answers every question as a teacher who meant ``intended``.
+
+    Attributes:
+        intended: Segment index to the frames of the candidate meant.
+        feedback: How it answers: yes/no, a push towards the goal meant, or a move to it.
+        tolerance: A goal executed within this distance (m) of the one meant is right.
+    """
+
+    intended: Mapping[int, list[str]]
+    feedback: Feedback
+    tolerance: float
+
+    def goal(self, session: Session, segment: int) -> FloatArray | None:
+        """Where the candidate meant puts the segment's goal in the session's scene now."""
+        candidates = [
+            c
+            for c in session.model.segments[segment - 1].candidates
+            if c.frames == self.intended[segment]
+        ]
+        if not candidates:
+            return None
+        positions, _, available = project_goals(
+            candidates, session.world.free_poses(), session.model.base_frame
+        )
+        return positions[0] if available[0] else None
+
+    def answer(self, session: Session, ask: Ask) -> Answer:
+        """The truthful answer to ``ask``."""
+        meant = self.goal(session, ask.segment)
+        executed = np.array(ask.goal.position)
+        if meant is None:
+            return Answer(kind="skip")
+        if float(np.linalg.norm(meant - executed)) <= self.tolerance:
+            return Answer(kind="yes")
+        if self.feedback == "label":
+            return Answer(kind="no")
+        if self.feedback == "push":
+            direction = meant - executed
+            return Answer(
+                kind="push",
+                direction=(float(direction[0]), float(direction[1]), float(direction[2])),
+            )
+        return Answer(kind="move", position=(float(meant[0]), float(meant[1]), float(meant[2])))
