@@ -23,7 +23,7 @@ from .frontends import JsonLines, TextPrompt, stdin_stdout
 from .group import LiraGroup
 from .output import in_flags, note_line, read_progress, stdout_console, warning_line
 from .querying import Outputs, run_query
-from .render import model_summary, render_model, render_survey
+from .render import model_summary, render_model, render_simulation, render_survey
 
 app = typer.Typer(
     cls=LiraGroup,
@@ -458,3 +458,73 @@ def query(
     )
     outputs = Outputs(task, out, dry_run, plan, answers_before=len(model.history))
     run_query(session, front, outputs)
+
+
+def _intended(flags: list[str] | None) -> dict[int, list[str]] | None:
+    """``SEGMENT=FRAME`` or ``SEGMENT=A+B`` flags as a mapping."""
+    if not flags:
+        return None
+    intended: dict[int, list[str]] = {}
+    for flag in flags:
+        index, _, frames = flag.partition("=")
+        if not index.strip().isdigit() or not frames.strip():
+            msg = (
+                f"--intended {flag}: expected SEGMENT=FRAME or SEGMENT=A+B, e.g. --intended 2=tray"
+            )
+            raise UsageError(msg)
+        intended[int(index)] = [f.strip() for f in frames.split("+")]
+    return intended
+
+
+@app.command()
+def simulate(
+    task: Annotated[Path, typer.Argument(help="Task file.")] = Path("task.json"),
+    scenes: Annotated[int, typer.Option("--scenes", help="Number of random scenes.", min=1)] = 100,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed of the scenes.")] = 0,
+    feedback: Annotated[
+        Feedback | None,
+        typer.Option(
+            "--feedback",
+            help="The one feedback mode to measure. Default: label, push and move.",
+            show_default=False,
+        ),
+    ] = None,
+    intended: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--intended",
+            help="The candidate the teacher means: SEGMENT=FRAME or SEGMENT=A+B (repeatable). Default: per segment, the valid candidate whose goal was nearest its frame's origin when demonstrated.",
+            show_default=False,
+        ),
+    ] = None,
+    in_a_row: Annotated[
+        bool,
+        typer.Option(
+            "--in-a-row", help="Query the scenes one after the other, keeping what was taught."
+        ),
+    ] = False,
+    grouping_distance: Annotated[
+        float,
+        typer.Option(help="Goals within half this distance (m) of a group's goal are one group."),
+    ] = 0.05,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON for programs.")] = False,
+) -> None:
+    """Measure the questions a task needs in random scenes, answered by a truthful teacher."""
+    from ..study import simulate as run_simulation  # noqa: PLC0415 - only this command needs it
+
+    check_numbers(positive={"--grouping-distance": grouping_distance})
+    model = load_model(task)
+    report = run_simulation(
+        model,
+        str(task),
+        scenes=scenes,
+        seed=seed,
+        modes=[feedback] if feedback else ["label", "push", "move"],
+        intended=_intended(intended),
+        settings=QuerySettings(grouping_distance=grouping_distance),
+        in_a_row=in_a_row,
+    )
+    if as_json:
+        typer.echo(json.dumps(report.as_json(), indent=2))
+        return
+    render_simulation(stdout_console(), report)

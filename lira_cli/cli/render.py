@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ..model import Candidate, Segment, TaskModel
+from ..study import Report
 from ..survey import Survey
 from .output import in_flags
 
@@ -203,3 +204,46 @@ def model_summary(model: TaskModel, path: Path) -> dict[str, Any]:
         ],
         "history": [h.model_dump() for h in model.history],
     }
+
+
+def render_simulation(console: Console, report: Report) -> None:
+    """Per feedback mode: questions against the floor, the safety columns, the baseline."""
+    modes = report.modes
+    scenes = len(modes[0].scenes) if modes else 0
+    console.print(f"[bold]{report.task}[/bold]  {scenes} random scenes, seed {report.seed}")
+    console.print(
+        "intended: "
+        + ", ".join(f"segment {k} {candidate_name(v)}" for k, v in sorted(report.intended.items()))
+    )
+    table = Table(show_edge=False, pad_edge=False)
+    columns = (
+        "feedback",
+        "questions mean",
+        "median",
+        "max",
+        "floor",
+        "mean/floor",
+        "goals > 2 cm off",
+        "true frames lost",
+        "kinesthetic demos",
+    )
+    for column in columns:
+        table.add_column(column, justify="left" if column == "feedback" else "right")
+    for mode in modes:
+        s = mode.summary()
+        ratio = s["questions_mean"] / s["floor_mean"] if s["floor_mean"] else None
+        table.add_row(
+            s["feedback"],
+            f"{s['questions_mean']:.2f}",
+            f"{s['questions_median']:g}",
+            str(s["questions_max"]),
+            f"{s['floor_mean']:.2f}",
+            _fmt(ratio, 2),
+            str(s["wrong_goals"]),
+            str(s["true_frames_eliminated"]),
+            f"{s['kinesthetic_mean']:.2f}",
+        )
+    console.print(table)
+    failed = sum(m.summary()["failed"] for m in modes)
+    if failed:
+        console.print(f"[yellow]{failed} scene queries ended early (no candidate left)[/yellow]")
