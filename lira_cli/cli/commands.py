@@ -456,7 +456,9 @@ def query(
     front = (
         JsonLines(stdin, stdout) if protocol == "jsonl" else TextPrompt(stdin, stdout, not no_map)
     )
-    outputs = Outputs(task, out, dry_run, plan, answers_before=len(model.history))
+    outputs = Outputs(
+        task, out, dry_run, plan, len(model.history), progress_before=list(model.progress)
+    )
     run_query(session, front, outputs)
 
 

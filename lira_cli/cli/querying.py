@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Protocol
 
 from ..errors import QuitRequested
-from ..model import save_model, save_plan
+from ..model import Progress, save_model, save_plan
 from ..query import Done, Session
 
 
@@ -52,6 +52,7 @@ class Outputs:
         dry_run: Write no task file.
         plan: ``--plan``: write the plan here.
         answers_before: Answers the task held before the query.
+        progress_before: Stopped queries the task held before.
     """
 
     task: Path
@@ -59,15 +60,21 @@ class Outputs:
     dry_run: bool
     plan: Path | None
     answers_before: int
+    progress_before: list[Progress] = field(default_factory=list)
 
-    def write(self, session: Session, outcome: Outcome) -> None:
-        """The updated task (when an answer changed it, or with ``--out``) and the plan."""
-        changed = len(session.model.history) > self.answers_before
+    def write(self, session: Session, outcome: Outcome, *, complete: bool = True) -> None:
+        """The updated task (when the query changed it, or with ``--out``) and, when the
+        query is complete, the plan."""
+        model = session.saved_model()
+        changed = (
+            len(session.model.history) > self.answers_before
+            or model.progress != self.progress_before
+        )
         target = self.out or self.task
         if not self.dry_run and (changed or self.out is not None):
-            save_model(session.model, target)
+            save_model(model, target)
             outcome.written = str(target)
-        if self.plan is not None:
+        if complete and self.plan is not None:
             save_plan(session.plan_document(str(self.task)), self.plan)
 
 
@@ -80,8 +87,18 @@ def run_query(session: Session, front: Front, outputs: Outputs) -> None:
     """
     outcome = Outcome(dry_run=outputs.dry_run, plan=outputs.plan)
     try:
-        if front.run(session) is None:
-            msg = f"stopped after {session.questions} question(s); nothing written"
+        try:
+            done = front.run(session)
+        except KeyboardInterrupt:
+            done = None
+        if done is None:
+            # What was resolved is kept: the same query resumes after it.
+            outputs.write(session, outcome, complete=False)
+            said = f"stopped after {session.questions} question(s)"
+            if outcome.written:
+                msg = f"{said}; wrote {outcome.written}: the same query resumes after segment {len(session.plan)}"
+            else:
+                msg = f"{said}; nothing written"
             raise QuitRequested(msg)
         outputs.write(session, outcome)
         outcome.complete = True

@@ -214,6 +214,30 @@ class HistoryEntry(_Model):
     eliminated: list[list[str]] = Field(description="Candidates this answer eliminated.")
 
 
+class PlanSegment(_Model):
+    """One resolved (or skipped) segment of a plan."""
+
+    index: int = Field(ge=1)
+    action_at_end: Action
+    status: Literal["resolved", "unresolved"]
+    goal: Pose | None = Field(
+        description="End-effector goal in the base frame; null when unresolved."
+    )
+    frames: list[list[str]] = Field(
+        description="The candidates the goal depends on (each its frame names); empty when unresolved."
+    )
+    asked: bool = Field(description="The teacher was asked about this segment.")
+
+
+class Progress(_Model):
+    """A query that stopped before its last segment: what it resolved, to resume from."""
+
+    scene: str = Field(description="The scene file or recording, as given to lira query.")
+    segments: list[PlanSegment] = Field(
+        description="The segments handled so far, in order (resolved or skipped)."
+    )
+
+
 class TaskModel(_Model):
     """A task learned by lira."""
 
@@ -225,6 +249,11 @@ class TaskModel(_Model):
     demonstrations: list[Demonstration] = Field(min_length=1)
     segments: list[Segment]
     history: list[HistoryEntry] = Field(default_factory=list)
+    progress: list[Progress] = Field(
+        default_factory=list,
+        description="Queries that stopped early, one per scene: a later query of the same scene "
+        "resumes after the segments they handled.",
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> TaskModel:
@@ -258,21 +287,6 @@ class SceneFile(_Model):
 
     base_frame: str = Field(description="Must be the task's base frame.")
     frames: dict[str, Pose] = Field(description="Frame name to its pose in the base frame.")
-
-
-class PlanSegment(_Model):
-    """One resolved (or skipped) segment of a plan."""
-
-    index: int = Field(ge=1)
-    action_at_end: Action
-    status: Literal["resolved", "unresolved"]
-    goal: Pose | None = Field(
-        description="End-effector goal in the base frame; null when unresolved."
-    )
-    frames: list[list[str]] = Field(
-        description="The candidates the goal depends on (each its frame names); empty when unresolved."
-    )
-    asked: bool = Field(description="The teacher was asked about this segment.")
 
 
 class Plan(_Model):

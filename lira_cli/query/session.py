@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from ..errors import SceneError
 from ..geometry.transforms import FloatArray
 from ..learn.ranking import doubtful
-from ..model import Answer, Plan, PlanSegment, TaskModel, transforms_from_poses
+from ..model import Answer, Plan, PlanSegment, Progress, TaskModel, transforms_from_poses
 from .events import Ask, Done, Event, Invalid, Resolved
 from .feedback import Keep, Refuse, Skip
 from .grouping import Group, place_candidates
@@ -70,6 +70,9 @@ class Session:
         self._index = 0
         self._question: Question | None = None
         self._previous: set[str] = set()
+        # A query of this scene that stopped early resumes after what it handled.
+        resumed = next((p for p in self.model.progress if p.scene == self.scene.source), None)
+        self._replay: list[PlanSegment] = list(resumed.segments) if resumed else []
         # Frames where every demonstration started with them: they stay put.
         starts = [
             dict(
@@ -108,9 +111,22 @@ class Session:
             task=task, scene=self.scene.source, base_frame=self.model.base_frame, segments=self.plan
         )
 
+    @property
+    def resumed(self) -> int:
+        """Segments taken over from a query of this scene that stopped early."""
+        entry = next((p for p in self.model.progress if p.scene == self.scene.source), None)
+        return len(entry.segments) if entry else 0
+
     def start(self) -> list[Event]:
         """Events up to the first question (or to the end, when nothing is ambiguous)."""
         return self._run([])
+
+    def saved_model(self) -> TaskModel:
+        """The task to write: the answers so far, and where to resume if the query stopped early."""
+        progress = [p for p in self.model.progress if p.scene != self.scene.source]
+        if not self.finished and self.plan:
+            progress.append(Progress(scene=self.scene.source, segments=list(self.plan)))
+        return self.model.model_copy(update={"progress": progress})
 
     def answer(self, answer: Answer) -> list[Event]:
         """Apply the teacher's answer to the pending question; events up to the next question."""
@@ -134,6 +150,9 @@ class Session:
     def _run(self, events: list[Event]) -> list[Event]:
         """Resolve what needs no question; stop at the next one (events so far first)."""
         while not self.finished:
+            if self._replay and self._question is None:
+                events += self._take_over(self._replay.pop(0))
+                continue
             q = self._question
             if q is None:
                 try:
@@ -185,6 +204,17 @@ class Session:
         self._question = None
         self.pending = None
         return [Resolved(q.segment.index, group.frames if group else None, goal, q.asked)]
+
+    def _take_over(self, entry: PlanSegment) -> list[Event]:
+        """Settle a segment as the stopped query of this scene did."""
+        segment = self.model.segments[self._index]
+        self.plan.append(entry)
+        self.scene_at.append({f: p.copy() for f, p in self.world.free_poses().items()})
+        self._index += 1
+        following = self.model.segments[self._index] if not self.finished else None
+        moved = self.world.advance(segment, following, entry.goal)
+        self._previous = {*(entry.frames[0] if entry.frames else ()), *moved}
+        return [Resolved(segment.index, entry.frames or None, entry.goal, entry.asked)]
 
     @property
     def poses(self) -> dict[str, FloatArray]:

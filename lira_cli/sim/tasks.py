@@ -277,4 +277,42 @@ BETWEEN = Task(
     },
 )
 
-TASKS = {task.name: task for task in (CUP, FRUIT, BOXES, BETWEEN)}
+# --- The user study: stacking pairs of six boxes (section 4.2) ------------------
+
+#: Places on the table, a 2 x 3 grid in front of the robot.
+GRID = [(0.40, -0.20), (0.55, -0.20), (0.40, 0.0), (0.55, 0.0), (0.40, 0.20), (0.55, 0.20)]
+
+
+def _six_boxes(order: tuple[int, ...], yaw: float = 0.0) -> Layout:
+    """``box_1`` .. ``box_6`` on the grid places ``order`` (one per box)."""
+    return {
+        f"box_{n}": pose(GRID[place][0], GRID[place][1], BOX, yaw)
+        for n, place in enumerate(order, start=1)
+    }
+
+
+def _stacking_script(teacher: Teacher, layout: Layout) -> None:
+    for top, bottom in (("box_1", "box_2"), ("box_3", "box_4"), ("box_5", "box_6")):
+        teacher.pick(top, grasp_in(0.02), BOX)
+        teacher.place(layout[bottom] @ translate((0.0, 0.0, BOX)) @ grasp_in(0.02))
+
+
+STACKING = Task(
+    name="stacking",
+    title="put box 1 on box 2, box 3 on box 4 and box 5 on box 6 (the paper's user study)",
+    base="panda_link0",
+    container="mcap",
+    suffix=".mcap",
+    demos=[_six_boxes((0, 1, 2, 3, 4, 5))],
+    # Scenarios 2 to 4 of the study: the boxes rearranged after each one, in a fixed order.
+    scenes={
+        "scenario_2": _six_boxes((5, 2, 1, 4, 3, 0)),
+        "scenario_3": _six_boxes((2, 5, 0, 3, 4, 1)),
+        "scenario_4": _six_boxes((4, 3, 5, 0, 1, 2)),
+    },
+    answer=[["box_1"], ["box_2"], ["box_3"], ["box_4"], ["box_5"], ["box_6"]],
+    perform=_stacking_script,
+    record=lambda tl: ros2_tf(tl, arm="panda", objects="mocap_topics"),
+)
+
+TASKS = {task.name: task for task in (CUP, FRUIT, BOXES, BETWEEN, STACKING)}
