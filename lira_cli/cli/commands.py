@@ -23,7 +23,7 @@ from .frontends import JsonLines, TextPrompt, stdin_stdout
 from .group import LiraGroup
 from .output import in_flags, note_line, read_progress, stdout_console, warning_line
 from .querying import Outputs, run_query
-from .render import model_summary, render_model, render_simulation, render_survey
+from .render import history_table, model_summary, render_model, render_simulation, render_survey
 
 app = typer.Typer(
     cls=LiraGroup,
@@ -530,3 +530,52 @@ def simulate(
         typer.echo(json.dumps(report.as_json(), indent=2))
         return
     render_simulation(stdout_console(), report)
+
+
+@app.command()
+def history(
+    task: Annotated[Path, typer.Argument(help="Task file.")] = Path("task.json"),
+    undo: Annotated[
+        int | None,
+        typer.Option(
+            "--undo",
+            help="Take back answer N (as numbered here) and everything it eliminated; writes TASK.",
+            show_default=False,
+        ),
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON for programs.")] = False,
+) -> None:
+    """List the teacher's answers; take one back with --undo N."""
+    from ..learn.history import undo as undo_answer  # noqa: PLC0415 - only --undo needs learning
+
+    model = load_model(task)
+    if undo is not None:
+        entry = model.history[undo - 1] if 1 <= undo <= len(model.history) else None
+        updated = undo_answer(model, undo)
+        save_model(updated, task)
+        assert entry is not None
+        back = len(entry.eliminated)
+        note_line(
+            f"took back answer {undo} ({entry.answer.kind} in segment {entry.segment}, {entry.scene}): "
+            f"{back} candidate{'s' if back != 1 else ''} valid again; wrote {task}"
+        )
+        model = updated
+    if as_json:
+        typer.echo(
+            json.dumps(
+                {
+                    "task": str(task),
+                    "history": [
+                        {"number": n, **h.model_dump()}
+                        for n, h in enumerate(model.history, start=1)
+                    ],
+                },
+                indent=2,
+            )
+        )
+        return
+    console = stdout_console()
+    if model.history:
+        console.print(history_table(model))
+    else:
+        console.print(f"{task}: no answers yet")

@@ -9,7 +9,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from ..model import Candidate, Segment, TaskModel
+from ..model import Candidate, HistoryEntry, Segment, TaskModel
 from ..study import Report
 from ..survey import Survey
 from .output import in_flags
@@ -140,24 +140,37 @@ def render_model(console: Console, model: TaskModel, path: Path) -> None:
                 console.print(f"  eliminated ({reason}): {', '.join(names)}")
     if model.history:
         console.print()
-        table = Table(title="history", title_justify="left", show_edge=False, pad_edge=False)
-        for column in ("time", "scene", "segment", "proposed", "answer", "eliminated"):
-            table.add_column(column)
-        for entry in model.history:
-            answer: str = entry.answer.kind
-            if entry.answer.direction is not None:
-                answer += " " + " ".join(f"{v:+.2f}" for v in entry.answer.direction)
-            if entry.answer.position is not None:
-                answer += " " + " ".join(f"{v:.3f}" for v in entry.answer.position)
-            table.add_row(
-                entry.timestamp,
-                entry.scene,
-                str(entry.segment),
-                ", ".join(candidate_name(c) for c in entry.proposed),
-                answer,
-                ", ".join(candidate_name(c) for c in entry.eliminated) or "-",
-            )
-        console.print(table)
+        console.print(history_table(model))
+
+
+def _answer_text(entry: HistoryEntry) -> str:
+    answer: str = entry.answer.kind
+    if entry.answer.direction is not None:
+        answer += " " + " ".join(f"{v:+.2f}" for v in entry.answer.direction)
+    if entry.answer.position is not None:
+        answer += " " + " ".join(f"{v:.3f}" for v in entry.answer.position)
+    return answer
+
+
+def history_table(model: TaskModel) -> Table:
+    """The teacher's answers, numbered from 1 as ``lira history --undo N`` takes them."""
+    table = Table(title="history", title_justify="left", show_edge=False, pad_edge=False)
+    for column in ("#", "time", "scene", "segment", "proposed", "answer", "eliminated"):
+        table.add_column(column, justify="right" if column == "#" else "left")
+    for number, entry in enumerate(model.history, start=1):
+        eliminated = ", ".join(candidate_name(c) for c in entry.eliminated) or "-"
+        if entry.restored:
+            eliminated += "; made valid: " + ", ".join(candidate_name(c) for c in entry.restored)
+        table.add_row(
+            str(number),
+            entry.timestamp,
+            entry.scene,
+            str(entry.segment),
+            ", ".join(candidate_name(c) for c in entry.proposed),
+            _answer_text(entry),
+            eliminated,
+        )
+    return table
 
 
 def model_summary(model: TaskModel, path: Path) -> dict[str, Any]:

@@ -212,6 +212,11 @@ class HistoryEntry(_Model):
     )
     answer: Answer
     eliminated: list[list[str]] = Field(description="Candidates this answer eliminated.")
+    restored: list[list[str]] = Field(
+        default_factory=list,
+        description="Candidates this answer made valid again: ruled out by variance alone, "
+        "then accepted by the teacher.",
+    )
 
 
 class PlanSegment(_Model):

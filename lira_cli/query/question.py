@@ -42,6 +42,8 @@ class Question:
     proposed: int | None = None
     asked: bool = False
     kept: Group | None = None
+    #: Candidates the last answer made valid again (the variance test had doubted them).
+    restored: list[list[str]] = field(default_factory=list)
     _prefer: int | None = None
 
     def __post_init__(self) -> None:
@@ -153,6 +155,7 @@ class Question:
             c = self.segment.candidates[i]
             if c.reason == "variance":
                 c.status, c.reason = "valid", None
+                self.restored.append(list(c.frames))
         members = [candidate, *(i for i in near if i != candidate)]
         chosen = [self.segment.candidates[i] for i in members]
         variances = [c.variance for c in chosen if c.variance is not None]
@@ -193,6 +196,7 @@ class Question:
             proposed=proposed,
             answer=answer,
             eliminated=eliminated,
+            restored=list(self.restored),
         )
 
     def plan_segment(self, group: Group | None) -> PlanSegment:
