@@ -206,7 +206,10 @@ def learn(
     ] = False,
     force: Annotated[
         bool,
-        typer.Option("--force", help="Replace an output file that holds the teacher's feedback."),
+        typer.Option(
+            "--force",
+            help="Replace an output file that holds the teacher's feedback; learn demonstrations that agree on no frame.",
+        ),
     ] = False,
 ) -> None:
     """Learn a task model from demonstrations and write it as JSON."""
@@ -246,6 +249,7 @@ def learn(
             settings,
             into=model_in,
             given=frozenset(given),
+            force=force,
             warn=warning_line,
             progress=progress,
         )

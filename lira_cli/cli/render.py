@@ -9,7 +9,9 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from ..learn.diagnostics import never_separated_warnings
 from ..model import Candidate, HistoryEntry, Segment, TaskModel
+from ..query.grouping import likeliest_as_demonstrated
 from ..study import Report
 from ..survey import Survey
 from .output import in_flags
@@ -105,6 +107,9 @@ def render_model(console: Console, model: TaskModel, path: Path) -> None:
         f"{len(model.segments)} segments"
     )
     console.print("frames: " + ", ".join(model.frames))
+    likeliest = likeliest_as_demonstrated(model)
+    for warning in never_separated_warnings(model.demonstrations, model.segments):
+        console.print(f"[yellow]warning[/yellow] {warning}")
     for demo in model.demonstrations:
         events = ", ".join(f"{e.kind} at {e.time:.2f} s" for e in demo.events)
         console.print(
@@ -129,6 +134,13 @@ def render_model(console: Console, model: TaskModel, path: Path) -> None:
         )
         for prior in segment.priors:
             console.print(f"  prior {prior.name}: {prior.detail}")
+        if len(valid) > 1 and segment.index in likeliest:
+            frames, distance = likeliest[segment.index]
+            console.print(
+                f"  proposed first where the frames are as demonstrated: {candidate_name(frames)} "
+                f"(its goal is {100 * distance:.0f} cm from its frame's origin; goals near their "
+                "frame's origin are asked about first)"
+            )
         if valid:
             console.print(_valid_table(segment))
         eliminated = [c for c in segment.candidates if c.status == "eliminated"]
@@ -175,7 +187,9 @@ def history_table(model: TaskModel) -> Table:
 
 def model_summary(model: TaskModel, path: Path) -> dict[str, Any]:
     """Machine-readable summary for ``lira inspect --json``."""
+    likeliest = likeliest_as_demonstrated(model)
     return {
+        "warnings": never_separated_warnings(model.demonstrations, model.segments),
         "task": str(path),
         "schema_version": model.schema_version,
         "base_frame": model.base_frame,
@@ -196,6 +210,14 @@ def model_summary(model: TaskModel, path: Path) -> dict[str, Any]:
                 "action_at_end": s.action_at_end,
                 "gripper_closed": s.gripper_closed,
                 "resolved": len(s.valid()) == 1,
+                "proposed_first": (
+                    {
+                        "frames": likeliest[s.index][0],
+                        "origin_distance": likeliest[s.index][1],
+                    }
+                    if len(s.valid()) > 1 and s.index in likeliest
+                    else None
+                ),
                 "priors": [p.model_dump() for p in s.priors],
                 "valid": [
                     {

@@ -23,6 +23,7 @@ from ..demo.streams import DemoStreams, load_streams
 from ..errors import DataError, RoleError, UsageError, Warn
 from ..model import Candidate, Demonstration, Parameters, Prior, Segment, TaskModel
 from .candidates import Draft, draft_candidates
+from .diagnostics import disagreements, never_separated_warnings
 from .priors import earlier_feedback, manipulation_prior
 from .ranking import rank_by_variance
 
@@ -131,6 +132,7 @@ def learn(
     *,
     into: TaskModel | None = None,
     given: frozenset[str] = frozenset(),
+    force: bool = False,
     warn: Warn = lambda _: None,
     progress: Callable[[Path], ProgressCallback | None] = lambda _: None,
 ) -> TaskModel:
@@ -139,6 +141,7 @@ def learn(
     Args:
         given: The settings the user named (the rest are defaults, or with
             ``into`` the task's own values).
+        force: Learn demonstrations that agree on no frame (with a warning).
 
     Raises:
         LiraError: Any bad input, with a message naming the file.
@@ -188,6 +191,22 @@ def learn(
     segments = build_segments(
         demos, [base, *frames], base, parameters, into.segments if into else ()
     )
+    disagreeing = disagreements(segments, len(demos))
+    if disagreeing:
+        msg = (
+            f"the {len(demos)} demonstrations agree on no frame in {len(disagreeing)} "
+            "segment(s): they may not be of the same task; record them again the same way, "
+            "or pass `force` to learn them anyway"
+        )
+        if not force:
+            raise DataError(msg, disagreeing)
+        warn(
+            msg.replace(", or pass `force` to learn them anyway", "")
+            + ": "
+            + "; ".join(disagreeing)
+        )
+    for line in never_separated_warnings(demos, segments):
+        warn(line)
     return TaskModel(
         base_frame=base,
         frames=[base, *frames],

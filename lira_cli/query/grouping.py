@@ -28,7 +28,7 @@ from ..geometry.transforms import (
     pair_frames,
     pq_from_transforms,
 )
-from ..model import Candidate, Pose, Segment, pose_from_pq, transforms_from_poses
+from ..model import Candidate, Pose, Segment, TaskModel, pose_from_pq, transforms_from_poses
 from .priors import group_weight, origin_distances, weights
 from .settings import QuerySettings
 
@@ -308,3 +308,23 @@ def proposal_order(groups: Sequence[Group]) -> list[int]:
             min(groups[g].members),
         ),
     )
+
+
+def likeliest_as_demonstrated(model: TaskModel) -> dict[int, tuple[list[str], float]]:
+    """Per segment with a valid candidate, the one the origin prior puts first in the
+    scene of the first demonstration, and its goal's distance to its frame's origin."""
+    demo = model.demonstrations[0]
+    found = {}
+    for k, segment in enumerate(model.segments):
+        valid = segment.valid()
+        if not valid:
+            continue
+        poses = demo.segments[k].frame_poses
+        frame2base = dict(zip(poses, transforms_from_poses(list(poses.values())), strict=True))
+        positions, _, available = project_goals(valid, frame2base, model.base_frame)
+        distances = np.where(
+            available, origin_distances(valid, positions, frame2base, model.base_frame), np.inf
+        )
+        best = int(np.argmin(distances))
+        found[segment.index] = (list(valid[best].frames), float(distances[best]))
+    return found

@@ -28,9 +28,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import LiraError, UsageError
-from ..model import Feedback, TaskModel, transforms_from_poses
+from ..model import Feedback, TaskModel
 from ..query import QuerySettings, Session, project_goals
-from ..query.priors import origin_distances
+from ..query.grouping import likeliest_as_demonstrated
 from .scenes import Generated, random_scenes
 from .teacher import TruthfulTeacher
 
@@ -99,19 +99,7 @@ class Report:
 
 def default_intended(model: TaskModel) -> dict[int, list[str]]:
     """Per segment, the valid candidate whose goal was nearest its frame's origin when demonstrated."""
-    demo = model.demonstrations[0]
-    intended = {}
-    for k, segment in enumerate(model.segments):
-        valid = segment.valid()
-        if not valid:
-            continue
-        poses = demo.segments[k].frame_poses
-        frame2base = dict(zip(poses, transforms_from_poses(list(poses.values())), strict=True))
-        positions, _, available = project_goals(valid, frame2base, model.base_frame)
-        distances = origin_distances(valid, positions, frame2base, model.base_frame)
-        distances = np.where(available, distances, np.inf)
-        intended[segment.index] = list(valid[int(np.argmin(distances))].frames)
-    return intended
+    return {k: frames for k, (frames, _) in likeliest_as_demonstrated(model).items()}
 
 
 def check_intended(model: TaskModel, intended: Mapping[int, list[str]]) -> None:
