@@ -29,7 +29,8 @@ def test_text_prompt_with_plain_lines(lira: Lira, learned: dict[str, Path], tmp_
     out = result.stdout
     assert "segment 1: resolved without a question" in out
     assert "segment 2 (ends with release): is this the goal?" in out
-    assert "it depends on: box_green" in out
+    assert "it depends on: box_orange" in out
+    assert "why: proposed first: its goal is 3 cm from box_orange's origin" in out
     assert "1 other group of candidates remains" in out
     assert "top view" in out
     assert "unknown answer 'what'" in out
@@ -38,29 +39,54 @@ def test_text_prompt_with_plain_lines(lira: Lira, learned: dict[str, Path], tmp_
     assert "1 question; wrote" in result.stderr
     assert [
         c["frames"] for c in load(task)["segments"][1]["candidates"] if c["status"] == "valid"
-    ] == [["box_orange"]]
+    ] == [["box_green"]]
     plan = load(tmp_path / "plan.json")
     assert [s["status"] for s in plan["segments"]] == ["resolved", "resolved"]
-    assert plan["segments"][1]["frames"] == [["box_orange"]]
+    assert plan["segments"][1]["frames"] == [["box_green"]]
     assert plan["segments"][1]["asked"] is True
     inspect = lira("inspect", task)
     assert "history" in inspect.stdout
-    assert "box_green" in inspect.stdout
+    assert "box_orange" in inspect.stdout
 
 
-def test_end_of_input_is_quit_and_writes_nothing(
+def test_end_of_input_keeps_what_was_resolved_and_the_same_query_resumes(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
+
+    for text, said in (
+        ("", f"wrote {task}: the same query resumes after segment 1"),
+        ("quit\n", "nothing written"),  # it had nothing new to keep
+    ):
+        result = lira("query", task, "--scene", scene, "--plan", tmp_path / "plan.json", stdin=text)
+        assert result.exit_code == 130
+        assert said in result.stderr
+        progress = load(task)["progress"]
+        assert [(p["scene"], len(p["segments"])) for p in progress] == [(str(scene), 1)]
+        assert not (tmp_path / "plan.json").exists()
+
+    resumed = lira("query", task, "--scene", scene, stdin="y\n")
+
+    assert resumed.exit_code == 0, resumed.stderr
+    assert resumed.stdout.count("is this the goal?") == 1
+    assert "segment 1: resolved" in resumed.stdout
+    assert "1 question; wrote" in resumed.stderr
+    assert load(task)["progress"] == []
+
+
+def test_a_dry_run_that_stops_writes_nothing(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
     task = copy_task(learned["boxes"], tmp_path)
     before = task.read_bytes()
     scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
 
-    for text in ("", "quit\n"):
-        result = lira("query", task, "--scene", scene, "--plan", tmp_path / "plan.json", stdin=text)
-        assert result.exit_code == 130
-        assert "nothing written" in result.stderr
-        assert task.read_bytes() == before
-        assert not (tmp_path / "plan.json").exists()
+    result = lira("query", task, "--scene", scene, "--dry-run", stdin="quit\n")
+
+    assert result.exit_code == 130
+    assert "stopped after 1 question(s); nothing written" in result.stderr
+    assert task.read_bytes() == before
 
 
 def test_jsonl_protocol_lines_are_spelled_as_documented(
@@ -85,21 +111,31 @@ def test_jsonl_protocol_lines_are_spelled_as_documented(
         "done",
     ]
     ask = events[1]
-    assert set(ask) == {"event", "segment", "action", "goal", "group", "groups_left", "feedback"}
+    assert set(ask) == {
+        "event",
+        "segment",
+        "action",
+        "goal",
+        "group",
+        "groups_left",
+        "feedback",
+        "reason",
+    }
     assert (ask["segment"], ask["action"], ask["group"], ask["groups_left"], ask["feedback"]) == (
         2,
         "release",
-        [["box_green"]],
+        [["box_orange"]],
         2,
         "label",
     )
+    assert ask["reason"] == "proposed first: its goal is 3 cm from box_orange's origin"
     assert set(ask["goal"]) == {"position", "orientation"}
     assert events[3] == ask  # the same question again
     assert "not valid JSON" in events[2]["message"]
     assert events[6] == {
         "event": "resolved",
         "segment": 2,
-        "group": [["box_orange"]],
+        "group": [["box_green"]],
         "goal": events[6]["goal"],
         "asked": True,
     }
@@ -185,7 +221,11 @@ def _text_line(answer: Answer) -> str:
     return {"yes": "y", "no": "n", "skip": "skip"}[answer.kind]
 
 
-@pytest.mark.parametrize(("mode", "questions"), [("label", 8), ("push", 4), ("move", 2)])
+#: A teacher who means the robot base in segment 2 of the fruit task: proposed last.
+MEANT = {**teacher.truth("fruit"), 2: ["fr3_link0"]}
+
+
+@pytest.mark.parametrize(("mode", "questions"), [("label", 6), ("push", 3), ("move", 2)])
 def test_the_text_prompt_asks_as_many_questions_as_the_session(
     lira: Lira, learned: dict[str, Path], tmp_path: Path, mode: Feedback, questions: int
 ) -> None:
@@ -194,7 +234,7 @@ def test_the_text_prompt_asks_as_many_questions_as_the_session(
     s.start()
     lines = []
     while s.pending is not None:
-        reply = teacher.answer(s, s.pending, teacher.truth("fruit"), mode)
+        reply = teacher.answer(s, s.pending, MEANT, mode)
         lines.append(_text_line(reply))
         s.answer(reply)
     # ...typed at the prompt.
@@ -216,22 +256,21 @@ def test_the_text_prompt_asks_as_many_questions_as_the_session(
     assert f"{questions} questions; wrote {task}" in result.stderr
     assert result.stdout.count("is this the goal?") == questions
     assert "top view" not in result.stdout
-    plan_frames = [p.frames for p in s.plan]
     assert [
         c["frames"]
         for seg in load(task)["segments"]
         for c in seg["candidates"]
         if c["status"] == "valid"
-    ] == [f for frames in plan_frames for f in frames]
+    ] == [c.frames for seg in s.model.segments for c in seg.valid()]
 
 
-@pytest.mark.parametrize(("mode", "questions"), [("label", 8), ("push", 4), ("move", 2)])
+@pytest.mark.parametrize(("mode", "questions"), [("label", 6), ("push", 3), ("move", 2)])
 def test_a_program_speaks_the_jsonl_protocol(
     learned: dict[str, Path], tmp_path: Path, mode: str, questions: int
 ) -> None:
     # The program knows the right goal of each segment (it watched the teacher).
     s = teacher.sample_session(learned["fruit"], "fruit", "crates_shuffled", "move")
-    teacher.run(s, teacher.truth("fruit"), "move")
+    teacher.run(s, MEANT, "move")
     goals = {p.index: goal_position(p.goal) for p in s.plan}
     task = copy_task(learned["fruit"], tmp_path)
     scene = SAMPLES / "fruit" / "scenes" / "crates_shuffled.json"
@@ -260,7 +299,7 @@ def test_a_program_speaks_the_jsonl_protocol(
             events.append(event)
             if event["event"] != "ask":
                 continue
-            right = teacher.truth("fruit")[event["segment"]]
+            right = MEANT[event["segment"]]
             goal = goals[event["segment"]]
             if right in event["group"]:
                 reply: dict[str, Any] = {"answer": "yes"}
@@ -281,7 +320,7 @@ def test_a_program_speaks_the_jsonl_protocol(
     assert sum(e["event"] == "ask" for e in events) == questions
     assert events[-1] == {"event": "done", "questions": questions, "written": str(task)}
     resolved = {e["segment"]: e["group"] for e in events if e["event"] == "resolved"}
-    assert all(teacher.truth("fruit")[k] in group for k, group in resolved.items())
+    assert all(MEANT[k] in group for k, group in resolved.items())
 
 
 def test_notes_of_the_session_reach_stderr(

@@ -15,26 +15,30 @@ from tests.support import goal_position, triple
 def test_label_no_eliminates_the_proposed_group_only(learned: dict[str, Path]) -> None:
     s = teacher.broken_stack(learned)
     assert s.pending is not None
-    assert s.pending.group == [["box_green"]]
+    # Proposed first: the goal 3 cm above the orange box's origin, not 8 cm above the green one's.
+    assert s.pending.group == [["box_orange"]]
+    assert s.pending.reason == "proposed first: its goal is 3 cm from box_orange's origin"
 
     events = s.answer(Answer(kind="no"))
 
     assert [type(e) for e in events][:1] == [Resolved]
+    assert isinstance(events[0], Resolved)
+    assert events[0].group == [["box_green"]]
     entry = s.model.history[-1]
     assert entry.answer.kind == "no"
-    assert entry.proposed == [["box_green"]]
-    assert entry.eliminated == [["box_green"]]
+    assert entry.proposed == [["box_orange"]]
+    assert entry.eliminated == [["box_orange"]]
     assert entry.scene.endswith("stack_broken.json")
     assert entry.feedback == "label"
-    green = next(c for c in s.model.segments[1].candidates if c.frames == ["box_green"])
-    assert (green.status, green.reason) == ("eliminated", "feedback")
+    orange = next(c for c in s.model.segments[1].candidates if c.frames == ["box_orange"])
+    assert (orange.status, orange.reason) == ("eliminated", "feedback")
 
 
 def test_a_push_the_wrong_way_is_refused_and_changes_nothing(learned: dict[str, Path]) -> None:
     s = teacher.broken_stack(learned, "push")
-    orange = teacher.true_goal(s, ["box_orange"])
+    green = teacher.true_goal(s, ["box_green"])
     assert s.pending is not None
-    away = triple(goal_position(s.pending.goal) - orange)
+    away = triple(goal_position(s.pending.goal) - green)
 
     events = s.answer(Answer(kind="push", direction=away))
 
@@ -50,15 +54,15 @@ def test_a_push_the_wrong_way_is_refused_and_changes_nothing(learned: dict[str, 
 
 def test_a_huge_push_is_only_a_direction(learned: dict[str, Path]) -> None:
     s = teacher.broken_stack(learned, "push")
-    orange = teacher.true_goal(s, ["box_orange"])
+    green = teacher.true_goal(s, ["box_green"])
     assert s.pending is not None
-    towards = orange - goal_position(s.pending.goal)
+    towards = green - goal_position(s.pending.goal)
     huge = triple(towards / np.abs(towards).max() * 1e308)
 
     events = s.answer(Answer(kind="push", direction=huge))
 
     assert isinstance(events[0], Resolved)
-    assert events[0].group == [["box_orange"]]
+    assert events[0].group == [["box_green"]]
 
 
 def test_a_move_far_from_every_goal_asks_again(learned: dict[str, Path]) -> None:

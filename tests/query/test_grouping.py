@@ -6,6 +6,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from lira_cli.model import load_model
 from lira_cli.query import group_goals, project_goals
@@ -25,13 +28,37 @@ def test_a_pair_goal_keeps_its_proportion_and_offset(learned: dict[str, Path]) -
     assert positions[0] == pytest.approx([0.3, 0.0, -0.02], abs=0.005)
 
 
-def test_goals_group_by_connected_components() -> None:
+def test_goals_group_in_balls_of_half_the_grouping_distance() -> None:
+    # Goals 4 cm apart in a row: connected components would chain all three into one group.
     positions = np.array([[0.0, 0, 0], [0.04, 0, 0], [0.08, 0, 0], [1.0, 0, 0]])
     quats = np.tile([0.0, 0.0, 0.0, 1.0], (4, 1))
 
-    # a-b and b-c are within 5 cm, a-c is not: still one group.
-    assert group_goals(positions, quats, 0.05).tolist() == [0, 0, 0, 1]
-    assert group_goals(positions, quats, 0.01).tolist() == [0, 1, 2, 3]
+    assert group_goals(positions, quats, 0.05).tolist() == [0, 1, 2, 3]
+    # Centred on the best ranked goal (the middle one), a ball of 5 cm takes both neighbours.
+    assert group_goals(positions, quats, 0.10, order=[1, 0, 2, 3]).tolist() == [0, 0, 0, 1]
+    assert group_goals(positions, quats, 0.10).tolist() == [0, 0, 1, 2]
     turned = quats.copy()
     turned[1] = (0.0, 0.0, np.sin(0.5), np.cos(0.5))  # 1 rad about z
-    assert group_goals(positions, turned, 0.05, angle=0.2).tolist() == [0, 1, 2, 3]
+    assert group_goals(positions, turned, 0.10, angle=0.2, order=[1, 0, 2, 3]).tolist() == [1, 0, 2, 3]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    arrays(np.float64, (30, 3), elements=st.floats(-0.2, 0.2)),
+    st.floats(0.01, 0.2),
+    st.permutations(list(range(30))),
+)
+def test_every_member_lies_within_half_the_distance_of_its_centre(
+    positions: np.ndarray, distance: float, order: list[int]
+) -> None:
+    quats = np.tile([0.0, 0.0, 0.0, 1.0], (30, 1))
+
+    labels = group_goals(positions, quats, distance, order=order)
+
+    assert (labels >= 0).all()
+    centres = {}
+    for row in order:  # the first of each label in rank order is its centre
+        centres.setdefault(int(labels[row]), row)
+    for row, label in enumerate(labels.tolist()):
+        gap = np.linalg.norm(positions[row] - positions[centres[label]])
+        assert gap <= distance / 2 + 1e-12

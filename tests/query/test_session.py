@@ -56,32 +56,36 @@ def test_box_stacking_asks_only_once_the_stack_is_broken(
     assert [c.frames for c in model.segments[1].valid()] == [["box_orange"]]
 
 
-@pytest.mark.parametrize(("mode", "questions"), [("label", 8), ("push", 4), ("move", 2)])
-def test_fruit_into_four_crates(learned: dict[str, Path], mode: Feedback, questions: int) -> None:
+@pytest.mark.parametrize("mode", MODES)
+def test_fruit_into_four_crates_asks_once_per_place(
+    learned: dict[str, Path], mode: Feedback
+) -> None:
     s = teacher.sample_session(learned["fruit"], "fruit", "crates_shuffled", mode)
 
-    assert teacher.run(s, teacher.truth("fruit"), mode) == questions
+    # The crate whose goal lies nearest its origin is proposed first, and is the right one.
+    assert teacher.run(s, teacher.truth("fruit"), mode) == 2
 
     teacher.assert_truthful_plan(s, "fruit")
-    # In segment 2 the right crate is the last one label proposes: five no's.
-    place = [h for h in s.model.history if h.segment == 2]
-    assert len(place) == {"label": 5, "push": 2, "move": 1}[mode]
+    assert [h.segment for h in s.model.history] == [2, 4]
+    assert all(h.answer.kind == "yes" for h in s.model.history)
 
 
-def test_push_and_move_need_fewer_questions_than_label(learned: dict[str, Path]) -> None:
-    counts = {
-        mode: teacher.run(
-            teacher.sample_session(learned["fruit"], "fruit", "crates_shuffled", mode),
-            teacher.truth("fruit"),
-            mode,
-        )
-        for mode in MODES
-    }
+def test_push_and_move_need_fewer_questions_than_label_when_the_prior_is_wrong(
+    learned: dict[str, Path],
+) -> None:
+    # A teacher who means the robot base in segment 2: its goal is far from its origin, so
+    # it is proposed last.
+    truth = {**teacher.truth("fruit"), 2: ["fr3_link0"]}
+    counts = {}
+    for mode in MODES:
+        s = teacher.sample_session(learned["fruit"], "fruit", "crates_shuffled", mode)
+        counts[mode] = teacher.run(s, truth, mode)
+        assert s.plan[1].frames == [["fr3_link0"]]
 
-    assert counts["move"] < counts["push"] < counts["label"]
+    assert counts == {"label": 6, "push": 3, "move": 2}
 
 
-@pytest.mark.parametrize(("mode", "questions"), [("label", 3), ("push", 2), ("move", 1)])
+@pytest.mark.parametrize(("mode", "questions"), [("label", 1), ("push", 1), ("move", 1)])
 def test_cucumber_between_two_edges_generalises_to_other_boxes(
     learned: dict[str, Path], mode: Feedback, questions: int
 ) -> None:
