@@ -384,8 +384,12 @@ def query(
         ),
     ] = "text",
     grouping_distance: Annotated[
-        float, typer.Option(help="Goals closer than this (m) are one group.", rich_help_panel=QUERY)
-    ] = 0.05,
+        float,
+        typer.Option(
+            help="A group holds the goals within half this distance (m) of the goal executed for it.",
+            rich_help_panel=QUERY,
+        ),
+    ] = 0.04,
     grouping_angle: Annotated[
         float | None,
         typer.Option(
@@ -511,8 +515,8 @@ def simulate(
     ] = False,
     grouping_distance: Annotated[
         float,
-        typer.Option(help="Goals within half this distance (m) of a group's goal are one group."),
-    ] = 0.05,
+        typer.Option(help="A group holds the goals within half this distance (m) of its goal."),
+    ] = 0.04,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON for programs.")] = False,
 ) -> None:
     """Measure the questions a task needs in random scenes, answered by a truthful teacher."""

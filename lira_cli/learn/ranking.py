@@ -11,9 +11,13 @@ F distribution with ``(3 (n - 1), 3 (n - 1))`` degrees of freedom. So:
   99th percentile of that distribution) times the lowest, or at most
   ``variance_tolerance`` (m²) above it: differences below the tolerance mean
   nothing, however noise-free the best candidate was;
-- a candidate eliminated by this test but within :func:`doubt_ratio` (the
-  99.99th percentile) of the lowest is *doubtful*: in a new scene where its
-  goal parts from the kept ones, the query asks to confirm before executing.
+- a candidate eliminated by this test is *doubtful* when its variance is
+  within :func:`doubt_ratio` (the 99.99th percentile) of the lowest, or below
+  :data:`SPREAD_FRACTION` of the end-effector's own spread (the base frame's
+  variance): the demonstrations prefer the kept candidates, but not by
+  enough to never ask. In a new scene where a doubtful candidate's goal
+  parts from the kept ones, the query asks to confirm before executing
+  ("the demonstrations prefer X; confirm").
 
 With two demonstrations the ratios are 29.5 and 659; with three, 8.5 and 45.
 """
@@ -30,6 +34,8 @@ from .candidates import Draft
 KEEP_LEVEL = 0.01
 #: Below this, an eliminated candidate is certainly worse; above it, it is doubtful.
 DOUBT_LEVEL = 1e-4
+#: An eliminated candidate explaining at least half the end-effector's spread is doubtful.
+SPREAD_FRACTION = 0.5
 
 
 @lru_cache(maxsize=64)
@@ -65,17 +71,19 @@ def rank_by_variance(row: list[Draft], tolerance: float, n_demos: int) -> None:
             draft.reason = "variance"
 
 
-def doubtful(candidates: Sequence[Candidate], n_demos: int) -> list[int]:
+def doubtful(candidates: Sequence[Candidate], n_demos: int, base: str) -> list[int]:
     """Indices of candidates the variance test eliminated, but not beyond doubt.
 
     The lowest variance is taken over the candidates the test compared (valid
-    or eliminated by variance), as when learning.
+    or eliminated by variance), as when learning; the end-effector's spread is
+    the variance of the base frame's candidate.
     """
     compared = [c.variance for c in candidates if c.reason in (None, "variance")]
     known = [v for v in compared if v is not None]
     if not known or n_demos < 2:
         return []
-    bar = min(known) * doubt_ratio(n_demos)
+    spread = next((c.variance for c in candidates if c.frames == [base]), None)
+    bar = max(min(known) * doubt_ratio(n_demos), SPREAD_FRACTION * (spread or 0.0))
     return [
         i
         for i, c in enumerate(candidates)

@@ -243,14 +243,18 @@ def place_candidates(
 
 
 def rank_order(segment: Segment, placed: Placed) -> list[int]:
-    """Rows from the best ranked: valid before doubtful, lower variance, higher prior weight."""
+    """Rows from the best ranked: valid before doubtful, higher prior weight, lower variance.
+
+    The variances of valid candidates passed the same test: between them the
+    difference is noise, and the priors decide.
+    """
     variances = [segment.candidates[i].variance for i in placed.indices.tolist()]
     return sorted(
         range(len(placed.indices)),
         key=lambda r: (
             bool(placed.doubtful[r]),
-            variances[r] if variances[r] is not None else 0.0,
             -float(placed.weights[r]),
+            variances[r] if variances[r] is not None else 0.0,
             int(placed.indices[r]),
         ),
     )

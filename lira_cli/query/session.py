@@ -186,7 +186,9 @@ class Session:
             self.model.base_frame,
             self.scene.source,
             previous=self._previous,
-            doubtful=doubtful(segment.candidates, len(self.model.demonstrations)),
+            doubtful=doubtful(
+                segment.candidates, len(self.model.demonstrations), self.model.base_frame
+            ),
             static=self._static,
         )
         return Question(segment, placed, self.settings)

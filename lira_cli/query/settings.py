@@ -11,7 +11,7 @@ from ..model import Feedback
 class QuerySettings:
     """How goals are grouped and how the teacher answers."""
 
-    grouping_distance: float = 0.05
+    grouping_distance: float = 0.04
     grouping_angle: float | None = None
     feedback: Feedback = "label"
     move_tolerance: float | None = None

@@ -71,7 +71,7 @@ def test_a_move_far_from_every_goal_asks_again(learned: dict[str, Path]) -> None
     events = s.answer(Answer(kind="move", position=(2.0, 2.0, 2.0)))
 
     assert isinstance(events[0], Invalid)
-    assert "no candidate goal within 0.100 m" in events[0].message
+    assert "no candidate goal within 0.080 m" in events[0].message
     assert s.pending is not None
     assert s.model.history == []
     orange = teacher.true_goal(s, ["box_orange"])

@@ -39,7 +39,12 @@ def test_goals_group_in_balls_of_half_the_grouping_distance() -> None:
     assert group_goals(positions, quats, 0.10).tolist() == [0, 0, 1, 2]
     turned = quats.copy()
     turned[1] = (0.0, 0.0, np.sin(0.5), np.cos(0.5))  # 1 rad about z
-    assert group_goals(positions, turned, 0.10, angle=0.2, order=[1, 0, 2, 3]).tolist() == [1, 0, 2, 3]
+    assert group_goals(positions, turned, 0.10, angle=0.2, order=[1, 0, 2, 3]).tolist() == [
+        1,
+        0,
+        2,
+        3,
+    ]
 
 
 @settings(max_examples=60, deadline=None)
@@ -56,7 +61,7 @@ def test_every_member_lies_within_half_the_distance_of_its_centre(
     labels = group_goals(positions, quats, distance, order=order)
 
     assert (labels >= 0).all()
-    centres = {}
+    centres: dict[int, int] = {}
     for row in order:  # the first of each label in rank order is its centre
         centres.setdefault(int(labels[row]), row)
     for row, label in enumerate(labels.tolist()):
