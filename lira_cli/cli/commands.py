@@ -503,7 +503,7 @@ def simulate(
         list[str] | None,
         typer.Option(
             "--intended",
-            help="The candidate the teacher means: SEGMENT=FRAME or SEGMENT=A+B (repeatable). Default: per segment, the valid candidate whose goal was nearest its frame's origin when demonstrated.",
+            help="The candidate the teacher means: SEGMENT=FRAME or SEGMENT=A+B (repeatable). Other segments: the valid candidate whose goal was nearest its frame's origin when demonstrated.",
             show_default=False,
         ),
     ] = None,

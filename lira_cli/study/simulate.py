@@ -216,7 +216,7 @@ def simulate(
         UsageError: ``intended`` names a segment or candidate the task does not have.
     """
     settings = settings or QuerySettings()
-    meant = dict(intended) if intended is not None else default_intended(model)
+    meant = {**default_intended(model), **(intended or {})}
     check_intended(model, meant)
     generated = _usable_scenes(model, meant, scenes, seed)
     reports = []
