@@ -51,7 +51,7 @@ def test_simulate_prints_a_table_and_takes_the_intended_frames(
     )
 
     assert result.exit_code == 0, result.stderr
-    assert "intended: segment 2 coaster" in result.stdout
+    assert "intended: segment 1 cup, segment 2 coaster" in result.stdout
     assert "questions mean" in result.stdout
     assert "push" in result.stdout
     assert "label" not in result.stdout.split("questions mean")[1]
