@@ -154,6 +154,13 @@ def mean_quaternion(quats: npt.ArrayLike) -> FloatArray:
     return mean
 
 
+def mean_quaternions(quats: FloatArray) -> FloatArray:
+    """:func:`mean_quaternion` of each row set: ``(k, n, 4)`` quaternions to ``(k, 4)`` means."""
+    q = quats / np.linalg.norm(quats, axis=2, keepdims=True)
+    _, vectors = np.linalg.eigh(np.einsum("kni,knj->kij", q, q))
+    return canonical_quaternions(vectors[:, :, -1])
+
+
 def geodesic_angles(quats: npt.ArrayLike, reference: npt.ArrayLike) -> FloatArray:
     """Rotation angle in radians between each of ``(n, 4)`` quaternions and ``reference`` ``(4,)``."""
     q = as_quaternions(quats)

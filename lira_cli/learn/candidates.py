@@ -17,10 +17,9 @@ import numpy as np
 from ..geometry.transforms import (
     DEGENERATE_LENGTH,
     FloatArray,
-    geodesic_angles,
     identity_transforms,
     invert_transforms,
-    mean_quaternion,
+    mean_quaternions,
     pair_frames,
     pq_from_transforms,
 )
@@ -93,21 +92,56 @@ class Draft:
 def draft_candidates(
     demos: Sequence[Demonstration], k: int, frames: Sequence[str], base: str, pairs: bool
 ) -> list[Draft]:
-    """Every candidate of segment ``k`` (0-based) with its goal, variance and spread."""
+    """Every candidate of segment ``k`` (0-based) with its goal, variance and spread.
+
+    Vectorised over candidates: with 200 frames and pairs, about 20,000 of them.
+    """
+    n = len(demos)
+    count = len(frames)
     demo_segments = [(demo, k) for demo in demos]
+    # ee2base (n, 4, 4); frame2base (frames, n, 4, 4)
     ee2base = transforms_from_poses([demo.segments[k].ee_goal for demo in demos])
-    frame2base = {f: frame_transforms(demo_segments, f, base) for f in frames}
-    row = []
-    for key in candidate_frames(frames, pairs):
-        stored, metric, quats, lengths = relative_goals(ee2base, key, frame2base)
-        reason: Reason | None = None
-        if lengths is not None and (lengths < DEGENERATE_LENGTH).any():
-            reason = "degenerate-pair"
-        variance = spread = None
-        if len(demos) > 1:
-            variance = float(np.trace(np.cov(metric, rowvar=False)))
-            mean_q = mean_quaternion(quats)
-            spread = float(np.sqrt(np.mean(geodesic_angles(quats, mean_q) ** 2)))
-        goal = pose_from_pq(stored.mean(axis=0), mean_quaternion(quats))
-        row.append(Draft(key, goal, variance, spread, reason))
-    return row
+    frame2base = np.stack([frame_transforms(demo_segments, f, base) for f in frames])
+    base2frame = invert_transforms(frame2base.reshape(-1, 4, 4)).reshape(count, n, 4, 4)
+    goals = [base2frame @ ee2base]
+    lengths = np.zeros((0, n))
+    if pairs and count > 1:
+        first, second = np.triu_indices(count, k=1)  # the order of itertools.combinations
+        pair2base, flat = pair_frames(
+            frame2base[first, :, :3, 3].reshape(-1, 3), frame2base[second, :, :3, 3].reshape(-1, 3)
+        )
+        lengths = flat.reshape(len(first), n)
+        goals.append(invert_transforms(pair2base).reshape(len(first), n, 4, 4) @ ee2base)
+    # goal_in_candidate (candidates, n, 4, 4)
+    goal_in_candidate = np.concatenate(goals)
+    flat_positions, flat_quats = pq_from_transforms(goal_in_candidate.reshape(-1, 4, 4))
+    positions = flat_positions.reshape(-1, n, 3)
+    quats = flat_quats.reshape(-1, n, 4)
+    stored, metric = positions.copy(), positions.copy()
+    if len(lengths):
+        # A pair's x is stored as a proportion of |ab|; its metric x is that times the mean |ab|.
+        stored[count:, :, 0] /= np.where(lengths > DEGENERATE_LENGTH, lengths, 1.0)
+        metric[count:] = stored[count:]
+        metric[count:, :, 0] *= lengths.mean(axis=1)[:, np.newaxis]
+    degenerate = np.zeros(len(positions), dtype=bool)
+    degenerate[count:] = (lengths < DEGENERATE_LENGTH).any(axis=1)
+    mean_q = mean_quaternions(quats)
+    variances: list[float | None] = [None] * len(positions)
+    spreads: list[float | None] = [None] * len(positions)
+    if n > 1:
+        centred = metric - metric.mean(axis=1, keepdims=True)
+        variances = ((centred**2).sum(axis=(1, 2)) / (n - 1)).tolist()
+        unit = quats / np.linalg.norm(quats, axis=2, keepdims=True)
+        dots = np.abs(np.einsum("kni,ki->kn", unit, mean_q)).clip(max=1.0)
+        spreads = np.sqrt(np.mean((2.0 * np.arccos(dots)) ** 2, axis=1)).tolist()
+    centres = stored.mean(axis=1)
+    return [
+        Draft(
+            key,
+            pose_from_pq(centres[c], mean_q[c]),
+            variances[c],
+            spreads[c],
+            "degenerate-pair" if degenerate[c] else None,
+        )
+        for c, key in enumerate(candidate_frames(frames, pairs))
+    ]

@@ -40,10 +40,11 @@ SPREAD_FRACTION = 0.5
 
 @lru_cache(maxsize=64)
 def _ratio(n_demos: int, level: float) -> float:
-    from scipy.stats import f  # noqa: PLC0415 - scipy.stats is slow to import; only ranking needs it
+    from scipy.special import fdtri  # noqa: PLC0415 - only ranking needs it
 
     dof = 3 * max(n_demos - 1, 1)
-    return float(f.ppf(1.0 - level, dof, dof))
+    # The (1 - level) quantile of the F distribution with (dof, dof) degrees of freedom.
+    return float(fdtri(dof, dof, 1.0 - level))
 
 
 def keep_ratio(n_demos: int) -> float:

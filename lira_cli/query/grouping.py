@@ -29,7 +29,7 @@ from ..geometry.transforms import (
     pq_from_transforms,
 )
 from ..model import Candidate, Pose, Segment, TaskModel, pose_from_pq, transforms_from_poses
-from .priors import group_weight, origin_distances, weights
+from .priors import group_weights, origin_distances, supports, weights
 from .settings import QuerySettings
 
 BoolArray = npt.NDArray[np.bool_]
@@ -55,27 +55,35 @@ def project_goals(
     positions = np.full((n, 3), np.nan)
     quats = np.full((n, 4), np.nan)
     available = np.zeros(n, dtype=bool)
+    if n == 0:
+        return positions, quats, available
     poses = dict(frame2base)
     poses[base] = np.eye(4)
-    goals = (
-        transforms_from_poses([c.relative_goal for c in candidates]) if n else np.zeros((0, 4, 4))
-    )
-    for i, candidate in enumerate(candidates):
-        if not all(f in poses for f in candidate.frames):
-            continue
-        if len(candidate.frames) == 1:
-            goal2base = poses[candidate.frames[0]] @ goals[i]
-        else:
-            a, b = (poses[f][:3, 3][np.newaxis] for f in candidate.frames)
-            pair2base, lengths = pair_frames(a, b)
-            if lengths[0] <= DEGENERATE_LENGTH:
-                continue
-            # The stored x is a proportion of |ab|: the goal keeps its place along the line.
-            local = goals[i].copy()
-            local[0, 3] *= lengths[0]
-            goal2base = pair2base[0] @ local
-        p, q = pq_from_transforms(goal2base[np.newaxis])
-        positions[i], quats[i], available[i] = p[0], q[0], True
+    names = list(poses)
+    index = {name: i for i, name in enumerate(names)}
+    # frame_poses (frames, 4, 4), one row per frame present; goal_in_frame (n, 4, 4)
+    frame_poses = np.stack([poses[name] for name in names])
+    goal_in_frame = transforms_from_poses([c.relative_goal for c in candidates])
+    rows = [[index.get(f, -1) for f in c.frames] for c in candidates]
+    single = np.array([len(r) == 1 and r[0] >= 0 for r in rows], dtype=bool)
+    pair = np.array([len(r) == 2 and min(r) >= 0 for r in rows], dtype=bool)
+    goal2base = np.full((n, 4, 4), np.nan)
+    if single.any():
+        which = np.array([r[0] for r, s in zip(rows, single, strict=True) if s], dtype=np.int64)
+        goal2base[single] = frame_poses[which] @ goal_in_frame[single]
+    if pair.any():
+        ab = np.array([r for r, p in zip(rows, pair, strict=True) if p], dtype=np.int64)
+        pair2base, lengths = pair_frames(frame_poses[ab[:, 0], :3, 3], frame_poses[ab[:, 1], :3, 3])
+        # The stored x is a proportion of |ab|: the goal keeps its place along the line.
+        local = goal_in_frame[pair].copy()
+        local[:, 0, 3] *= lengths
+        placed = pair2base @ local
+        placed[lengths <= DEGENERATE_LENGTH] = np.nan
+        goal2base[pair] = placed
+    available = np.isfinite(goal2base).all(axis=(1, 2))
+    if available.any():
+        p, q = pq_from_transforms(goal2base[available])
+        positions[available], quats[available] = p, q
     return positions, quats, available
 
 
@@ -124,17 +132,19 @@ class Group:
 
     Attributes:
         members: Indices of the candidates in their segment, the centre first.
-        goal: The centre's goal, executed for the group, in the base frame.
+        position: ``(3,)`` the centre's goal position, executed for the group (base frame).
+        quaternion: ``(4,)`` its orientation.
         frames: Each member's frame names, the centre first.
         variance: The lowest variance among the members (0 with one demonstration).
-        weight: The sum of the members' prior weights.
+        weight: The members' prior weight (see :func:`~.priors.group_weight`).
         origin_distance: Distance (m) from the centre's goal to its frame's origin.
         doubtful: Every member was ruled out by the variance test alone (a group
             the demonstrations do not prefer, asked about only to confirm).
     """
 
     members: list[int]
-    goal: Pose
+    position: FloatArray
+    quaternion: FloatArray
     frames: list[list[str]]
     variance: float
     weight: float
@@ -142,9 +152,9 @@ class Group:
     doubtful: bool = False
 
     @property
-    def position(self) -> FloatArray:
-        """The group's goal position."""
-        return np.array(self.goal.position)
+    def goal(self) -> Pose:
+        """The goal executed for the group."""
+        return pose_from_pq(self.position, self.quaternion)
 
     @property
     def centre(self) -> int:
@@ -163,6 +173,7 @@ class Placed:
         weights: ``(n,)`` prior weights.
         distances: ``(n,)`` goal distance to the nearest origin of the candidate's frames.
         doubtful: ``(n,)`` ruled out by the variance test only, and kept to confirm.
+        supports: ``(n,)`` one number per set of moving frames a candidate depends on.
     """
 
     indices: IntArray
@@ -171,7 +182,7 @@ class Placed:
     weights: FloatArray
     distances: FloatArray
     doubtful: BoolArray
-    static: frozenset[str] = frozenset()
+    supports: IntArray
 
     def rows(self, candidates: Collection[int]) -> IntArray:
         """Rows of these candidate indices."""
@@ -238,7 +249,7 @@ def place_candidates(
         weights=weights(kept, distances, previous, static),
         distances=distances,
         doubtful=rows >= len(valid),
-        static=frozenset(static),
+        supports=supports(kept, static),
     )
 
 
@@ -267,28 +278,37 @@ def candidate_groups(
     rows = placed.rows(among) if among is not None else np.arange(len(placed.indices))
     if len(rows) == 0:
         return []
-    order = [r for r in rank_order(segment, placed) if r in set(rows.tolist())]
-    local = {r: k for k, r in enumerate(rows.tolist())}
-    labels = group_goals(
+    taken = np.zeros(len(placed.indices), dtype=bool)
+    taken[rows] = True
+    order = np.array([r for r in rank_order(segment, placed) if taken[r]], dtype=np.int64)
+    local = np.full(len(placed.indices), -1, dtype=np.int64)
+    local[rows] = np.arange(len(rows))
+    labels = np.full(len(placed.indices), -1, dtype=np.int64)
+    labels[rows] = group_goals(
         placed.positions[rows],
         placed.quats[rows],
         settings.grouping_distance,
         settings.grouping_angle,
-        [local[r] for r in order],
+        local[order].tolist(),
     )
+    # members (rows) of every group, each in rank order: its centre first
+    by_group = order[np.argsort(labels[order], kind="stable")]
+    starts = np.flatnonzero(np.diff(labels[by_group], prepend=-1))
+    weights = group_weights(labels, placed.weights, placed.supports, len(starts))
+    candidates = segment.candidates
     groups = []
-    for label in range(int(labels.max()) + 1):
-        members = [r for r in order if labels[local[r]] == label]
-        centre = members[0]
-        chosen = [segment.candidates[int(placed.indices[r])] for r in members]
-        variances = [c.variance for c in chosen if c.variance is not None]
+    for label, members in enumerate(np.split(by_group, starts[1:])):
+        centre = int(members[0])
+        indices = placed.indices[members].tolist()
+        variances = [v for i in indices if (v := candidates[i].variance) is not None]
         groups.append(
             Group(
-                members=[int(placed.indices[r]) for r in members],
-                goal=pose_from_pq(placed.positions[centre], placed.quats[centre]),
-                frames=[list(c.frames) for c in chosen],
+                members=indices,
+                position=placed.positions[centre],
+                quaternion=placed.quats[centre],
+                frames=[list(candidates[i].frames) for i in indices],
                 variance=min(variances) if variances else 0.0,
-                weight=group_weight(chosen, placed.weights[members], placed.static),
+                weight=float(weights[label]),
                 origin_distance=float(placed.distances[centre]),
                 doubtful=bool(placed.doubtful[members].all()),
             )

@@ -25,9 +25,12 @@ from __future__ import annotations
 from collections.abc import Collection, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from ..geometry.transforms import FloatArray
 from ..model import Candidate
+
+IntArray = npt.NDArray[np.int64]
 
 #: Distance (m) over which the origin prior's weight falls by a factor e.
 ORIGIN_SCALE = 0.02
@@ -35,13 +38,6 @@ ORIGIN_SCALE = 0.02
 TEMPORAL_FACTOR = 2.0
 #: Weight factor of a pair with a frame that stays put.
 STATIC_PAIR_FACTOR = 0.25
-
-
-def _to_segment(point: FloatArray, a: FloatArray, b: FloatArray) -> float:
-    ab = b - a
-    length2 = float(ab @ ab)
-    u = 0.0 if length2 == 0.0 else min(max(float((point - a) @ ab) / length2, 0.0), 1.0)
-    return float(np.linalg.norm(point - (a + u * ab)))
 
 
 def origin_distances(
@@ -54,18 +50,22 @@ def origin_distances(
 
     For a pair, the distance to the segment between the two frames' origins.
     """
-    distances = np.full(len(candidates), np.inf)
-    for i, candidate in enumerate(candidates):
-        origins = [
-            np.zeros(3) if f == base else frame2base[f][:3, 3]
-            for f in candidate.frames
-            if f == base or f in frame2base
-        ]
-        if len(origins) == 2:
-            distances[i] = _to_segment(positions[i], origins[0], origins[1])
-        elif origins:
-            distances[i] = float(np.linalg.norm(positions[i] - origins[0]))
-    return distances
+    n = len(candidates)
+    distances = np.full(n, np.inf)
+    if n == 0:
+        return distances
+    origins = {base: np.zeros(3), **{f: p[:3, 3] for f, p in frame2base.items()}}
+    nan = np.full(3, np.nan)
+    # a, b (n, 3): each candidate's origins (b is a for a single frame); NaN where absent
+    a = np.array([origins.get(c.frames[0], nan) for c in candidates])
+    b = np.array([origins.get(c.frames[-1], nan) for c in candidates])
+    ab = b - a
+    length2 = np.einsum("ni,ni->n", ab, ab)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where(length2 > 0, np.einsum("ni,ni->n", positions - a, ab) / length2, 0.0)
+    nearest = a + u.clip(0.0, 1.0)[:, np.newaxis] * ab
+    found = np.linalg.norm(positions - nearest, axis=1)
+    return np.where(np.isfinite(found), found, np.inf)
 
 
 def weights(
@@ -91,15 +91,41 @@ def weights(
     return np.asarray(w, dtype=np.float64)
 
 
-def group_weight(
-    candidates: Sequence[Candidate], member_weights: FloatArray, static: Collection[str]
-) -> float:
-    """Sum of the members' weights, the heaviest of each set of candidates on the same moving frames."""
-    best: dict[tuple[str, ...], float] = {}
-    for c, w in zip(candidates, member_weights.tolist(), strict=True):
-        support = tuple(sorted(set(c.frames) - set(static)))
-        best[support] = max(best.get(support, 0.0), float(w))
-    return float(sum(best.values()))
+def supports(candidates: Sequence[Candidate], static: Collection[str]) -> IntArray:
+    """``(n,)`` one number per set of moving frames a candidate depends on.
+
+    Candidates on the same moving frames (``box`` and ``box+camera`` where the
+    camera stays put) predict the same goal wherever those frames are: a
+    group counts them once.
+    """
+    numbers: dict[tuple[str, ...], int] = {}
+    fixed = set(static)
+    return np.array(
+        [
+            numbers.setdefault(tuple(sorted(set(c.frames) - fixed)), len(numbers))
+            for c in candidates
+        ],
+        dtype=np.int64,
+    )
+
+
+def group_weights(
+    labels: IntArray, member_weights: FloatArray, support: IntArray, count: int
+) -> FloatArray:
+    """``(count,)`` per group, the sum over its supports of the heaviest member on each.
+
+    Rows with a negative label belong to no group.
+    """
+    rows = np.flatnonzero(labels >= 0)
+    if len(rows) == 0:
+        return np.zeros(count)
+    # The heaviest weight of every (group, support) pair, then summed per group.
+    keys = labels[rows] * (int(support.max()) + 1) + support[rows]
+    unique, inverse = np.unique(keys, return_inverse=True)
+    heaviest = np.zeros(len(unique))
+    np.maximum.at(heaviest, inverse, member_weights[rows])
+    totals = np.bincount(unique // (int(support.max()) + 1), weights=heaviest, minlength=count)
+    return np.asarray(totals, dtype=np.float64)
 
 
 def static_frames(

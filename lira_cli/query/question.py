@@ -8,7 +8,7 @@ from datetime import datetime, timezone
 
 import numpy as np
 
-from ..model import Answer, Feedback, HistoryEntry, PlanSegment, Segment, pose_from_pq
+from ..model import Answer, Feedback, HistoryEntry, PlanSegment, Segment
 from .events import Ask
 from .feedback import Decision, Keep, Reject, Situation, decide
 from .grouping import Group, Placed, candidate_groups, proposal_order
@@ -161,7 +161,8 @@ class Question:
         variances = [c.variance for c in chosen if c.variance is not None]
         self.kept = Group(
             members=members,
-            goal=pose_from_pq(self.placed.positions[row], self.placed.quats[row]),
+            position=self.placed.positions[row],
+            quaternion=self.placed.quats[row],
             frames=[list(c.frames) for c in chosen],
             variance=min(variances) if variances else 0.0,
             weight=0.0,

@@ -58,7 +58,7 @@ class Session:
     questions: int = 0
 
     def __post_init__(self) -> None:
-        self.model = self.model.model_copy(deep=True)
+        self.model = _working_copy(self.model)
         poses, warnings, remarks = check_scene(self.scene, self.model)
         self.notes.extend(warnings)
         self.remarks.extend(remarks)
@@ -227,3 +227,19 @@ class Session:
     def carried(self) -> list[str]:
         """Frames in the gripper during the current segment."""
         return self.world.carried
+
+
+def _working_copy(model: TaskModel) -> TaskModel:
+    """A copy the session may change: its candidates, history and progress (the
+    demonstrations, which it only reads, are shared)."""
+    segments = [
+        segment.model_copy(update={"candidates": [c.model_copy() for c in segment.candidates]})
+        for segment in model.segments
+    ]
+    return model.model_copy(
+        update={
+            "segments": segments,
+            "history": list(model.history),
+            "progress": list(model.progress),
+        }
+    )
