@@ -7,23 +7,21 @@ import math
 import shlex
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import typer
 
 from .. import __version__
-from ..demo.roles import RoleSpec
-from ..demo.settings import Settings
 from ..errors import LiraError, UsageError
-from ..learn.pipeline import learn as learn_task
-from ..model import Feedback, load_model, save_model
-from ..query import QuerySettings, Session, load_scene
-from ..survey import survey
-from .frontends import JsonLines, TextPrompt, stdin_stdout
+from ..model.kinds import Feedback
 from .group import LiraGroup
 from .output import in_flags, note_line, read_progress, stdout_console, warning_line
-from .querying import Outputs, run_query
-from .render import history_table, model_summary, render_model, render_simulation, render_survey
+
+# Each command imports the core it needs when it runs, so that `lira --help`
+# and every parser error answer before numpy, scipy, pydantic or the
+# recording libraries load.
+if TYPE_CHECKING:
+    from ..demo.roles import RoleSpec
 
 app = typer.Typer(
     cls=LiraGroup,
@@ -83,6 +81,8 @@ BaseOption = Annotated[
 def _spec(
     ee: str | None, gripper: str | None, frame: list[str] | None, base: str | None
 ) -> RoleSpec:
+    from ..demo.roles import RoleSpec
+
     return RoleSpec(ee=ee, gripper=gripper, frames=list(frame or []), base=base)
 
 
@@ -213,6 +213,10 @@ def learn(
     ] = False,
 ) -> None:
     """Learn a task model from demonstrations and write it as JSON."""
+    from ..demo.settings import Settings
+    from ..learn.pipeline import learn as learn_task
+    from ..model import load_model, save_model
+
     check_numbers(
         positive={"--manipulation-distance": manipulation_distance, "--max-gap": max_gap},
         non_negative={
@@ -264,6 +268,8 @@ def learn(
 
 def _refuse_to_replace(target: Path) -> None:
     """Keep the teacher's answers, and files that are not task files, unless --force."""
+    from ..model import load_model
+
     try:
         existing = load_model(target)
     except LiraError:
@@ -325,6 +331,9 @@ def topics(
     base: BaseOption = None,
 ) -> None:
     """Show the topics and TF frames of recordings and the role lira gives each."""
+    from ..survey import survey
+    from .render import render_survey
+
     spec = _spec(ee, gripper, frame, base)
     with read_progress() as progress:
         surveys = [survey(path, spec, progress(path)) for path in recordings]
@@ -348,6 +357,9 @@ def inspect(
     ] = False,
 ) -> None:
     """Show what a task model has learned: per segment, valid and eliminated candidates."""
+    from ..model import load_model
+    from .render import model_summary, render_model
+
     model = load_model(task)
     if as_json:
         typer.echo(json.dumps(model_summary(model, task), indent=2))
@@ -439,6 +451,11 @@ def query(
     ] = None,
 ) -> None:
     """Resolve the task's goals in a new scene, asking the teacher where they are ambiguous."""
+    from ..model import load_model
+    from ..query import QuerySettings, Session, load_scene
+    from .frontends import JsonLines, TextPrompt, stdin_stdout
+    from .querying import Outputs, run_query
+
     if scene is None:
         msg = "--scene is required: a JSON scene file or a recording of the new scene"
         raise UsageError(msg)
@@ -520,7 +537,10 @@ def simulate(
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON for programs.")] = False,
 ) -> None:
     """Measure the questions a task needs in random scenes, answered by a truthful teacher."""
-    from ..study import simulate as run_simulation  # noqa: PLC0415 - only this command needs it
+    from ..model import load_model
+    from ..query import QuerySettings
+    from ..study import simulate as run_simulation
+    from .render import render_simulation
 
     check_numbers(positive={"--grouping-distance": grouping_distance})
     model = load_model(task)
@@ -554,7 +574,9 @@ def history(
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON for programs.")] = False,
 ) -> None:
     """List the teacher's answers; take one back with --undo N."""
-    from ..learn.history import undo as undo_answer  # noqa: PLC0415 - only --undo needs learning
+    from ..learn.history import undo as undo_answer
+    from ..model import load_model, save_model
+    from .render import history_table
 
     model = load_model(task)
     if undo is not None:

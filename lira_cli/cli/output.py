@@ -6,12 +6,15 @@ import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from ..demo.inventory import ProgressCallback
 from ..errors import SETTING
+
+if TYPE_CHECKING:
+    from ..demo.inventory import ProgressCallback
 
 PROGRAM = "lira"
 

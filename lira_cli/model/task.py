@@ -15,15 +15,10 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from .. import __version__
+from .kinds import Action, AnswerKind, EventKind, Feedback, Reason
 
 SCHEMA_VERSION: Literal[1] = 1
 
-Action = Literal["grasp", "release", "none"]
-Reason = Literal["variance", "manipulated", "manipulation-prior", "degenerate-pair", "feedback"]
-EventKind = Literal["grasp", "release"]
-#: How the teacher answers: yes/no, a direction, or a position.
-Feedback = Literal["label", "push", "move"]
-AnswerKind = Literal["yes", "no", "push", "move", "skip"]
 Vector3 = tuple[float, float, float]
 Quaternion = tuple[float, float, float, float]
 
