@@ -59,7 +59,10 @@ def rosbags_all(path: Path) -> int:
     """Baseline: rosbags' time-ordered reader, every message decoded."""
     count = 0
     with Bag1Reader(path) as reader:
-        decoders = {c.id: make_decoder(c.msgtype, "ros1", "msg", c.msgdef.data)[0] for c in reader.connections}
+        decoders = {
+            c.id: make_decoder(c.msgtype, "ros1", "msg", c.msgdef.data)[0]
+            for c in reader.connections
+        }
         for conn, _, raw in reader.messages():
             decoders[conn.id](raw)
             count += 1
@@ -86,9 +89,17 @@ def demo_with_images(folder: Path, frames: int) -> Path:
     messages = ros2_tf(teacher.timeline())
     t0, t1 = messages[0][2], messages[-1][2]
     pixels = np.random.default_rng(1).integers(0, 255, 640 * 480, dtype=np.uint8)
-    image = {"header": {"frame_id": "camera"}, "height": 480, "width": 640, "encoding": "mono8", "step": 640}
+    image = {
+        "header": {"frame_id": "camera"},
+        "height": 480,
+        "width": 640,
+        "encoding": "mono8",
+        "step": 640,
+    }
     stamps = np.linspace(t0, t1, frames).astype(int)
-    images = [("/camera/image_raw", "sensor_msgs/Image", int(t), dict(image, data=pixels)) for t in stamps]
+    images = [
+        ("/camera/image_raw", "sensor_msgs/Image", int(t), dict(image, data=pixels)) for t in stamps
+    ]
     path = folder / "with_images.mcap"
     write_recording(path, sorted(messages + images, key=lambda m: m[2]), "mcap")
     return path
@@ -106,7 +117,9 @@ def decode_everything(path: Path) -> int:
 def main() -> None:
     """Print the ratios."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
-    parser.add_argument("--images", type=int, default=150, help="camera frames in the image recording")
+    parser.add_argument(
+        "--images", type=int, default=150, help="camera frames in the image recording"
+    )
     parser.add_argument("--runs", type=int, default=3)
     args = parser.parse_args()
 
@@ -115,14 +128,18 @@ def main() -> None:
         assert lira_all(bag) == rosbags_all(bag)
         base = best_of(args.runs, lambda b=bag: rosbags_all(b))
         ours = best_of(args.runs, lambda b=bag: lira_all(b))
-        print(f"ROS1 {bag.name}: rosbags time-merged {base:.3f} s, lira chunk-ordered {ours:.3f} s, {base / ours:.1f}x faster")
+        print(
+            f"ROS1 {bag.name}: rosbags time-merged {base:.3f} s, lira chunk-ordered {ours:.3f} s, {base / ours:.1f}x faster"
+        )
 
     with tempfile.TemporaryDirectory() as tmp:
         path = demo_with_images(Path(tmp), args.images)
         size = path.stat().st_size / 1e6
         base = best_of(args.runs, lambda: decode_everything(path))
         ours = best_of(args.runs, lambda: take_inventory(path))
-        print(f"{size:.0f} MB MCAP with images: decode everything {base:.3f} s, lira's pass {ours:.3f} s, {base / ours:.1f}x faster")
+        print(
+            f"{size:.0f} MB MCAP with images: decode everything {base:.3f} s, lira's pass {ours:.3f} s, {base / ours:.1f}x faster"
+        )
         base_mem = peak_memory(lambda: decode_everything(path))
         ours_mem = peak_memory(lambda: take_inventory(path))
         print(
