@@ -42,6 +42,10 @@ class LiraError(Exception):
     def __str__(self) -> str:
         return self.message
 
+    def __reduce__(self) -> tuple[type[LiraError], tuple[str, list[str]]]:
+        # Sent back from a worker process with its details.
+        return (type(self), (self.message, self.details))
+
 
 class UsageError(LiraError):
     """The command line asks for something impossible (exit code 2)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -16,8 +17,9 @@ from .demo.roles import (
     resolve_gripper,
     robot_frames,
 )
-from .errors import LiraError
+from .errors import LiraError, Warn
 from .extract import kind_of
+from .parallel import read_each
 from .recording import TopicStats
 
 
@@ -183,3 +185,12 @@ def _frame_row(inv: Inventory, frame: str, frame_roles: dict[str, str]) -> Frame
         samples=edge.count if edge else 0,
         role=frame_roles.get(frame, "-"),
     )
+
+
+def survey_each(paths: list[Path], spec: RoleSpec, workers: int) -> list[Survey]:
+    """:func:`survey` of every path, ``workers`` at once (the same surveys as one by one)."""
+    return read_each(paths, partial(_survey_one, spec=spec), workers, lambda _: None)
+
+
+def _survey_one(path: Path, warn: Warn, *, spec: RoleSpec) -> Survey:
+    return survey(path, spec)

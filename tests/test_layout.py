@@ -12,17 +12,18 @@ PACKAGE = Path(__file__).resolve().parents[1] / "lira_cli"
 #: Subpackage (or top-level module) to the lira subpackages it may import.
 MAY_IMPORT: dict[str, set[str]] = {
     "errors": set(),
+    "parallel": {"errors"},
     "geometry": {"errors"},
     "recording": {"errors"},
     "extract": {"errors", "geometry", "recording"},
     "model": {"errors", "geometry"},
     "demo": {"errors", "geometry", "recording", "extract", "model"},
-    "learn": {"errors", "geometry", "demo", "model"},
+    "learn": {"errors", "geometry", "demo", "model", "parallel"},
     "query": {"errors", "geometry", "demo", "learn", "model"},
     "study": {"errors", "geometry", "model", "query"},
     "writing": {"errors", "recording"},
     "sim": {"errors", "geometry", "writing"},
-    "survey": {"errors", "demo", "extract", "recording"},
+    "survey": {"errors", "demo", "extract", "parallel", "recording"},
 }
 #: Third-party libraries and the only places that may import them.
 LIBRARIES = {

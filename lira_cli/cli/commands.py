@@ -14,6 +14,7 @@ import typer
 from .. import __version__
 from ..errors import LiraError, UsageError
 from ..model.kinds import Feedback
+from ..parallel import default_workers
 from .group import LiraGroup
 from .output import in_flags, note_line, read_progress, stdout_console, warning_line
 
@@ -73,6 +74,17 @@ BaseOption = Annotated[
         "--base",
         help="Frame the robot is commanded in; every pose is expressed in it. Default: the end-effector source's frame.",
         rich_help_panel=ROLES,
+        show_default=False,
+    ),
+]
+
+
+WorkersOption = Annotated[
+    int | None,
+    typer.Option(
+        "--workers",
+        help="Read this many recordings at once, in worker processes (the result is the same). Default: one per file, at most one per core.",
+        min=1,
         show_default=False,
     ),
 ]
@@ -211,6 +223,7 @@ def learn(
             help="Replace an output file that holds the teacher's feedback; learn demonstrations that agree on no frame.",
         ),
     ] = False,
+    workers: WorkersOption = None,
 ) -> None:
     """Learn a task model from demonstrations and write it as JSON."""
     from ..demo.settings import Settings
@@ -246,7 +259,8 @@ def learn(
         if value is not None
     }
     settings = Settings(**given, pairs=pairs)
-    with read_progress() as progress:
+    count = workers if workers is not None else default_workers(len(demos))
+    with read_progress(show=count == 1 or len(demos) == 1) as progress:
         model = learn_task(
             demos,
             _spec(ee, gripper, frame, base),
@@ -254,6 +268,7 @@ def learn(
             into=model_in,
             given=frozenset(given),
             force=force,
+            workers=count,
             warn=warning_line,
             progress=progress,
         )
@@ -329,14 +344,19 @@ def topics(
     gripper: GripperOption = None,
     frame: FrameOption = None,
     base: BaseOption = None,
+    workers: WorkersOption = None,
 ) -> None:
     """Show the topics and TF frames of recordings and the role lira gives each."""
-    from ..survey import survey
+    from ..survey import survey, survey_each
     from .render import render_survey
 
     spec = _spec(ee, gripper, frame, base)
-    with read_progress() as progress:
-        surveys = [survey(path, spec, progress(path)) for path in recordings]
+    count = workers if workers is not None else default_workers(len(recordings))
+    if count > 1 and len(recordings) > 1:
+        surveys = survey_each(recordings, spec, count)
+    else:
+        with read_progress() as progress:
+            surveys = [survey(path, spec, progress(path)) for path in recordings]
     if as_json:
         listing = [s.as_json() for s in surveys]
         for entry in listing:

@@ -87,10 +87,13 @@ class ReadProgress:
 
 
 @contextmanager
-def read_progress() -> Iterator[ReadProgress]:
-    """Progress bars (messages read of the topics lira uses) while recordings are read."""
+def read_progress(show: bool = True) -> Iterator[ReadProgress]:
+    """Progress bars (messages read of the topics lira uses) while recordings are read.
+
+    None with ``show`` false (recordings read in worker processes report no progress).
+    """
     console = stderr_console()
-    if not console.is_terminal:
+    if not show or not console.is_terminal:
         yield ReadProgress(None)
         return
     progress = Progress(

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,7 @@ from ..demo.settings import Settings
 from ..demo.streams import DemoStreams, load_streams
 from ..errors import DataError, RoleError, UsageError, Warn
 from ..model import Candidate, Demonstration, Parameters, Prior, Segment, TaskModel
+from ..parallel import read_each
 from .candidates import Draft, draft_candidates
 from .diagnostics import disagreements, never_separated_warnings
 from .priors import earlier_feedback, manipulation_prior
@@ -133,6 +135,7 @@ def learn(
     into: TaskModel | None = None,
     given: frozenset[str] = frozenset(),
     force: bool = False,
+    workers: int = 1,
     warn: Warn = lambda _: None,
     progress: Callable[[Path], ProgressCallback | None] = lambda _: None,
 ) -> TaskModel:
@@ -142,13 +145,21 @@ def learn(
         given: The settings the user named (the rest are defaults, or with
             ``into`` the task's own values).
         force: Learn demonstrations that agree on no frame (with a warning).
+        workers: Read this many recordings at once, in worker processes (no
+            progress is shown then); the task is the same.
 
     Raises:
         LiraError: Any bad input, with a message naming the file.
     """
     if into is not None:
         settings = _settings_of(into, settings, given)
-    streams = [load_streams(path, spec, settings.max_gap, progress(path), warn) for path in paths]
+    if workers > 1 and len(paths) > 1:
+        read = partial(_read_streams, spec=spec, max_gap=settings.max_gap)
+        streams = read_each(paths, read, workers, warn)
+    else:
+        streams = [
+            load_streams(path, spec, settings.max_gap, progress(path), warn) for path in paths
+        ]
     bases = {s.roles.base for s in streams} | ({into.base_frame} if into else set())
     if len(bases) > 1:
         listing = "; ".join(f"{s.path}: {s.roles.base}" for s in streams)
@@ -215,6 +226,10 @@ def learn(
         segments=segments,
         history=list(into.history) if into else [],
     )
+
+
+def _read_streams(path: Path, warn: Warn, *, spec: RoleSpec, max_gap: float) -> DemoStreams:
+    return load_streams(path, spec, max_gap, None, warn)
 
 
 def _only_frames(demo: Demonstration, frames: Sequence[str]) -> Demonstration:
