@@ -134,7 +134,7 @@ class Group:
         members: Indices of the candidates in their segment, the centre first.
         position: ``(3,)`` the centre's goal position, executed for the group (base frame).
         quaternion: ``(4,)`` its orientation.
-        frames: Each member's frame names, the centre first.
+        segment: The segment the members are candidates of.
         variance: The lowest variance among the members (0 with one demonstration).
         weight: The members' prior weight (see :func:`~.priors.group_weight`).
         origin_distance: Distance (m) from the centre's goal to its frame's origin.
@@ -145,11 +145,17 @@ class Group:
     members: list[int]
     position: FloatArray
     quaternion: FloatArray
-    frames: list[list[str]]
+    segment: Segment
     variance: float
     weight: float
     origin_distance: float
     doubtful: bool = False
+
+    @property
+    def frames(self) -> list[list[str]]:
+        """Each member's frame names, the centre first."""
+        candidates = self.segment.candidates
+        return [list(candidates[i].frames) for i in self.members]
 
     @property
     def goal(self) -> Pose:
@@ -174,6 +180,7 @@ class Placed:
         distances: ``(n,)`` goal distance to the nearest origin of the candidate's frames.
         doubtful: ``(n,)`` ruled out by the variance test only, and kept to confirm.
         supports: ``(n,)`` one number per set of moving frames a candidate depends on.
+        order: Rows from the best ranked, once :func:`rank_order` has been asked.
     """
 
     indices: IntArray
@@ -183,6 +190,7 @@ class Placed:
     distances: FloatArray
     doubtful: BoolArray
     supports: IntArray
+    order: IntArray | None = None
 
     def rows(self, candidates: Collection[int]) -> IntArray:
         """Rows of these candidate indices."""
@@ -253,22 +261,24 @@ def place_candidates(
     )
 
 
-def rank_order(segment: Segment, placed: Placed) -> list[int]:
+def rank_order(segment: Segment, placed: Placed) -> IntArray:
     """Rows from the best ranked: valid before doubtful, higher prior weight, lower variance.
 
     The variances of valid candidates passed the same test: between them the
-    difference is noise, and the priors decide.
+    difference is noise, and the priors decide. Computed once per placement.
     """
-    variances = [segment.candidates[i].variance for i in placed.indices.tolist()]
-    return sorted(
-        range(len(placed.indices)),
-        key=lambda r: (
-            bool(placed.doubtful[r]),
-            -float(placed.weights[r]),
-            variances[r] if variances[r] is not None else 0.0,
-            int(placed.indices[r]),
-        ),
-    )
+    if placed.order is None:
+        variances = np.array(
+            [
+                v if (v := segment.candidates[i].variance) is not None else 0.0
+                for i in placed.indices.tolist()
+            ]
+        )
+        # lexsort sorts by the last key first: doubtful, then weight, variance, model order.
+        placed.order = np.lexsort(
+            (placed.indices, variances, -placed.weights, placed.doubtful.astype(np.int64))
+        )
+    return placed.order
 
 
 def candidate_groups(
@@ -280,7 +290,8 @@ def candidate_groups(
         return []
     taken = np.zeros(len(placed.indices), dtype=bool)
     taken[rows] = True
-    order = np.array([r for r in rank_order(segment, placed) if taken[r]], dtype=np.int64)
+    ranked = rank_order(segment, placed)
+    order = ranked[taken[ranked]]
     local = np.full(len(placed.indices), -1, dtype=np.int64)
     local[rows] = np.arange(len(rows))
     labels = np.full(len(placed.indices), -1, dtype=np.int64)
@@ -295,22 +306,29 @@ def candidate_groups(
     by_group = order[np.argsort(labels[order], kind="stable")]
     starts = np.flatnonzero(np.diff(labels[by_group], prepend=-1))
     weights = group_weights(labels, placed.weights, placed.supports, len(starts))
-    candidates = segment.candidates
+    variances = np.array(
+        [
+            np.inf if (v := segment.candidates[i].variance) is None else v
+            for i in placed.indices.tolist()
+        ]
+    )
+    lowest = np.minimum.reduceat(variances[by_group], starts)
+    lowest = np.where(np.isfinite(lowest), lowest, 0.0)
+    doubtful = np.logical_and.reduceat(placed.doubtful[by_group], starts)
+    centres = by_group[starts]
     groups = []
-    for label, members in enumerate(np.split(by_group, starts[1:])):
-        centre = int(members[0])
-        indices = placed.indices[members].tolist()
-        variances = [v for i in indices if (v := candidates[i].variance) is not None]
+    for label, members in enumerate(np.split(placed.indices[by_group], starts[1:])):
+        centre = int(centres[label])
         groups.append(
             Group(
-                members=indices,
+                members=members.tolist(),
                 position=placed.positions[centre],
                 quaternion=placed.quats[centre],
-                frames=[list(candidates[i].frames) for i in indices],
-                variance=min(variances) if variances else 0.0,
+                segment=segment,
+                variance=float(lowest[label]),
                 weight=float(weights[label]),
                 origin_distance=float(placed.distances[centre]),
-                doubtful=bool(placed.doubtful[members].all()),
+                doubtful=bool(doubtful[label]),
             )
         )
     return groups

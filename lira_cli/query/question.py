@@ -157,13 +157,12 @@ class Question:
                 c.status, c.reason = "valid", None
                 self.restored.append(list(c.frames))
         members = [candidate, *(i for i in near if i != candidate)]
-        chosen = [self.segment.candidates[i] for i in members]
-        variances = [c.variance for c in chosen if c.variance is not None]
+        variances = [v for i in members if (v := self.segment.candidates[i].variance) is not None]
         self.kept = Group(
             members=members,
             position=self.placed.positions[row],
             quaternion=self.placed.quats[row],
-            frames=[list(c.frames) for c in chosen],
+            segment=self.segment,
             variance=min(variances) if variances else 0.0,
             weight=0.0,
             origin_distance=float(self.placed.distances[row]),
