@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from itertools import combinations
 
 import numpy as np
 
@@ -36,21 +35,29 @@ def never_separated(
     height)`` with the height (m) of the upper frame above the lower one.
     """
     valid = {f for s in segments for c in s.valid() if len(c.frames) == 1 for f in c.frames}
-    names = sorted(n for n in demos[0].segments[0].frame_poses if n in valid)
     ends = [seg.frame_poses for demo in demos for seg in demo.segments]
+    names = sorted(
+        n
+        for n in demos[0].segments[0].frame_poses
+        if n in valid and all(n in poses for poses in ends)
+    )
+    if len(names) < 2:
+        return []
+    # frame2base (frames, ends, 4, 4); every pair (a, b) of frames at once, as combinations gives them
+    frame2base = np.stack([transforms_from_poses([poses[n] for poses in ends]) for n in names])
+    base2frame = invert_transforms(frame2base.reshape(-1, 4, 4)).reshape(frame2base.shape)
+    first, second = np.triu_indices(len(names), k=1)
+    b_in_a = (base2frame[first] @ frame2base[second])[:, :, :3, 3]
+    drift = np.linalg.norm(b_in_a - b_in_a[:, :1], axis=2).max(axis=1)
+    across = np.linalg.norm(frame2base[second, :, :2, 3] - frame2base[first, :, :2, 3], axis=2).max(
+        axis=1
+    )
+    heights = (frame2base[second, :, 2, 3] - frame2base[first, :, 2, 3]).mean(axis=1)
     found = []
-    for a, b in combinations(names, 2):
-        if not all(a in poses and b in poses for poses in ends):
-            continue
-        a2base = transforms_from_poses([poses[a] for poses in ends])
-        b2base = transforms_from_poses([poses[b] for poses in ends])
-        b_in_a = (invert_transforms(a2base) @ b2base)[:, :3, 3]
-        across = np.linalg.norm(b2base[:, :2, 3] - a2base[:, :2, 3], axis=1)
-        drift = np.linalg.norm(b_in_a - b_in_a[0], axis=1).max()
-        if drift < TOGETHER and across.max() < ON_TOP:
-            height = float(np.mean(b2base[:, 2, 3] - a2base[:, 2, 3]))
-            lower, upper = (a, b) if height >= 0 else (b, a)
-            found.append((lower, upper, abs(height)))
+    for pair in np.flatnonzero((drift < TOGETHER) & (across < ON_TOP)).tolist():
+        a, b, height = names[first[pair]], names[second[pair]], float(heights[pair])
+        lower, upper = (a, b) if height >= 0 else (b, a)
+        found.append((lower, upper, abs(height)))
     return found
 
 
