@@ -194,28 +194,25 @@ class Session:
         return Question(segment, placed, self.settings)
 
     def _resolve(self, q: Question, group: Group | None) -> list[Event]:
-        """Settle the segment on ``group`` (None: skipped), move the scene on, go to the next."""
-        self.plan.append(q.plan_segment(group))
-        self.scene_at.append({f: p.copy() for f, p in self.world.free_poses().items()})
-        self._index += 1
-        following = self.model.segments[self._index] if not self.finished else None
-        goal = group.goal if group is not None else None
-        moved = self.world.advance(q.segment, following, goal)
-        # The temporal prior: the next segment tends to use this segment's frame or the one moved.
-        self._previous = {*(group.frames[0] if group else ()), *moved}
-        self._question = None
-        self.pending = None
-        return [Resolved(q.segment.index, group.frames if group else None, goal, q.asked)]
+        """Settle the question's segment on ``group`` (None: skipped)."""
+        return self._settle(q.plan_segment(group))
 
     def _take_over(self, entry: PlanSegment) -> list[Event]:
         """Settle a segment as the stopped query of this scene did."""
+        return self._settle(entry)
+
+    def _settle(self, entry: PlanSegment) -> list[Event]:
+        """Record the current segment's plan entry, move the scene on, go to the next segment."""
         segment = self.model.segments[self._index]
         self.plan.append(entry)
         self.scene_at.append({f: p.copy() for f, p in self.world.free_poses().items()})
         self._index += 1
         following = self.model.segments[self._index] if not self.finished else None
         moved = self.world.advance(segment, following, entry.goal)
+        # The temporal prior: the next segment tends to use this segment's frame or the one moved.
         self._previous = {*(entry.frames[0] if entry.frames else ()), *moved}
+        self._question = None
+        self.pending = None
         return [Resolved(segment.index, entry.frames or None, entry.goal, entry.asked)]
 
     @property
