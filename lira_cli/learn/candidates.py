@@ -41,35 +41,6 @@ def frame_transforms(
     return transforms_from_poses([demo.segments[k].frame_poses[frame] for demo, k in demo_segments])
 
 
-def relative_goals(
-    ee2base: FloatArray, frames: tuple[str, ...], frame2base: dict[str, FloatArray]
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray | None]:
-    """Goals in a candidate's frame, one row per demonstration.
-
-    For a single frame, stored and metric positions are the same. For a pair,
-    the stored x is a proportion of ``|ab|`` and the metric x is that
-    proportion times the mean ``|ab|`` (so variances stay in m²).
-
-    Returns:
-        ``(stored_positions, metric_positions, quaternions, lengths)`` where
-        ``lengths`` is None for a single frame.
-    """
-    if len(frames) == 1:
-        goal_in_frame = invert_transforms(frame2base[frames[0]]) @ ee2base
-        positions, quats = pq_from_transforms(goal_in_frame)
-        return positions, positions, quats, None
-    pair2base, lengths = pair_frames(
-        frame2base[frames[0]][:, :3, 3], frame2base[frames[1]][:, :3, 3]
-    )
-    goal_in_pair = invert_transforms(pair2base) @ ee2base
-    positions, quats = pq_from_transforms(goal_in_pair)
-    stored = positions.copy()
-    stored[:, 0] /= np.where(lengths > DEGENERATE_LENGTH, lengths, 1.0)
-    metric = stored.copy()
-    metric[:, 0] *= lengths.mean()
-    return stored, metric, quats, lengths
-
-
 @dataclass
 class Draft:
     """A candidate while it is being learned.
@@ -94,7 +65,10 @@ def draft_candidates(
 ) -> list[Draft]:
     """Every candidate of segment ``k`` (0-based) with its goal, variance and spread.
 
-    Vectorised over candidates: with 200 frames and pairs, about 20,000 of them.
+    For a single frame, the stored and the metric positions of the goal are
+    the same. For a pair, the stored x is a proportion of ``|ab|`` and the
+    metric x is that proportion times the mean ``|ab|``, so variances stay in
+    m². Vectorised over candidates: with 200 frames and pairs, about 20,000.
     """
     n = len(demos)
     count = len(frames)
