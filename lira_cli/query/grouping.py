@@ -180,6 +180,7 @@ class Placed:
         distances: ``(n,)`` goal distance to the nearest origin of the candidate's frames.
         doubtful: ``(n,)`` ruled out by the variance test only, and kept to confirm.
         supports: ``(n,)`` one number per set of moving frames a candidate depends on.
+        variances: ``(n,)`` their variances (inf with one demonstration).
         order: Rows from the best ranked, once :func:`rank_order` has been asked.
     """
 
@@ -190,6 +191,7 @@ class Placed:
     distances: FloatArray
     doubtful: BoolArray
     supports: IntArray
+    variances: FloatArray
     order: IntArray | None = None
 
     def rows(self, candidates: Collection[int]) -> IntArray:
@@ -258,22 +260,19 @@ def place_candidates(
         distances=distances,
         doubtful=rows >= len(valid),
         supports=supports(kept, static),
+        variances=np.array([np.inf if c.variance is None else c.variance for c in kept]),
     )
 
 
-def rank_order(segment: Segment, placed: Placed) -> IntArray:
+def rank_order(placed: Placed) -> IntArray:
     """Rows from the best ranked: valid before doubtful, higher prior weight, lower variance.
 
     The variances of valid candidates passed the same test: between them the
     difference is noise, and the priors decide. Computed once per placement.
     """
     if placed.order is None:
-        variances = np.array(
-            [
-                v if (v := segment.candidates[i].variance) is not None else 0.0
-                for i in placed.indices.tolist()
-            ]
-        )
+        # Without a variance (one demonstration) every candidate ranks alike on it.
+        variances = np.where(np.isfinite(placed.variances), placed.variances, 0.0)
         # lexsort sorts by the last key first: doubtful, then weight, variance, model order.
         placed.order = np.lexsort(
             (placed.indices, variances, -placed.weights, placed.doubtful.astype(np.int64))
@@ -290,7 +289,7 @@ def candidate_groups(
         return []
     taken = np.zeros(len(placed.indices), dtype=bool)
     taken[rows] = True
-    ranked = rank_order(segment, placed)
+    ranked = rank_order(placed)
     order = ranked[taken[ranked]]
     local = np.full(len(placed.indices), -1, dtype=np.int64)
     local[rows] = np.arange(len(rows))
@@ -306,13 +305,7 @@ def candidate_groups(
     by_group = order[np.argsort(labels[order], kind="stable")]
     starts = np.flatnonzero(np.diff(labels[by_group], prepend=-1))
     weights = group_weights(labels, placed.weights, placed.supports, len(starts))
-    variances = np.array(
-        [
-            np.inf if (v := segment.candidates[i].variance) is None else v
-            for i in placed.indices.tolist()
-        ]
-    )
-    lowest = np.minimum.reduceat(variances[by_group], starts)
+    lowest = np.minimum.reduceat(placed.variances[by_group], starts)
     lowest = np.where(np.isfinite(lowest), lowest, 0.0)
     doubtful = np.logical_and.reduceat(placed.doubtful[by_group], starts)
     centres = by_group[starts]
