@@ -32,7 +32,7 @@ from ..model import Feedback, TaskModel
 from ..query import QuerySettings, Session, project_goals
 from ..query.grouping import likeliest_as_demonstrated
 from .scenes import Generated, random_scenes
-from .teacher import TruthfulTeacher
+from .teacher import TruthfulTeacher, meant_goal
 
 #: An executed goal farther than this (m) from the one meant is wrong.
 WRONG = 0.02
@@ -121,12 +121,6 @@ def check_intended(model: TaskModel, intended: Mapping[int, list[str]]) -> None:
             raise UsageError(msg)
 
 
-def _meant_goal(model: TaskModel, k: int, frames: list[str], poses: Any) -> Any:
-    candidates = [c for c in model.segments[k].candidates if c.frames == frames]
-    positions, _, available = project_goals(candidates, poses, model.base_frame)
-    return positions[0] if candidates and available[0] else None
-
-
 def _kinesthetic(learned: TaskModel, k: int, meant: Any, poses: Any) -> float:
     """Chance that a random pick among the learned task's valid candidates is wrong here."""
     valid = learned.segments[k].valid()
@@ -168,7 +162,7 @@ def _run_scene(
         frames = teacher.intended.get(entry.index)
         if frames is None or entry.goal is None:
             continue
-        meant = _meant_goal(session.model, k, frames, session.scene_at[k])
+        meant = meant_goal(session.model, entry.index, frames, session.scene_at[k])
         if meant is not None and np.linalg.norm(np.array(entry.goal.position) - meant) > WRONG:
             wrong += 1
         kinesthetic += _kinesthetic(learned, k, meant, session.scene_at[k])
@@ -192,7 +186,7 @@ def _usable_scenes(
         if len(usable) == count:
             break
         if all(
-            _meant_goal(model, index - 1, frames, g.scene.frames) is not None
+            meant_goal(model, index, frames, g.scene.frames) is not None
             for index, frames in meant.items()
         ):
             usable.append(g)

@@ -8,8 +8,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry.transforms import FloatArray
-from ..model import Answer, Feedback
+from ..model import Answer, Feedback, TaskModel
 from ..query import Ask, Session, project_goals
+
+
+def meant_goal(
+    model: TaskModel, segment: int, frames: list[str], frame2base: Mapping[str, FloatArray]
+) -> FloatArray | None:
+    """Where the candidate on ``frames`` puts segment ``segment``'s goal (1-based) given these
+    frame poses; None when the task has no such candidate or it cannot be placed."""
+    candidates = [c for c in model.segments[segment - 1].candidates if c.frames == frames]
+    if not candidates:
+        return None
+    positions, _, available = project_goals(candidates, dict(frame2base), model.base_frame)
+    return positions[0] if available[0] else None
 
 
 @dataclass(frozen=True)
@@ -28,17 +40,9 @@ class TruthfulTeacher:
 
     def goal(self, session: Session, segment: int) -> FloatArray | None:
         """Where the candidate meant puts the segment's goal in the session's scene now."""
-        candidates = [
-            c
-            for c in session.model.segments[segment - 1].candidates
-            if c.frames == self.intended[segment]
-        ]
-        if not candidates:
-            return None
-        positions, _, available = project_goals(
-            candidates, session.world.free_poses(), session.model.base_frame
+        return meant_goal(
+            session.model, segment, self.intended[segment], session.world.free_poses()
         )
-        return positions[0] if available[0] else None
 
     def answer(self, session: Session, ask: Ask) -> Answer:
         """The truthful answer to ``ask``."""
