@@ -600,10 +600,9 @@ def history(
 
     model = load_model(task)
     if undo is not None:
-        entry = model.history[undo - 1] if 1 <= undo <= len(model.history) else None
-        updated = undo_answer(model, undo)
+        updated = undo_answer(model, undo)  # refuses an answer that does not exist
         save_model(updated, task)
-        assert entry is not None
+        entry = model.history[undo - 1]
         back = len(entry.eliminated)
         note_line(
             f"took back answer {undo} ({entry.answer.kind} in segment {entry.segment}, {entry.scene}): "
