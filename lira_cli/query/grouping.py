@@ -196,8 +196,8 @@ class Placed:
 
     def rows(self, candidates: Collection[int]) -> IntArray:
         """Rows of these candidate indices."""
-        wanted = set(candidates)
-        return np.array([r for r, i in enumerate(self.indices) if i in wanted], dtype=np.int64)
+        wanted = np.fromiter(candidates, dtype=np.int64)
+        return np.flatnonzero(np.isin(self.indices, wanted)).astype(np.int64)
 
 
 def place_candidates(
