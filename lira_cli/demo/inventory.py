@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import RecordingError
-from ..extract import Collector, TfAccumulator, kind_of
+from ..extract import TfAccumulator, collect, kind_of
 from ..geometry.tf import TfEdge, TfTree
 from ..geometry.tracks import PoseTrack
 from ..geometry.transforms import FloatArray, normalize_quaternions
@@ -148,8 +148,13 @@ def take_inventory(
     path: Path,
     select: Callable[[TopicStats], bool] = default_selection,
     progress: ProgressCallback | None = None,
+    *,
+    columnar: bool = True,
 ) -> Inventory:
     """Read a recording once and keep the topics ``select`` accepts, as arrays.
+
+    ``columnar=False`` decodes every message one by one instead of reading
+    blocks as columns (the same arrays, slower; the tests compare the two).
 
     Raises:
         UsageError: The path does not exist.
@@ -167,15 +172,12 @@ def take_inventory(
         total = (
             sum(t.count or 0 for t in chosen) if all(t.count is not None for t in chosen) else None
         )
-        collected = Collector(kinds)
-        done = 0
-        for message in recording.messages(list(kinds)):
-            collected.add(message)
-            done += 1
-            if progress is not None and done % 2000 == 0:
-                progress(done, total)
-        if progress is not None:
-            progress(done, total)
+        collected = collect(
+            recording,
+            kinds,
+            None if progress is None else lambda done: progress(done, total),
+            columnar=columnar,
+        )
         report = recording.report
         format_name = recording.format_name
     finally:
@@ -278,7 +280,7 @@ def _clean_scalar(
 def _tf_tree(acc: TfAccumulator, warnings: list[str], path: Path) -> TfTree:
     by_child: dict[str, list[tuple[str, int]]] = {}
     for (parent, child), samples in acc.edges.items():
-        by_child.setdefault(child, []).append((parent, len(samples.times)))
+        by_child.setdefault(child, []).append((parent, len(samples)))
     tree = TfTree()
     for child, parents in by_child.items():
         parents.sort(key=lambda p: -p[1])
@@ -298,5 +300,5 @@ def _tf_tree(acc: TfAccumulator, warnings: list[str], path: Path) -> TfTree:
         if samples.static:
             # A static transform holds at every time; the latest one published wins.
             track = PoseTrack.constant(track.positions[-1], track.quaternions[-1])
-        tree.edges[child] = TfEdge(parent, child, track, len(samples.times))
+        tree.edges[child] = TfEdge(parent, child, track, len(samples))
     return tree

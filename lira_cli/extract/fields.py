@@ -33,19 +33,19 @@ def stamp_seconds(stamp: Any) -> float:
     return float(sec or 0) + float(nsec or 0) * 1e-9
 
 
+def number(value: Any, default: float = 0.0) -> float:
+    """``value`` as a float, ``default`` when it is missing."""
+    return default if value is None else float(value)
+
+
 def xyz(vec: Any) -> tuple[float, float, float]:
     """``x y z`` of a Point or Vector3 (missing fields are 0)."""
-    return (
-        float(get(vec, "x") or 0.0),
-        float(get(vec, "y") or 0.0),
-        float(get(vec, "z") or 0.0),
-    )
+    return number(get(vec, "x")), number(get(vec, "y")), number(get(vec, "z"))
 
 
 def xyzw(quat: Any) -> tuple[float, float, float, float]:
     """``x y z w`` of a Quaternion (a missing w is 1)."""
-    w = get(quat, "w")
-    return (*xyz(quat), float(1.0 if w is None else w))
+    return (*xyz(quat), number(get(quat, "w"), 1.0))
 
 
 def header(msg: Any) -> tuple[float, str]:
@@ -56,7 +56,20 @@ def header(msg: Any) -> tuple[float, str]:
     return stamp_seconds(get(head, "stamp")), str(get(head, "frame_id") or "")
 
 
-def choose_times(stamps: list[float], log_times: list[float]) -> FloatArray:
+def stamp_columns(columns: dict[str, np.ndarray], prefix: str) -> FloatArray:
+    """Seconds of the ``(m, k)`` time columns ``{prefix}.sec`` and ``{prefix}.nanosec``."""
+    sec = columns[f"{prefix}.sec"].astype(np.float64)
+    return sec + columns[f"{prefix}.nanosec"].astype(np.float64) * 1e-9
+
+
+def time_paths(prefix: str) -> tuple[str, str]:
+    """The columns of a time field (ROS1 ``time`` reads as ROS2's ``sec`` and ``nanosec``)."""
+    return f"{prefix}.sec", f"{prefix}.nanosec"
+
+
+def choose_times(
+    stamps: FloatArray | list[float], log_times: FloatArray | list[float]
+) -> FloatArray:
     """Header stamps when every one is set, else log times."""
     stamp_array = np.asarray(stamps, dtype=np.float64)
     if len(stamp_array) and (stamp_array > 0).all():

@@ -10,7 +10,13 @@ from typing import Any
 import numpy as np
 
 from ..geometry.transforms import FloatArray
-from .fields import choose_times, get, header
+from .fields import choose_times, get, header, stamp_columns
+from .rows import Rows
+
+#: The columns of sensor_msgs/JointState read.
+JOINT_STATE_PATHS = frozenset({"header.stamp.sec", "header.stamp.nanosec", "name[]", "position[]"})
+#: The column of std_msgs Float32, Float64 and Bool.
+SCALAR_PATHS = frozenset({"data"})
 
 
 @dataclass
@@ -19,40 +25,80 @@ class JointStateAccumulator:
 
     Attributes:
         finger: Matches the names of the joints that make up the width.
-        fingers: The finger joints found (empty until a message has some).
-        names_seen: Every joint name seen on the topic, in order.
     """
 
     finger: re.Pattern[str]
-    fingers: tuple[str, ...] = ()
-    names_seen: list[str] = field(default_factory=list)
-    stamps: list[float] = field(default_factory=list)
-    log_times: list[float] = field(default_factory=list)
-    widths: list[float] = field(default_factory=list)
-    _index: dict[tuple[str, ...], list[int]] = field(default_factory=dict)
+    rows: Rows = field(default_factory=lambda: Rows(("stamp", "log_time", "width")))
+    #: Every list of joint names met: where first, and the indices of its finger joints.
+    _lists: dict[tuple[str, ...], tuple[tuple[int, int], list[int]]] = field(default_factory=dict)
 
-    def add(self, msg: Any, log_time: float) -> None:
+    def _fingers_of(self, names: tuple[str, ...], order: int) -> list[int]:
+        known = self._lists.get(names)
+        if known is None:
+            index = [i for i, n in enumerate(names) if self.finger.search(n)]
+            self._lists[names] = ((order, 0), index)
+            return index
+        if (order, 0) < known[0]:
+            self._lists[names] = ((order, 0), known[1])
+        return known[1]
+
+    def _ordered_lists(self) -> list[tuple[tuple[str, ...], list[int]]]:
+        return [(names, i) for names, (_, i) in sorted(self._lists.items(), key=lambda x: x[1][0])]
+
+    @property
+    def names_seen(self) -> list[str]:
+        """Every joint name seen on the topic, in order of appearance."""
+        seen: list[str] = []
+        for names, _ in self._ordered_lists():
+            seen.extend(n for n in names if n not in seen)
+        return seen
+
+    @property
+    def fingers(self) -> tuple[str, ...]:
+        """The finger joints of the first message that has some (empty when none has)."""
+        for names, index in self._ordered_lists():
+            if index:
+                return tuple(names[i] for i in index)
+        return ()
+
+    def add(self, msg: Any, log_time: float, order: int) -> None:
         """Take one message; messages without finger joints (arm-only) are skipped."""
         names = tuple(str(n) for n in (get(msg, "name") or ()))
-        index = self._index.get(names)
-        if index is None:
-            index = self._index[names] = [i for i, n in enumerate(names) if self.finger.search(n)]
-            self.names_seen.extend(n for n in names if n not in self.names_seen)
-            if index and not self.fingers:
-                self.fingers = tuple(names[i] for i in index)
+        index = self._fingers_of(names, order)
         if not index:
             return
         positions = get(msg, "position")
         if positions is None or len(positions) < len(names):
             return
         stamp, _ = header(msg)
-        self.stamps.append(stamp)
-        self.log_times.append(log_time)
-        self.widths.append(float(sum(float(positions[i]) for i in index)))
+        self.rows.append(order, 0, stamp, log_time, float(sum(float(positions[i]) for i in index)))
+
+    def add_columns(
+        self, columns: dict[str, np.ndarray], log_times: FloatArray, order: np.ndarray
+    ) -> None:
+        """Take a block of messages read as columns (:data:`JOINT_STATE_PATHS`)."""
+        names, positions = columns["name[]"], columns["position[]"].astype(np.float64)
+        stamps = stamp_columns(columns, "header.stamp")[:, 0]
+        rows = np.arange(len(order))
+        if names.shape[1]:
+            lists, which = np.unique(names.astype(str), axis=0, return_inverse=True)
+        else:
+            lists, which = np.zeros((1, 0), dtype=str), np.zeros(len(order), dtype=np.int64)
+        which = which.reshape(-1)
+        for code, row in enumerate(lists):
+            chosen = which == code
+            index = self._fingers_of(tuple(str(n) for n in row), int(order[chosen].min()))
+            if not index or positions.shape[1] < len(row):
+                continue
+            width = np.zeros(int(chosen.sum()))
+            for i in index:
+                width = width + positions[chosen, i]
+            self.rows.extend(order[chosen], 0, stamps[rows[chosen]], log_times[chosen], width)
 
     def arrays(self) -> tuple[FloatArray, FloatArray]:
-        """``(times (n,), widths (n,))``, unsorted."""
-        return choose_times(self.stamps, self.log_times), np.asarray(self.widths, dtype=np.float64)
+        """``(times (n,), widths (n,))``, in file order."""
+        stamps, log_times, widths = self.rows.arrays()
+        return choose_times(stamps, log_times), widths
 
 
 @dataclass
@@ -60,20 +106,25 @@ class ScalarAccumulator:
     """Collects std_msgs Float32/Float64 (a width) or Bool (true = closed)."""
 
     binary: bool
-    log_times: list[float] = field(default_factory=list)
-    values: list[float] = field(default_factory=list)
+    rows: Rows = field(default_factory=lambda: Rows(("log_time", "value")))
 
-    def add(self, msg: Any, log_time: float) -> None:
+    def add(self, msg: Any, log_time: float, order: int) -> None:
         """Take one message (std_msgs has no header: the log time is used)."""
         data = get(msg, "data")
         value = (
             (1.0 if data else 0.0) if self.binary else float(data if data is not None else math.nan)
         )
-        self.log_times.append(log_time)
-        self.values.append(value)
+        self.rows.append(order, 0, log_time, value)
+
+    def add_columns(
+        self, columns: dict[str, np.ndarray], log_times: FloatArray, order: np.ndarray
+    ) -> None:
+        """Take a block of messages read as columns (:data:`SCALAR_PATHS`)."""
+        data = columns["data"][:, 0]
+        values = (data != 0).astype(np.float64) if self.binary else data.astype(np.float64)
+        self.rows.extend(order, 0, log_times, values)
 
     def arrays(self) -> tuple[FloatArray, FloatArray]:
-        """``(times (n,), values (n,))``, unsorted."""
-        return np.asarray(self.log_times, dtype=np.float64), np.asarray(
-            self.values, dtype=np.float64
-        )
+        """``(times (n,), values (n,))``, in file order."""
+        log_times, values = self.rows.arrays()
+        return log_times, values

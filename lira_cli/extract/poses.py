@@ -10,7 +10,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..geometry.transforms import FloatArray
-from .fields import choose_times, get, header, xyz, xyzw
+from .fields import choose_times, get, header, stamp_columns, time_paths, xyz, xyzw
+from .rows import Rows
 
 #: The numbers of one message's pose: ``x y z qx qy qz qw``, or a reader's own layout.
 Values = Sequence[float] | FloatArray
@@ -18,9 +19,46 @@ Values = Sequence[float] | FloatArray
 Sample = tuple[float, str, Values]
 
 
-def _split(values: list[Values]) -> tuple[FloatArray, FloatArray]:
+def _split(values: FloatArray) -> tuple[FloatArray, FloatArray]:
     array = np.asarray(values, dtype=np.float64).reshape(-1, 7)
     return array[:, :3], array[:, 3:]
+
+
+@dataclass(frozen=True)
+class PoseColumns:
+    """Where a pose message type keeps its pose, as columns (see :mod:`lira_cli.recording.columns`).
+
+    Attributes:
+        header: The path of the header (stamp and frame id).
+        values: The paths whose columns, side by side, are the reader's values.
+        child_frame_id: The path of the child frame id, if the type has one.
+    """
+
+    header: str
+    values: tuple[str, ...]
+    child_frame_id: str | None = None
+
+    @property
+    def paths(self) -> frozenset[str]:
+        """Every path read."""
+        child = (self.child_frame_id,) if self.child_frame_id else ()
+        return frozenset(
+            (*time_paths(f"{self.header}.stamp"), f"{self.header}.frame_id", *self.values, *child)
+        )
+
+
+def _pose_paths(prefix: str) -> tuple[str, ...]:
+    return (
+        *(f"{prefix}.position.{a}" for a in "xyz"),
+        *(f"{prefix}.orientation.{a}" for a in "xyzw"),
+    )
+
+
+def _transform_paths(prefix: str) -> tuple[str, ...]:
+    return (
+        *(f"{prefix}.translation.{a}" for a in "xyz"),
+        *(f"{prefix}.rotation.{a}" for a in "xyzw"),
+    )
 
 
 @dataclass(frozen=True)
@@ -35,12 +73,15 @@ class PoseReader:
         child_frame_id: The frame the pose describes, where the message names it.
         robot_state: An end-effector pose in the arm's base (``O``) frame; with
             no frame id, that frame is the arm's ``*_link0``.
+        columns: Where the pose lies when messages are read as columns; None
+            when they are decoded one by one.
     """
 
     sample: Callable[[Any], Sample]
-    arrays: Callable[[list[Values]], tuple[FloatArray, FloatArray]] = _split
+    arrays: Callable[[FloatArray], tuple[FloatArray, FloatArray]] = _split
     child_frame_id: Callable[[Any], str] = lambda _: ""
     robot_state: bool = False
+    columns: PoseColumns | None = None
 
 
 def _pose_stamped(msg: Any) -> Sample:
@@ -75,15 +116,18 @@ def _o_t_ee(msg: Any) -> Sample:
     return stamp, frame_id, np.asarray(get(msg, "O_T_EE"), dtype=np.float64)
 
 
-def _column_major_matrices(values: list[Values]) -> tuple[FloatArray, FloatArray]:
+def _column_major_matrices(values: FloatArray) -> tuple[FloatArray, FloatArray]:
     """FrankaState's ``O_T_EE``: a 4x4 matrix stored column-major."""
-    matrices = np.stack([np.asarray(v) for v in values]).reshape(-1, 4, 4).transpose(0, 2, 1)
+    matrices = np.asarray(values, dtype=np.float64).reshape(-1, 4, 4).transpose(0, 2, 1)
     positions = matrices[:, :3, 3].copy()
     rotations = matrices[:, :3, :3]
-    finite = np.isfinite(rotations).all(axis=(1, 2))
+    usable = np.isfinite(rotations).all(axis=(1, 2))
+    with np.errstate(all="ignore"):
+        # A rotation of zeros or a mirror is no pose: NaN, dropped with a warning later.
+        usable[usable] = np.linalg.det(rotations[usable]) > 1e-9
     quats = np.full((len(matrices), 4), np.nan)
-    if finite.any():
-        quats[finite] = Rotation.from_matrix(rotations[finite]).as_quat()
+    if usable.any():
+        quats[usable] = Rotation.from_matrix(rotations[usable]).as_quat()
     return positions, quats
 
 
@@ -101,11 +145,28 @@ def _franka_robot_state(msg: Any) -> Sample:
 
 #: Message type to its pose reader: adding an end-effector or object message type is one entry.
 POSE_READERS: dict[str, PoseReader] = {
-    "geometry_msgs/PoseStamped": PoseReader(_pose_stamped),
-    "geometry_msgs/TransformStamped": PoseReader(_transform_stamped, child_frame_id=_child),
-    "geometry_msgs/PoseWithCovarianceStamped": PoseReader(_pose_with_covariance),
-    "nav_msgs/Odometry": PoseReader(_pose_with_covariance, child_frame_id=_child),
-    "franka_msgs/FrankaState": PoseReader(_o_t_ee, arrays=_column_major_matrices, robot_state=True),
+    "geometry_msgs/PoseStamped": PoseReader(
+        _pose_stamped, columns=PoseColumns("header", _pose_paths("pose"))
+    ),
+    "geometry_msgs/TransformStamped": PoseReader(
+        _transform_stamped,
+        child_frame_id=_child,
+        columns=PoseColumns("header", _transform_paths("transform"), "child_frame_id"),
+    ),
+    "geometry_msgs/PoseWithCovarianceStamped": PoseReader(
+        _pose_with_covariance, columns=PoseColumns("header", _pose_paths("pose.pose"))
+    ),
+    "nav_msgs/Odometry": PoseReader(
+        _pose_with_covariance,
+        child_frame_id=_child,
+        columns=PoseColumns("header", _pose_paths("pose.pose"), "child_frame_id"),
+    ),
+    "franka_msgs/FrankaState": PoseReader(
+        _o_t_ee,
+        arrays=_column_major_matrices,
+        robot_state=True,
+        columns=PoseColumns("header", ("O_T_EE",)),
+    ),
     "franka_msgs/FrankaRobotState": PoseReader(_franka_robot_state, robot_state=True),
     "foxglove.PoseInFrame": PoseReader(_pose_stamped),
 }
@@ -117,14 +178,12 @@ class PoseAccumulator:
 
     Attributes:
         msgtype: The topic's type (a key of :data:`POSE_READERS`).
-        child_frame_id: The frame the poses describe, from the first message that names it.
+        child_frame_id: The frame the poses describe, from the topic's first message.
     """
 
     msgtype: str
     child_frame_id: str = ""
-    stamps: list[float] = field(default_factory=list)
-    log_times: list[float] = field(default_factory=list)
-    values: list[Values] = field(default_factory=list)
+    rows: Rows = field(default_factory=lambda: Rows(("stamp", "log_time", "values")))
     frame_ids: set[str] = field(default_factory=set)
 
     @property
@@ -132,23 +191,41 @@ class PoseAccumulator:
         """The reader of the topic's type."""
         return POSE_READERS[self.msgtype]
 
-    def add(self, msg: Any, log_time: float) -> None:
-        """Take one message."""
-        if not self.stamps:
-            self.child_frame_id = self.reader.child_frame_id(msg)
+    def _child(self, key: tuple[int, int], child: str) -> None:
+        if self.rows.first is None or key < self.rows.first:
+            self.child_frame_id = child
+
+    def add(self, msg: Any, log_time: float, order: int) -> None:
+        """Take one decoded message, at position ``order`` in the file."""
+        self._child((order, 0), self.reader.child_frame_id(msg))
         stamp, frame_id, value = self.reader.sample(msg)
-        self.stamps.append(stamp)
-        self.log_times.append(log_time)
-        self.values.append(value)
+        self.rows.append(order, 0, stamp, log_time, value)
         self.frame_ids.add(frame_id)
 
+    def add_columns(
+        self, columns: dict[str, np.ndarray], log_times: FloatArray, order: np.ndarray
+    ) -> None:
+        """Take a block of messages read as columns (see :attr:`PoseReader.columns`)."""
+        spec = self.reader.columns
+        assert spec is not None
+        if not len(order):
+            return
+        if spec.child_frame_id:
+            first = int(np.argmin(order))
+            self._child((int(order[first]), 0), str(columns[spec.child_frame_id][first, 0]))
+        self.frame_ids.update(np.unique(columns[f"{spec.header}.frame_id"][:, 0]).tolist())
+        stamps = stamp_columns(columns, f"{spec.header}.stamp")[:, 0]
+        values = np.concatenate([columns[p].astype(np.float64) for p in spec.values], axis=1)
+        self.rows.extend(order, 0, stamps, log_times, values)
+
     def arrays(self) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(times (n,), positions (n, 3), quaternions (n, 4))``, unsorted, not normalised.
+        """``(times (n,), positions (n, 3), quaternions (n, 4))``, in file order, not normalised.
 
         Times are header stamps, or log times when the stamps are zero.
         """
-        times = choose_times(self.stamps, self.log_times)
-        if not self.values:
+        stamps, log_times, values = self.rows.arrays()
+        times = choose_times(stamps, log_times)
+        if not len(self.rows):
             return times, np.zeros((0, 3)), np.zeros((0, 4))
-        positions, quats = self.reader.arrays(self.values)
+        positions, quats = self.reader.arrays(values)
         return times, positions, quats

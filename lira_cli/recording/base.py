@@ -11,7 +11,12 @@ from __future__ import annotations
 from collections.abc import Callable, Collection, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .columns import IntArray, Layout
 
 T = TypeVar("T")
 
@@ -139,6 +144,24 @@ class ReadReport:
 Decoder = Callable[[bytes | memoryview], Any]
 
 
+def _no_layout() -> Layout | None:
+    return None
+
+
+@dataclass(frozen=True)
+class Codec:
+    """How the messages of one connection are read.
+
+    Attributes:
+        decode: Bytes of one message to the decoded message.
+        layout: The columnar layout of the type (see :mod:`.columns`), None
+            when its messages can only be decoded one by one (JSON).
+    """
+
+    decode: Decoder
+    layout: Callable[[], Layout | None] = _no_layout
+
+
 class DefinitionError(Exception):
     """A message definition cannot be used; the message says why."""
 
@@ -152,8 +175,91 @@ def definition_problem(build: Callable[[], object]) -> str | None:
     return None
 
 
+@dataclass(frozen=True)
+class Block:
+    """Raw messages of one connection, lying in one buffer (a chunk, or payloads joined).
+
+    Attributes:
+        key: The connection, as the adapter knows it.
+        topic: Topic name.
+        msgtype: ``pkg/Name`` type.
+        build: Makes the connection's :class:`Codec` (and a note), or raises
+            :class:`DefinitionError`.
+        buffer: The bytes the messages lie in.
+        starts: Offset of each message in ``buffer``.
+        lengths: Length of each message.
+        times: Log time of each message in ns.
+        order: Position of each message in the file, comparable across blocks.
+    """
+
+    key: Any
+    topic: str
+    msgtype: str
+    build: Callable[[], tuple[Codec, str | None]]
+    buffer: bytes | memoryview
+    starts: IntArray
+    lengths: IntArray
+    times: IntArray
+    order: IntArray
+
+    def __len__(self) -> int:
+        return len(self.starts)
+
+    def payload(self, index: int) -> memoryview:
+        """The bytes of message ``index``."""
+        start = int(self.starts[index])
+        return memoryview(self.buffer)[start : start + int(self.lengths[index])]
+
+
+ConnectionInfo = tuple[str, str, Callable[[], tuple[Codec, str | None]]]
+
+
+def joined_block(
+    key: Any, info: ConnectionInfo, times: list[int], payloads: list[bytes], order: list[int]
+) -> Block:
+    """A block of messages met one by one: their payloads joined into one buffer."""
+    lengths = np.fromiter((len(p) for p in payloads), dtype=np.int64, count=len(payloads))
+    starts = np.zeros(len(lengths), dtype=np.int64)
+    np.cumsum(lengths[:-1], out=starts[1:])
+    topic, msgtype, build = info
+    return Block(
+        key,
+        topic,
+        msgtype,
+        build,
+        b"".join(payloads),
+        starts,
+        lengths,
+        np.asarray(times, dtype=np.int64),
+        np.asarray(order, dtype=np.int64),
+    )
+
+
+def gathered(
+    messages: Iterable[tuple[Any, int, bytes]],
+    info: Callable[[Any], ConnectionInfo],
+    size: int = 4096,
+    first: int = 0,
+) -> Iterator[Block]:
+    """Messages met one by one ``(key, time_ns, payload)``, as blocks of up to ``size``.
+
+    Their order is their position in ``messages``, counted from ``first``.
+    """
+    pending: dict[Any, tuple[list[int], list[bytes], list[int]]] = {}
+    for seen, (key, time_ns, data) in enumerate(messages, start=first):
+        times, payloads, order = pending.setdefault(key, ([], [], []))
+        times.append(time_ns)
+        payloads.append(data)
+        order.append(seen)
+        if len(times) >= size:
+            del pending[key]
+            yield joined_block(key, info(key), times, payloads, order)
+    for key, (times, payloads, order) in pending.items():
+        yield joined_block(key, info(key), times, payloads, order)
+
+
 class Decoding:
-    """Decoders per connection; what goes wrong is recorded in a :class:`ReadReport`.
+    """Codecs per connection; what goes wrong is recorded in a :class:`ReadReport`.
 
     A connection whose definition cannot be used is skipped (``report.skipped``),
     a message that does not decode is counted (``report.undecodable``): neither
@@ -162,23 +268,27 @@ class Decoding:
 
     def __init__(self, report: ReadReport) -> None:
         self.report = report
-        self._decoders: dict[Any, Decoder | None] = {}
+        self._codecs: dict[Any, Codec | None] = {}
 
-    def decoder(
-        self, key: Any, topic: str, msgtype: str, build: Callable[[], tuple[Decoder, str | None]]
-    ) -> Decoder | None:
-        """The decoder of connection ``key``, built on first use; None when it cannot be."""
-        if key not in self._decoders:
+    def codec(
+        self, key: Any, topic: str, msgtype: str, build: Callable[[], tuple[Codec, str | None]]
+    ) -> Codec | None:
+        """The codec of connection ``key``, built on first use; None when it cannot be."""
+        if key not in self._codecs:
             try:
-                decoder, note = build()
+                codec, note = build()
             except DefinitionError as err:
                 self.report.skipped[topic] = f"{msgtype}: {err}"
-                self._decoders[key] = None
+                self._codecs[key] = None
             else:
                 if note:
                     self.report.notes[topic] = f"{msgtype}: {note}"
-                self._decoders[key] = decoder
-        return self._decoders[key]
+                self._codecs[key] = codec
+        return self._codecs[key]
+
+    def block_codec(self, block: Block) -> Codec | None:
+        """The codec of a block's connection."""
+        return self.codec(block.key, block.topic, block.msgtype, block.build)
 
     def decode(
         self, decoder: Decoder, raw: bytes | memoryview, topic: str, msgtype: str, time_ns: int
@@ -192,6 +302,27 @@ class Decoding:
         time = time_ns / 1e9
         self.report.saw(time)
         return Message(topic, time, msgtype, value)
+
+    def decode_rows(
+        self, block: Block, codec: Codec, rows: Iterable[int]
+    ) -> Iterator[tuple[int, Message]]:
+        """Messages ``rows`` of ``block`` decoded one by one, with their row."""
+        for row in rows:
+            message = self.decode(
+                codec.decode, block.payload(row), block.topic, block.msgtype, int(block.times[row])
+            )
+            if message is not None:
+                yield int(row), message
+
+
+def decoded_messages(blocks: Iterable[Block], report: ReadReport) -> Iterator[Message]:
+    """Every message of ``blocks`` decoded one by one (skipping undecodable ones)."""
+    decoding = Decoding(report)
+    for block in blocks:
+        codec = decoding.block_codec(block)
+        if codec is not None:
+            for _, message in decoding.decode_rows(block, codec, range(len(block))):
+                yield message
 
 
 def until_damage(records: Iterable[T], report: ReadReport) -> Iterator[T]:
@@ -215,11 +346,17 @@ class Recording(Protocol):
         """Every topic, with what the index says of it."""
         ...
 
-    def messages(self, topics: Collection[str]) -> Iterator[Message]:
-        """Decode the messages of ``topics`` (in file order, not necessarily time order).
+    def blocks(self, topics: Collection[str]) -> Iterator[Block]:
+        """The raw messages of ``topics``, a block per connection and chunk.
 
-        Damage ends the iteration early and is described in :attr:`report`;
-        messages of topics whose definition cannot be used are skipped and
+        Damage ends the iteration early and is described in :attr:`report`.
+        """
+        ...
+
+    def messages(self, topics: Collection[str]) -> Iterator[Message]:
+        """Decode the messages of ``topics`` one by one, block by block.
+
+        Messages of topics whose definition cannot be used are skipped and
         listed in ``report.skipped``.
         """
         ...

@@ -12,7 +12,7 @@ import io
 import json
 import struct
 import zlib
-from collections.abc import Callable, Collection, Iterator
+from collections.abc import Collection, Iterable, Iterator
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -27,19 +27,23 @@ from mcap.records import Message as McapMessage
 
 from ..errors import RecordingError
 from .base import (
+    Block,
+    Codec,
+    ConnectionInfo,
     ConnectionStats,
-    Decoding,
     DefinitionError,
     Message,
     ReadReport,
     TopicStats,
+    decoded_messages,
     definition_problem,
+    gathered,
     ros_type_name,
     topics_from_connections,
     until_damage,
 )
 from .codecs import decompress, decompress_prefix
-from .typesys import DefinitionFormat, make_decoder
+from .typesys import DefinitionFormat, make_codec
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -74,13 +78,17 @@ class _ChannelInfo:
             return "(no schema)"
         return ros_type_name(self.schema.name)
 
+    @property
+    def info(self) -> ConnectionInfo:
+        return self.channel.topic, self.msgtype, partial(_codec_for, self)
 
-def _decoder_for(info: _ChannelInfo) -> tuple[Callable[[bytes | memoryview], Any], str | None]:
-    """Decoder for one channel and an optional note; raises DefinitionError."""
+
+def _codec_for(info: _ChannelInfo) -> tuple[Codec, str | None]:
+    """Codec of one channel and an optional note; raises DefinitionError."""
     encoding = info.channel.message_encoding
     schema = info.schema
     if encoding == "json":
-        return _json_decode, None
+        return Codec(_json_decode), None
     if encoding not in ("cdr", "ros1"):
         msg = f"message encoding {encoding!r} is not supported (lira reads cdr, ros1 and json)"
         raise DefinitionError(msg)
@@ -89,7 +97,7 @@ def _decoder_for(info: _ChannelInfo) -> tuple[Callable[[bytes | memoryview], Any
         raise DefinitionError(msg)
     fmt: DefinitionFormat = _SCHEMA_FORMATS.get(schema.encoding, "")
     text = schema.data.decode("utf-8", errors="replace") if fmt else ""
-    return make_decoder(schema.name, "ros1" if encoding == "ros1" else "cdr", fmt, text)
+    return make_codec(schema.name, "ros1" if encoding == "ros1" else "cdr", fmt, text)
 
 
 class McapRecording:
@@ -147,7 +155,7 @@ class McapRecording:
                 info.count,
                 info.first,
                 info.last,
-                definition_problem(partial(_decoder_for, info)),
+                definition_problem(partial(_codec_for, info)),
             )
             for info in self._channel_infos().values()
         )
@@ -155,34 +163,32 @@ class McapRecording:
     # -- messages --------------------------------------------------------
 
     def messages(self, topics: Collection[str]) -> Iterator[Message]:
-        """Decode the messages of ``topics`` in file order; damage ends early."""
-        infos = self._channel_infos()
-        decoding = Decoding(self.report)
-        for channel_id, log_time, data in self._raw_messages(set(topics)):
-            info = infos.get(channel_id)
-            if info is None:
-                continue
-            topic = info.channel.topic
-            decoder = decoding.decoder(channel_id, topic, info.msgtype, partial(_decoder_for, info))
-            if decoder is not None and (
-                message := decoding.decode(decoder, data, topic, info.msgtype, log_time)
-            ):
-                yield message
+        """Decode the messages of ``topics`` one by one; damage ends early."""
+        return decoded_messages(self.blocks(topics), self.report)
 
-    def _raw_messages(self, wanted: set[str]) -> Iterator[tuple[int, int, bytes]]:
+    def blocks(self, topics: Collection[str]) -> Iterator[Block]:
+        """The raw messages of ``topics``, a block per channel and chunk."""
         infos = self._channel_infos()
-        wanted_ids = {cid for cid, i in infos.items() if i.channel.topic in wanted}
-        # Without a summary the file is walked record by record; a chunk cut short by
-        # the end of the file, as a killed recorder leaves its last one, still gives
-        # the messages of its complete compression blocks.
-        records = (
-            until_damage(_walk(self._file), self.report)
-            if self._summary is None
-            else until_damage(_indexed(self._file, self._summary, wanted_ids), self.report)
-        )
-        for record in records:
-            if isinstance(record, McapMessage) and record.channel_id in wanted_ids:
-                yield record.channel_id, record.log_time, record.data
+        wanted = {cid: info for cid, info in infos.items() if info.channel.topic in topics}
+        if not wanted:
+            return
+        if self._summary is None:
+            # Without a summary the file is walked record by record; a chunk cut short by
+            # the end of the file, as a killed recorder leaves its last one, still gives
+            # the messages of its complete compression blocks.
+            records = until_damage(_walk(self._file), self.report)
+            yield from gathered(_messages_of(records, wanted), lambda cid: wanted[cid].info)
+            return
+        blocks = _indexed_blocks(self._file, self._summary, wanted)
+        yield from until_damage(blocks, self.report)
+
+
+def _messages_of(
+    records: Iterable[Any], wanted: Collection[int]
+) -> Iterator[tuple[int, int, bytes]]:
+    for record in records:
+        if isinstance(record, McapMessage) and record.channel_id in wanted:
+            yield record.channel_id, record.log_time, record.data
 
 
 def _summary_channels(summary: Any, stream: BinaryIO) -> dict[int, _ChannelInfo]:
@@ -202,28 +208,37 @@ def _summary_channels(summary: Any, stream: BinaryIO) -> dict[int, _ChannelInfo]
     return infos
 
 
+def _message_indexes(stream: BinaryIO, chunk_index: Any) -> dict[int, np.ndarray]:
+    """Per channel, the ``(n, 2)`` log times and offsets of a chunk's messages (no decompression)."""
+    offsets = chunk_index.message_index_offsets
+    if not offsets:
+        return {}
+    stream.seek(min(offsets.values()))
+    block = stream.read(chunk_index.message_index_length)
+    indexes = {}
+    pos = 0
+    while pos + 9 <= len(block):
+        opcode, length = struct.unpack_from("<BQ", block, pos)
+        body = pos + 9
+        if opcode == Opcode.MESSAGE_INDEX and length >= 6:
+            channel_id, records_length = struct.unpack_from("<HI", block, body)
+            raw = block[body + 6 : body + 6 + records_length]
+            indexes[channel_id] = np.frombuffer(raw[: len(raw) // 16 * 16], dtype="<u8").reshape(
+                -1, 2
+            )
+        pos = body + length
+    return indexes
+
+
 def _index_spans(summary: Any, stream: BinaryIO) -> dict[int, tuple[float, float]]:
     """First and last log time per channel, from the message indexes (no decompression)."""
     spans: dict[int, list[int]] = {}
     for chunk_index in summary.chunk_indexes:
-        offsets = chunk_index.message_index_offsets
-        if not offsets:
-            continue
-        stream.seek(min(offsets.values()))
-        block = stream.read(chunk_index.message_index_length)
-        pos = 0
-        while pos + 9 <= len(block):
-            opcode, length = struct.unpack_from("<BQ", block, pos)
-            body = pos + 9
-            if opcode == Opcode.MESSAGE_INDEX and length >= 6:
-                channel_id, records_length = struct.unpack_from("<HI", block, body)
-                raw = block[body + 6 : body + 6 + records_length]
-                if len(raw) >= 16:
-                    times = np.frombuffer(raw[: len(raw) // 16 * 16], dtype="<u8")[::2]
-                    lo, hi = int(times.min()), int(times.max())
-                    span = spans.setdefault(channel_id, [lo, hi])
-                    span[0], span[1] = min(span[0], lo), max(span[1], hi)
-            pos = body + length
+        for channel_id, entries in _message_indexes(stream, chunk_index).items():
+            if len(entries):
+                lo, hi = int(entries[:, 0].min()), int(entries[:, 0].max())
+                span = spans.setdefault(channel_id, [lo, hi])
+                span[0], span[1] = min(span[0], lo), max(span[1], hi)
     return {cid: (lo / 1e9, hi / 1e9) for cid, (lo, hi) in spans.items()}
 
 
@@ -288,8 +303,11 @@ def _read_record(stream: BinaryIO) -> tuple[int, int, bytes, bool] | None:
     return offset, opcode, body, len(body) == length
 
 
-def _chunk_records(offset: int, body: bytes, complete: bool) -> Iterator[Any]:
-    """The records of a chunk; a chunk cut by the end of the file gives its complete blocks."""
+def _chunk_data(offset: int, body: bytes, complete: bool) -> bytes:
+    """The records of a chunk, decompressed and checked against its CRC.
+
+    A chunk cut by the end of the file gives its complete compression blocks.
+    """
     # start, end, uncompressed size and CRC, then the compression name and the records.
     (name_length,) = struct.unpack_from("<I", body, 28) if len(body) >= 32 else (None,)
     if name_length is None or len(body) < 32 + name_length + 8:
@@ -297,16 +315,20 @@ def _chunk_records(offset: int, body: bytes, complete: bool) -> Iterator[Any]:
         raise _DamageError(msg)
     compression = body[32 : 32 + name_length].decode()
     records = body[32 + name_length + 8 :]
-    if complete:
-        (uncompressed_size,) = struct.unpack_from("<Q", body, 16)
-        data = decompress(records, compression, uncompressed_size)
-        (crc,) = struct.unpack_from("<I", body, 24)
-        if crc and zlib.crc32(data) != crc:
-            msg = f"the chunk at byte {offset} is corrupt (its CRC does not match)"
-            raise _DamageError(msg)
-    else:
-        data = decompress_prefix(records, compression)
-    yield from _inner_records(data)
+    if not complete:
+        return decompress_prefix(records, compression)
+    (uncompressed_size,) = struct.unpack_from("<Q", body, 16)
+    data = decompress(records, compression, uncompressed_size)
+    (crc,) = struct.unpack_from("<I", body, 24)
+    if crc and zlib.crc32(data) != crc:
+        msg = f"the chunk at byte {offset} is corrupt (its CRC does not match)"
+        raise _DamageError(msg)
+    return data
+
+
+def _chunk_records(offset: int, body: bytes, complete: bool) -> Iterator[Any]:
+    """The records of a chunk; a chunk cut by the end of the file gives its complete blocks."""
+    yield from _inner_records(_chunk_data(offset, body, complete))
     if not complete:
         msg = f"the file ends in the middle of a chunk at byte {offset}"
         raise _DamageError(msg)
@@ -330,20 +352,84 @@ def _walk(stream: BinaryIO) -> Iterator[Any]:
     raise _DamageError(msg)
 
 
-def _indexed(stream: BinaryIO, summary: Any, wanted: set[int]) -> Iterator[McapMessage]:
-    """Messages of ``wanted`` channels, one indexed chunk at a time, in file order.
+def _indexed_blocks(
+    stream: BinaryIO, summary: Any, wanted: dict[int, _ChannelInfo]
+) -> Iterator[Block]:
+    """Blocks of the ``wanted`` channels, one indexed chunk at a time, in file order.
 
-    Chunks without a wanted channel are not read. (The mcap reader's own
-    unordered iteration decompresses every chunk before it yields a message.)
+    Chunks without a wanted channel are not read, the others are decompressed
+    once, and their message indexes locate the payloads with numpy. (The mcap
+    reader's own unordered iteration decompresses every chunk before it yields
+    a message.) A chunk without message indexes, or whose records disagree
+    with them, is walked record by record.
     """
-    for chunk in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
-        if chunk.message_index_offsets and wanted.isdisjoint(chunk.message_index_offsets):
+    chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+    for ordinal, chunk in enumerate(chunks):
+        offsets = chunk.message_index_offsets
+        if offsets and wanted.keys().isdisjoint(offsets):
             continue
+        indexes = _message_indexes(stream, chunk)
         stream.seek(chunk.chunk_start_offset)
         record = _read_record(stream)
         if record is None or record[1] != Opcode.CHUNK:
             msg = f"the index points to byte {chunk.chunk_start_offset}, where there is no chunk"
             raise _DamageError(msg)
-        for message in _chunk_records(record[0], record[2], record[3]):
-            if isinstance(message, McapMessage) and message.channel_id in wanted:
-                yield message
+        offset, _, body, complete = record
+        data = _chunk_data(offset, body, complete)
+        channels = [cid for cid in wanted if cid in indexes]
+        located = [_locate(data, cid, indexes[cid]) for cid in channels] if complete else [None]
+        if not offsets or any(found is None for found in located):
+            raw = _messages_of(_inner_records(data), wanted)
+            yield from gathered(raw, lambda cid: wanted[cid].info, first=ordinal << 32)
+            if not complete:
+                msg = f"the file ends in the middle of a chunk at byte {offset}"
+                raise _DamageError(msg)
+            continue
+        for cid, found in zip(channels, located, strict=True):
+            if found is not None and len(found[0]):
+                starts, lengths, times, order = found
+                topic, msgtype, build = wanted[cid].info
+                yield Block(
+                    cid,
+                    topic,
+                    msgtype,
+                    build,
+                    data,
+                    starts,
+                    lengths,
+                    times,
+                    (ordinal << 32) + order,
+                )
+
+
+def _gather(buffer: np.ndarray, pos: np.ndarray, width: int, dtype: str) -> np.ndarray:
+    raw = np.ascontiguousarray(buffer[pos[:, None] + np.arange(width)])
+    return raw.view(dtype)[:, 0]
+
+
+def _locate(
+    data: bytes, channel_id: int, entries: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """Where the payloads of a channel's messages lie in a chunk, None if the index is off.
+
+    A message record is its opcode, its length (8 bytes), the channel id (2),
+    the sequence (4), the log and publish times (8 each) and the payload.
+    """
+    buffer = np.frombuffer(data, dtype=np.uint8)
+    if not len(entries):
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, empty, empty
+    offsets = entries[:, 1].astype(np.int64)
+    if offsets.min() < 0 or offsets.max() + 31 > len(buffer):
+        return None
+    lengths = _gather(buffer, offsets + 1, 8, "<u8").astype(np.int64)
+    channels = _gather(buffer, offsets + 9, 2, "<u2")
+    if (
+        (buffer[offsets] != Opcode.MESSAGE).any()
+        or (channels != channel_id).any()
+        or (lengths < 22).any()
+        or (offsets + 9 + lengths).max() > len(buffer)
+    ):
+        return None
+    times = _gather(buffer, offsets + 15, 8, "<u8").astype(np.int64)
+    return offsets + 31, lengths - 22, times, offsets

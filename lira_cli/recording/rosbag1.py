@@ -15,23 +15,27 @@ from io import BytesIO
 from pathlib import Path
 from typing import Any, BinaryIO
 
+import numpy as np
 from rosbags.rosbag1 import Reader, ReaderError
 
 from ..errors import RecordingError
 from .base import (
+    Block,
+    Codec,
+    ConnectionInfo,
     ConnectionStats,
-    Decoder,
-    Decoding,
     Message,
     ReadReport,
     TopicStats,
+    decoded_messages,
     definition_problem,
+    gathered,
     ros_type_name,
     topics_from_connections,
     until_damage,
 )
 from .codecs import decompress, decompress_prefix
-from .typesys import make_decoder
+from .typesys import make_codec
 
 MAGIC = b"#ROSBAG V2.0\n"
 
@@ -58,9 +62,13 @@ class _Connection:
     first: float | None = None
     last: float | None = None
 
-    def decoder(self) -> tuple[Decoder, str | None]:
-        """A decoder from the connection's own definition."""
-        return make_decoder(self.msgtype, "ros1", "msg", self.definition)
+    def codec(self) -> tuple[Codec, str | None]:
+        """A codec from the connection's own definition."""
+        return make_codec(self.msgtype, "ros1", "msg", self.definition)
+
+    @property
+    def info(self) -> ConnectionInfo:
+        return self.topic, self.msgtype, self.codec
 
     def saw(self, time: float) -> None:
         self.count += 1
@@ -112,38 +120,29 @@ class Rosbag1Recording:
         """Every topic with its types, counts and time span."""
         return topics_from_connections(
             ConnectionStats(
-                c.topic, c.msgtype, c.count, c.first, c.last, definition_problem(c.decoder)
+                c.topic, c.msgtype, c.count, c.first, c.last, definition_problem(c.codec)
             )
             for c in self._connections.values()
         )
 
     def messages(self, topics: Collection[str]) -> Iterator[Message]:
-        """Decode the messages of ``topics``; damage ends the iteration early."""
-        wanted = {key: conn for key, conn in self._connections.items() if conn.topic in topics}
-        decoding = Decoding(self.report)
-        for key, timestamp, raw in self._raw(list(wanted)):
-            conn = wanted[key]
-            decoder = decoding.decoder(key, conn.topic, conn.msgtype, conn.decoder)
-            if decoder is not None and (
-                message := decoding.decode(decoder, raw, conn.topic, conn.msgtype, timestamp)
-            ):
-                yield message
-        if self._open_problem is not None:
-            found = f", and {self.report.damage}" if self.report.damage else ""
-            self.report.damage = f"{self._open_problem}: read record by record{found}"
+        """Decode the messages of ``topics`` one by one; damage ends the iteration early."""
+        return decoded_messages(self.blocks(topics), self.report)
 
-    def _raw(self, keys: list[Any]) -> Iterator[tuple[Any, int, bytes]]:
-        if not keys:
+    def blocks(self, topics: Collection[str]) -> Iterator[Block]:
+        """The raw messages of ``topics``, a block per connection and chunk."""
+        wanted = {key: conn for key, conn in self._connections.items() if conn.topic in topics}
+        if not wanted:
             return
         if self._reader is None:
-            wanted = set(keys)
-            for kind, payload in _scan_records(self.path, self.report):
-                if kind == "msg" and payload[0] in wanted:
-                    yield payload
+            records = _scan_records(self.path, self.report)
+            raw = (p for kind, p in records if kind == "msg" and p[0] in wanted)
+            yield from gathered(raw, lambda key: wanted[key].info)
+            found = f", and {self.report.damage}" if self.report.damage else ""
+            self.report.damage = f"{self._open_problem}: read record by record{found}"
             return
-        by_id = {key.id: key for key in keys}
-        records = _indexed_messages(self.path, self._reader.chunk_infos, by_id)
-        yield from until_damage(records, self.report)
+        blocks = _indexed_blocks(self.path, self._reader, wanted)
+        yield from until_damage(blocks, self.report)
 
     def _scan_connections(self) -> None:
         for kind, payload in _scan_records(self.path, self.report):
@@ -177,27 +176,89 @@ def _indexed_connections(reader: Any) -> dict[Any, _Connection]:
     return connections
 
 
-def _indexed_messages(
-    path: Path, chunk_infos: Any, by_id: dict[int, Any]
-) -> Iterator[tuple[Any, int, bytes]]:
-    """Messages of the wanted connections (by id), one indexed chunk at a time.
+def _indexed_blocks(path: Path, reader: Any, wanted: dict[Any, _Connection]) -> Iterator[Block]:
+    """Blocks of the wanted connections, each indexed chunk read and decompressed once.
 
-    Chunks are read once each, in file order, skipping those without a
-    wanted connection. (rosbags' own reader merges by time and re-reads a
-    chunk for every switch between overlapping chunks.)
+    The bag's index says where every message lies in its chunk, so a chunk's
+    messages are located with numpy; chunks without a wanted connection are not
+    read. A chunk whose records disagree with the index is walked record by record.
     """
+    entries = {key: _index_entries(reader.indexes.get(key.id, [])) for key in wanted}
     with path.open("rb") as stream:
-        for info in chunk_infos:
-            if by_id.keys().isdisjoint(info.connection_counts):
+        for ordinal, info in enumerate(reader.chunk_infos):
+            keys = [key for key in wanted if key.id in info.connection_counts]
+            if not keys:
                 continue
             stream.seek(info.pos)
             record = _read_record(stream)
             if record is None:
                 msg = "the file ends where the index says a chunk starts"
                 raise EOFError(msg)
-            for kind, payload in _records(BytesIO(_chunk_data(*record))):
-                if kind == "msg" and payload[0] in by_id:
-                    yield by_id[payload[0]], payload[1], payload[2]
+            data = _chunk_data(*record)
+            located = [_locate(data, *entries[key], info.pos) for key in keys]
+            if any(found is None for found in located):
+                records = _records(BytesIO(data))
+                raw = (p for kind, p in records if kind == "msg" and p[0] in {k.id for k in keys})
+                by_id = {key.id: key for key in keys}
+                yield from gathered(
+                    ((by_id[c], t, d) for c, t, d in raw),
+                    lambda key: wanted[key].info,
+                    first=ordinal << 32,
+                )
+                continue
+            for key, found in zip(keys, located, strict=True):
+                if found is not None and len(found[0]):
+                    starts, lengths, times, offsets = found
+                    order = (ordinal << 32) + offsets
+                    conn = wanted[key]
+                    yield Block(
+                        key,
+                        conn.topic,
+                        conn.msgtype,
+                        conn.codec,
+                        data,
+                        starts,
+                        lengths,
+                        times,
+                        order,
+                    )
+
+
+def _index_entries(entries: list[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(times, chunk positions, offsets)`` of one connection's index entries."""
+    count = len(entries)
+    times = np.fromiter((e.time for e in entries), dtype=np.int64, count=count)
+    chunks = np.fromiter((e.chunk_pos for e in entries), dtype=np.int64, count=count)
+    offsets = np.fromiter((e.offset for e in entries), dtype=np.int64, count=count)
+    return times, chunks, offsets
+
+
+def _u32(data: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    """Little-endian uint32 at every position (positions already checked in bounds)."""
+    raw = np.ascontiguousarray(data[pos[:, None] + np.arange(4)])
+    return raw.view("<u4")[:, 0].astype(np.int64)
+
+
+def _locate(
+    data: bytes, times: np.ndarray, chunks: np.ndarray, offsets: np.ndarray, chunk_pos: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """Where the payloads of ``key``'s messages in this chunk lie, None if the index is off."""
+    mine = chunks == chunk_pos
+    off = offsets[mine]
+    buffer = np.frombuffer(data, dtype=np.uint8)
+    size = len(buffer)
+    if not len(off):
+        return off, off, times[mine], off
+    if off.min() < 0 or off.max() + 4 > size:
+        return None
+    header = off + 4 + _u32(buffer, off)
+    if header.max() + 4 > size:
+        return None
+    lengths = _u32(buffer, header)
+    starts = header + 4
+    if (starts + lengths).max() > size:
+        return None
+    return starts, lengths, times[mine], off
 
 
 def _read_header(data: bytes) -> dict[str, bytes]:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import sqlite3
 from collections.abc import Collection, Iterator
+from dataclasses import replace
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -20,22 +21,24 @@ from rosbags.rosbag2 import Reader
 
 from ..errors import RecordingError
 from .base import (
+    Block,
+    Codec,
     ConnectionStats,
-    Decoder,
-    Decoding,
     Message,
     ReadReport,
     Recording,
     TopicStats,
+    decoded_messages,
     definition_problem,
     format_problem,
+    gathered,
     ros_type_name,
     topics_from_connections,
     until_damage,
 )
 from .codecs import decompress
 from .mcap import McapRecording
-from .typesys import DefinitionFormat, make_decoder
+from .typesys import DefinitionFormat, make_codec
 
 SQLITE_MAGIC = b"SQLite format 3\x00"
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
@@ -99,7 +102,7 @@ class RosbagsRecording:
                 c.topic,
                 ros_type_name(c.msgtype),
                 max(c.msgcount, 0),
-                problem=definition_problem(partial(_decoder, c)),
+                problem=definition_problem(partial(_codec, c)),
             )
             for c in self._reader.connections
         )
@@ -110,35 +113,33 @@ class RosbagsRecording:
         return topics
 
     def messages(self, topics: Collection[str]) -> Iterator[Message]:
-        """Decode the messages of ``topics``; damage ends the iteration early."""
-        decoding = Decoding(self.report)
-        usable = [
-            c
-            for c in self._reader.connections
-            if c.topic in topics
-            and decoding.decoder(c.id, c.topic, ros_type_name(c.msgtype), partial(_decoder, c))
-        ]
-        if not usable:
+        """Decode the messages of ``topics`` one by one; damage ends the iteration early."""
+        return decoded_messages(self.blocks(topics), self.report)
+
+    def blocks(self, topics: Collection[str]) -> Iterator[Block]:
+        """The raw messages of ``topics``, joined into blocks per connection."""
+        wanted = {c.id: c for c in self._reader.connections if c.topic in topics}
+        if not wanted:
             return
-        for conn, timestamp, stored in until_damage(
-            self._reader.messages(connections=usable), self.report
-        ):
-            raw = stored
-            if not self.compressed and stored[:4] == ZSTD_MAGIC:
-                # Messages compressed per message, in a .db3 read without its metadata.yaml.
-                raw = decompress(stored, "zstd")
-            msgtype = ros_type_name(conn.msgtype)
-            decoder = decoding.decoder(conn.id, conn.topic, msgtype, partial(_decoder, conn))
-            if decoder is not None and (
-                message := decoding.decode(decoder, raw, conn.topic, msgtype, timestamp)
-            ):
-                yield message
+        rows = until_damage(self._reader.messages(connections=list(wanted.values())), self.report)
+        raw = ((conn.id, timestamp, self._payload(stored)) for conn, timestamp, stored in rows)
+        yield from gathered(raw, lambda cid: _info(wanted[cid]))
+
+    def _payload(self, stored: bytes) -> bytes:
+        if not self.compressed and stored[:4] == ZSTD_MAGIC:
+            # Messages compressed per message, in a .db3 read without its metadata.yaml.
+            return decompress(stored, "zstd")
+        return stored
 
 
-def _decoder(conn: Any) -> tuple[Decoder, str | None]:
+def _info(conn: Any) -> tuple[str, str, Any]:
+    return conn.topic, ros_type_name(conn.msgtype), partial(_codec, conn)
+
+
+def _codec(conn: Any) -> tuple[Codec, str | None]:
     name = conn.msgdef.format.name
     fmt: DefinitionFormat = "msg" if name == "MSG" else "idl" if name == "IDL" else ""
-    return make_decoder(conn.msgtype, "cdr", fmt, conn.msgdef.data)
+    return make_codec(conn.msgtype, "cdr", fmt, conn.msgdef.data)
 
 
 class SplitRecording:
@@ -176,20 +177,22 @@ class SplitRecording:
         return sorted(merged.values(), key=lambda s: s.topic)
 
     def messages(self, topics: Collection[str]) -> Iterator[Message]:
-        """Messages of every part in turn; damage in one part ends the reading."""
-        for part in self._parts:
-            yield from part.messages(topics)
-            report = part.report
-            self.report.undecodable.update(report.undecodable)
-            self.report.skipped.update(report.skipped)
-            self.report.notes.update(report.notes)
-            if report.first_good is not None:
-                self.report.saw(report.first_good)
-            if report.last_good is not None:
-                self.report.saw(report.last_good)
-            if report.damage:
-                self.report.damage = f"{part.path.name}: {report.damage}"
+        """Decode the messages of every part in turn, one by one."""
+        return decoded_messages(self.blocks(topics), self.report)
+
+    def blocks(self, topics: Collection[str]) -> Iterator[Block]:
+        """Blocks of every part in turn, ordered after the parts before; damage in one part ends the reading."""
+        for index, part in enumerate(self._parts):
+            for block in part.blocks(topics):
+                yield replace(block, order=block.order + (index << _PART_SHIFT))
+            self.report.remarks.extend(part.report.remarks)
+            if part.report.damage:
+                self.report.damage = f"{part.path.name}: {part.report.damage}"
                 return
+
+
+#: Orders of a part's blocks stay below this power of two (chunk number << 32 plus an offset).
+_PART_SHIFT = 54
 
 
 def _min(a: float | None, b: float | None) -> float | None:

@@ -13,7 +13,8 @@ from typing import Any, Literal
 
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
-from .base import Decoder, DefinitionError, format_problem
+from .base import Codec, Decoder, DefinitionError, format_problem
+from .columns import Layout, LayoutError, compile_layout
 
 Encoding = Literal["cdr", "ros1"]
 DefinitionFormat = Literal["msg", "idl", ""]
@@ -48,9 +49,7 @@ def _parse(fullname: str, fmt: DefinitionFormat, text: str) -> dict[str, Any]:
 
 
 @lru_cache(maxsize=256)
-def _decoder_from_definition(
-    fullname: str, encoding: Encoding, fmt: DefinitionFormat, text: str
-) -> Decoder:
+def _store_from_definition(fullname: str, fmt: DefinitionFormat, text: str) -> Any:
     try:
         types = _parse(fullname, fmt, text)
         store = get_typestore(Stores.EMPTY)
@@ -60,7 +59,19 @@ def _decoder_from_definition(
         store.get_msgdef(fullname)
     except Exception as err:
         raise DefinitionError(format_problem(err)) from err
-    return _bind(store, fullname, encoding)
+    return store
+
+
+@lru_cache(maxsize=256)
+def _layout(store: Any, fullname: str, encoding: Encoding) -> Layout | None:
+    try:
+        return compile_layout(store, fullname, encoding)
+    except LayoutError:
+        return None
+
+
+def _codec(store: Any, fullname: str, encoding: Encoding) -> Codec:
+    return Codec(_bind(store, fullname, encoding), lambda: _layout(store, fullname, encoding))
 
 
 def _bind(store: Any, fullname: str, encoding: Encoding) -> Decoder:
@@ -77,10 +88,10 @@ def _bind(store: Any, fullname: str, encoding: Encoding) -> Decoder:
     return decode_cdr
 
 
-def make_decoder(
+def make_codec(
     msgtype: str, encoding: Encoding, fmt: DefinitionFormat, text: str
-) -> tuple[Decoder, str | None]:
-    """Build a decoder for messages of ``msgtype``.
+) -> tuple[Codec, str | None]:
+    """Build the decoder (and the columnar layout) of messages of ``msgtype``.
 
     The definition stored in the recording is used first. When it is missing,
     empty or unparseable, the standard definition of the type is used if the
@@ -94,7 +105,7 @@ def make_decoder(
         text: The definition text.
 
     Returns:
-        ``(decoder, note)``; ``note`` is None when the recording's own
+        ``(codec, note)``; ``note`` is None when the recording's own
         definition was used.
 
     Raises:
@@ -104,11 +115,11 @@ def make_decoder(
     problem = "the recording has no definition for it"
     if text.strip() and fmt:
         try:
-            return _decoder_from_definition(fullname, encoding, fmt, text), None
+            return _codec(_store_from_definition(fullname, fmt, text), fullname, encoding), None
         except DefinitionError as err:
             problem = f"its definition in the recording cannot be parsed ({err})"
     store = _builtin_store(encoding)
     if fullname in store.fielddefs:
-        return _bind(store, fullname, encoding), f"{problem}; using the standard definition"
+        return _codec(store, fullname, encoding), f"{problem}; using the standard definition"
     msg = f"{problem}, and {msgtype} is not a standard type"
     raise DefinitionError(msg)
