@@ -8,7 +8,6 @@ from ..errors import DataError
 from ..geometry.tracks import GripperTrack
 from ..geometry.transforms import invert_transforms
 from ..model import Demonstration, DemoRoles, DemoSegment, Event, pose_from_transform
-from ..recording import fingerprint
 from .events import Thresholds, detect_events
 from .settings import Settings
 from .streams import DemoStreams, FrameTrack
@@ -107,7 +106,7 @@ def segment_demonstration(
         )
     return Demonstration(
         source=source,
-        sha256=fingerprint(streams.path),
+        sha256=streams.sha256,
         format=streams.format_name,
         start_time=streams.start,
         duration=streams.end - streams.start,

@@ -17,10 +17,13 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal, TypeVar
 
+import numpy as np
+
 from ..recording import Block, Codec, Decoding, Message, Recording, TopicStats
+from ..recording.base import joined_block
 from ..recording.columns import LayoutError, read_columns
 from .gripper import JOINT_STATE_PATHS, SCALAR_PATHS, JointStateAccumulator, ScalarAccumulator
 from .poses import POSE_READERS, PoseAccumulator, PoseReader
@@ -182,16 +185,65 @@ def collect(
     """
     collected = Collector(kinds, columnar)
     decoding = Decoding(recording.report)
+    held = _Held()
     done = 0
     for block in recording.blocks(list(kinds)):
         codec = decoding.block_codec(block)
         if codec is not None:
-            collected.add_block(block, codec, decoding)
+            if columnar and len(block) < BATCH:
+                # A chunk holds few messages of a connection next to camera images:
+                # join their payloads so each walk over the fields covers many.
+                if (joined := held.add(block, BATCH)) is not None:
+                    collected.add_block(joined, codec, decoding)
+            else:
+                collected.add_block(block, codec, decoding)
         done += len(block)
         if progress is not None:
             progress(done)
+    for joined in held.rest():
+        codec = decoding.block_codec(joined)
+        assert codec is not None
+        collected.add_block(joined, codec, decoding)
     collected.finish()
     return collected
+
+
+#: Messages of one connection read as columns in one go.
+BATCH = 4096
+
+
+@dataclass
+class _Held:
+    """Payloads of small blocks per connection, copied out of their chunks until a batch is full."""
+
+    _blocks: dict[Any, list[Block]] = field(default_factory=dict)
+    _payloads: dict[Any, list[bytes]] = field(default_factory=dict)
+
+    def add(self, block: Block, batch: int) -> Block | None:
+        """Hold ``block``; the batch of its connection once ``batch`` messages are held."""
+        blocks = self._blocks.setdefault(block.key, [])
+        payloads = self._payloads.setdefault(block.key, [])
+        # Copied now, so the chunk's buffer (with its images) is released.
+        blocks.append(replace(block, buffer=b"", starts=block.starts[:0]))
+        payloads.extend(bytes(block.payload(i)) for i in range(len(block)))
+        if len(payloads) < batch:
+            return None
+        return self._take(block.key)
+
+    def _take(self, key: Any) -> Block:
+        blocks, payloads = self._blocks.pop(key), self._payloads.pop(key)
+        first = blocks[0]
+        return joined_block(
+            key,
+            (first.topic, first.msgtype, first.build),
+            np.concatenate([b.times for b in blocks]),
+            payloads,
+            np.concatenate([b.order for b in blocks]),
+        )
+
+    def rest(self) -> list[Block]:
+        """Every batch still held."""
+        return [self._take(key) for key in list(self._blocks)]
 
 
 __all__ = [

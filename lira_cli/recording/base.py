@@ -8,7 +8,7 @@ recording libraries.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Collection, Iterable, Iterator
+from collections.abc import Callable, Collection, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar
@@ -215,7 +215,11 @@ ConnectionInfo = tuple[str, str, Callable[[], tuple[Codec, str | None]]]
 
 
 def joined_block(
-    key: Any, info: ConnectionInfo, times: list[int], payloads: list[bytes], order: list[int]
+    key: Any,
+    info: ConnectionInfo,
+    times: Sequence[int] | IntArray,
+    payloads: Sequence[bytes | memoryview],
+    order: Sequence[int] | IntArray,
 ) -> Block:
     """A block of messages met one by one: their payloads joined into one buffer."""
     lengths = np.fromiter((len(p) for p in payloads), dtype=np.int64, count=len(payloads))
