@@ -15,6 +15,9 @@ the same run:
   decoding every needed message.
 
 It prints wall time and peak RSS of each, and lira's ratio to the raw walk.
+``lira learn`` also hashes every file (SHA-256, the task's record of which
+recording it learned from), so a last case times the reading pass alone, in
+this process: lira's reader against the raw walk of the same topics.
 
 Run: ``python benchmarks/bench_learn.py [--seconds 37] [--runs 3]``.
 """
@@ -26,6 +29,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -164,6 +168,30 @@ def measured(command: list[str]) -> tuple[float, float]:
     return float(wall), float(peak)
 
 
+READ = """
+import sys
+from pathlib import Path
+from lira_cli.demo.inventory import take_inventory
+take_inventory(Path(sys.argv[1]))
+"""
+
+
+def in_process(runs: int, code: str, path: Path) -> float:
+    """Best wall time of running ``code`` on ``path`` in this process, imports done beforehand."""
+    import importlib  # noqa: PLC0415
+
+    for module in ("rosbags.rosbag1", "mcap.reader", "lira_cli.demo.inventory"):
+        importlib.import_module(module)
+    times = []
+    for _ in range(runs):
+        argv, sys.argv = sys.argv, ["-", str(path), *NEEDED]
+        start = time.perf_counter()
+        exec(code, {})
+        times.append(time.perf_counter() - start)
+        sys.argv = argv
+    return min(times)
+
+
 def best(runs: int, command: list[str]) -> tuple[float, float]:
     results = [measured(command) for _ in range(runs)]
     return min(r[0] for r in results), max(r[1] for r in results)
@@ -214,6 +242,15 @@ def main() -> None:
             )
             for label, (wall, peak) in base:
                 print(f"  {label}: {wall:.2f} s, {peak:.0f} MB")
+        for name, path, code in (
+            ("ROS1 bag", bags[0], ROSBAGS_RAW),
+            ("rosbag2 + mcap zstd", mcaps[0], MCAP_RAW),
+        ):
+            raw = in_process(args.runs, code, path)
+            ours = in_process(args.runs, READ, path)
+            print(
+                f"reading pass alone, {name}: lira {ours:.2f} s, raw walk {raw:.2f} s, {ours / raw:.2f}x"
+            )
         shutil.rmtree(folder, ignore_errors=True)
 
 

@@ -226,6 +226,10 @@ def learn(
     workers: WorkersOption = None,
 ) -> None:
     """Learn a task model from demonstrations and write it as JSON."""
+    from ..fingerprint import Fingerprints
+
+    # Hashing every file takes as long as the imports below: do both at once.
+    fingerprints = Fingerprints([d for d in demos if d.exists()])
     from ..demo.settings import Settings
     from ..learn.pipeline import learn as learn_task
     from ..model import load_model, save_model
@@ -271,6 +275,7 @@ def learn(
             workers=count,
             warn=warning_line,
             progress=progress,
+            fingerprints=fingerprints,
         )
     save_model(model, target)
     resolved = sum(1 for s in model.segments if len(s.valid()) == 1)

@@ -13,7 +13,7 @@ from ..extract import is_tf_topic
 from ..geometry.tf import TfEdge, TfTree
 from ..geometry.tracks import Gap, GripperTrack
 from ..geometry.transforms import FloatArray
-from ..recording import TopicStats, fingerprint
+from ..recording import TopicStats
 from .inventory import Inventory, PoseSeries, ProgressCallback, take_inventory
 from .roles import Roles, RoleSpec, Source, resolve_roles
 
@@ -105,8 +105,8 @@ class DemoStreams:
     frames: dict[str, FrameTrack]
     start: float
     end: float
-    #: SHA-256 of the recording's files (computed where it is read, in a worker).
-    sha256: str
+    #: SHA-256 of the recording's files, filled in by whoever hashed them.
+    sha256: str = ""
 
 
 def _selection(spec: RoleSpec) -> Callable[[TopicStats], bool] | None:
@@ -179,9 +179,7 @@ def load_streams(
             warn(f"{path}: frame {name!r} ({source}) {problem}; it is not a candidate")
     for name, reason in roles.skipped.items():
         warn(f"{path}: frame {name!r} is not a candidate: {reason}")
-    return DemoStreams(
-        path, inventory.format_name, roles, ee, gripper, frames, start, end, fingerprint(path)
-    )
+    return DemoStreams(path, inventory.format_name, roles, ee, gripper, frames, start, end)
 
 
 def frame_track(

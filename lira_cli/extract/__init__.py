@@ -23,7 +23,6 @@ from typing import Any, Literal, TypeVar
 import numpy as np
 
 from ..recording import Block, Codec, Decoding, Message, Recording, TopicStats
-from ..recording.base import joined_block
 from ..recording.columns import LayoutError, read_columns
 from .gripper import JOINT_STATE_PATHS, SCALAR_PATHS, JointStateAccumulator, ScalarAccumulator
 from .poses import POSE_READERS, PoseAccumulator, PoseReader
@@ -217,28 +216,34 @@ class _Held:
     """Payloads of small blocks per connection, copied out of their chunks until a batch is full."""
 
     _blocks: dict[Any, list[Block]] = field(default_factory=dict)
-    _payloads: dict[Any, list[bytes]] = field(default_factory=dict)
+    _counts: dict[Any, int] = field(default_factory=dict)
 
     def add(self, block: Block, batch: int) -> Block | None:
         """Hold ``block``; the batch of its connection once ``batch`` messages are held."""
-        blocks = self._blocks.setdefault(block.key, [])
-        payloads = self._payloads.setdefault(block.key, [])
         # Copied now, so the chunk's buffer (with its images) is released.
-        blocks.append(replace(block, buffer=b"", starts=block.starts[:0]))
-        payloads.extend(bytes(block.payload(i)) for i in range(len(block)))
-        if len(payloads) < batch:
+        view = memoryview(block.buffer)
+        ends = (block.starts + block.lengths).tolist()
+        payloads = b"".join([view[a:b] for a, b in zip(block.starts.tolist(), ends, strict=True)])
+        blocks = self._blocks.setdefault(block.key, [])
+        blocks.append(replace(block, buffer=payloads))
+        self._counts[block.key] = self._counts.get(block.key, 0) + len(block)
+        if self._counts[block.key] < batch:
             return None
         return self._take(block.key)
 
     def _take(self, key: Any) -> Block:
-        blocks, payloads = self._blocks.pop(key), self._payloads.pop(key)
-        first = blocks[0]
-        return joined_block(
-            key,
-            (first.topic, first.msgtype, first.build),
-            np.concatenate([b.times for b in blocks]),
-            payloads,
-            np.concatenate([b.order for b in blocks]),
+        blocks = self._blocks.pop(key)
+        del self._counts[key]
+        lengths = np.concatenate([b.lengths for b in blocks])
+        starts = np.zeros(len(lengths), dtype=np.int64)
+        np.cumsum(lengths[:-1], out=starts[1:])
+        return replace(
+            blocks[0],
+            buffer=b"".join(b.buffer for b in blocks),
+            starts=starts,
+            lengths=lengths,
+            times=np.concatenate([b.times for b in blocks]),
+            order=np.concatenate([b.order for b in blocks]),
         )
 
     def rest(self) -> list[Block]:

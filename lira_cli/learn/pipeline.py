@@ -22,6 +22,7 @@ from ..demo.segmentation import segment_demonstration
 from ..demo.settings import Settings
 from ..demo.streams import DemoStreams, load_streams
 from ..errors import DataError, RoleError, UsageError, Warn
+from ..fingerprint import Fingerprints
 from ..model import Candidate, Demonstration, Parameters, Prior, Segment, TaskModel
 from ..parallel import read_each
 from .candidates import Draft, draft_candidates
@@ -138,6 +139,7 @@ def learn(
     workers: int = 1,
     warn: Warn = lambda _: None,
     progress: Callable[[Path], ProgressCallback | None] = lambda _: None,
+    fingerprints: Fingerprints | None = None,
 ) -> TaskModel:
     """Learn a task model from demonstrations (or add them to ``into``).
 
@@ -147,19 +149,24 @@ def learn(
         force: Learn demonstrations that agree on no frame (with a warning).
         workers: Read this many recordings at once, in worker processes (no
             progress is shown then); the task is the same.
+        fingerprints: The recordings' SHA-256, already being computed (the
+            command starts it before its imports); by default computed here.
 
     Raises:
         LiraError: Any bad input, with a message naming the file.
     """
     if into is not None:
         settings = _settings_of(into, settings, given)
+    hashes = fingerprints or Fingerprints(paths)
     if workers > 1 and len(paths) > 1:
+        hashes.wait()  # no thread running while the workers are forked
         read = partial(_read_streams, spec=spec, max_gap=settings.max_gap)
         streams = read_each(paths, read, workers, warn)
     else:
         streams = [
             load_streams(path, spec, settings.max_gap, progress(path), warn) for path in paths
         ]
+    streams = [replace(s, sha256=hashes(s.path)) for s in streams]
     bases = {s.roles.base for s in streams} | ({into.base_frame} if into else set())
     if len(bases) > 1:
         listing = "; ".join(f"{s.path}: {s.roles.base}" for s in streams)

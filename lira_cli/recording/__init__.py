@@ -10,7 +10,7 @@ only modules that import the container libraries.
 """
 
 from .base import Block, Codec, Decoding, Message, ReadReport, Recording, TopicStats
-from .registry import FORMATS, fingerprint, open_recording
+from .registry import FORMATS, open_recording
 
 __all__ = [
     "FORMATS",
@@ -21,6 +21,5 @@ __all__ = [
     "ReadReport",
     "Recording",
     "TopicStats",
-    "fingerprint",
     "open_recording",
 ]

@@ -6,7 +6,6 @@ function that opens it) and one line in :data:`FORMATS`.
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -79,14 +78,3 @@ def _open(path: Path) -> Recording:
             return fmt.open(path)
     msg = f"{path}: not a recording lira can read; expected {_supported()}"
     raise RecordingError(msg)
-
-
-def fingerprint(path: Path) -> str:
-    """SHA-256 of a recording file, or of every file of a bag directory in name order."""
-    digest = hashlib.sha256()
-    files = [path] if path.is_file() else sorted(p for p in path.iterdir() if p.is_file())
-    for file in files:
-        with file.open("rb") as stream:
-            while block := stream.read(1 << 20):
-                digest.update(block)
-    return digest.hexdigest()

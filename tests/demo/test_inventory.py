@@ -13,6 +13,7 @@ import pytest
 
 from lira_cli.demo.inventory import clean_pose_samples, take_inventory
 from lira_cli.geometry.transforms import FloatArray
+from lira_cli.sim import Container
 from lira_cli.sim.conventions import Msg
 from tests.support import (
     CONVENTIONS,
@@ -84,31 +85,31 @@ def test_non_unit_quaternions_are_normalised_with_a_warning(lira: Lira, tmp_path
     assert np.linalg.norm(target["relative_goal"]["orientation"]) == pytest.approx(1.0)
 
 
-def test_memory_does_not_grow_with_topics_lira_does_not_use(tmp_path: Path) -> None:
+@pytest.mark.parametrize("container", ["mcap", "bag"])
+def test_100_mb_of_images_raise_peak_memory_by_less_than_5_mb(
+    tmp_path: Path, container: Container
+) -> None:
     messages = CONVENTIONS["ros2_tf"](one_box_timeline())
-    plain = write(tmp_path / "plain.mcap", messages, "mcap")
-    # 30 MB of 640x480 mono images at 10 Hz next to the same messages.
+    suffix = ".mcap" if container == "mcap" else ".bag"
+    plain = write(tmp_path / f"plain{suffix}", messages, container)
+    # 100 MB of 640x480 mono images next to the same messages, in the same chunks.
     image = {
         "header": {"frame_id": "camera"},
         "height": 480,
         "width": 640,
         "encoding": "mono8",
         "step": 640,
+        "data": np.random.default_rng(0).integers(0, 255, 640 * 480, dtype=np.uint8),
     }
     t0, t1 = messages[0][2], messages[-1][2]
     frames = [
-        (
-            "/camera/image_raw",
-            "sensor_msgs/Image",
-            t,
-            dict(image, data=np.random.default_rng(0).integers(0, 255, 640 * 480, dtype=np.uint8)),
-        )
-        for t in range(t0, t1, 100_000_000)
+        ("/camera/image_raw", "sensor_msgs/Image", int(t), image)
+        for t in np.linspace(t0, t1, 330, endpoint=False)
     ]
     with_images = write(
-        tmp_path / "images.mcap", sorted(messages + frames, key=lambda m: m[2]), "mcap"
+        tmp_path / f"images{suffix}", sorted(messages + frames, key=lambda m: m[2]), container
     )
-    assert with_images.stat().st_size > plain.stat().st_size + 25_000_000
+    assert with_images.stat().st_size > plain.stat().st_size + 100_000_000
 
     def peak(path: Path) -> int:
         tracemalloc.start()
@@ -119,7 +120,7 @@ def test_memory_does_not_grow_with_topics_lira_does_not_use(tmp_path: Path) -> N
 
     base = peak(plain)
     loaded = peak(with_images)
-    # Only a chunk or two is ever held: far less than the 30 MB of images.
+    # Only a chunk is ever held, and of it only the payloads of the topics used.
     assert loaded - base < 5_000_000, (base, loaded)
 
 
