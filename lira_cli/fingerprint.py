@@ -1,14 +1,16 @@
 """SHA-256 of recordings: which files a task was learned from.
 
 Hashing reads every byte of a recording, as much CPU as reading what learn
-needs from it, so :class:`Fingerprints` hashes in a background thread (hashlib
-releases the GIL) while the command is still importing and starting up.
+needs from it, so :class:`Fingerprints` hashes in a helper process while the
+command is still importing and starting up (``python -m lira_cli.fingerprint
+PATH...`` prints what it computes).
 """
 
 from __future__ import annotations
 
 import hashlib
-import threading
+import subprocess
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -24,30 +26,69 @@ def fingerprint(path: Path) -> str:
     return digest.hexdigest()
 
 
-class Fingerprints:
-    """The fingerprints of ``paths``, computed one after the other in a background thread.
+#: Below this many bytes in all, hashing here is quicker than starting a helper.
+HELPER_ABOVE = 64 * 1024 * 1024
 
-    Calling it with a path gives that path's fingerprint, waiting for it if
-    needed; a path that could not be hashed in the background is hashed again
-    in the caller, so its error is raised where it is asked for.
+
+def _size(paths: Sequence[Path]) -> int:
+    total = 0
+    for path in paths:
+        try:
+            files = [path] if path.is_file() else [p for p in path.iterdir() if p.is_file()]
+            total += sum(f.stat().st_size for f in files)
+        except OSError:
+            continue
+    return total
+
+
+class Fingerprints:
+    """The fingerprints of ``paths``, computed by a helper process started now.
+
+    A process rather than a thread: a thread hashing next to the command's
+    imports waits for the GIL after every block. Small recordings are hashed
+    when asked for, without a helper. Calling it with a path gives
+    that path's fingerprint, waiting for the helper if needed; a path the
+    helper could not hash is hashed again here, so its error is raised where
+    it is asked for.
     """
 
     def __init__(self, paths: Sequence[Path]) -> None:
-        self._done: dict[Path, str] = {}
-        self._thread = threading.Thread(target=self._run, args=(list(paths),), daemon=True)
-        self._thread.start()
-
-    def _run(self, paths: list[Path]) -> None:
-        for path in paths:
-            try:
-                self._done[path] = fingerprint(path)
-            except OSError:
-                continue
+        self._paths = [str(p) for p in paths]
+        self._done: dict[str, str] | None = None
+        self._helper: subprocess.Popen[str] | None = None
+        if _size(paths) > HELPER_ABOVE:
+            self._helper = subprocess.Popen(
+                [sys.executable, "-m", __name__, *self._paths],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.DEVNULL,
+                text=True,
+            )
 
     def wait(self) -> None:
-        """Wait until every path has been hashed (before forking worker processes)."""
-        self._thread.join()
+        """Wait until the helper has hashed every path."""
+        if self._done is not None:
+            return
+        self._done = {}
+        if self._helper is not None:
+            out, _ = self._helper.communicate()
+            for line in out.splitlines():
+                digest, _, path = line.partition(" ")
+                self._done[path] = digest
 
     def __call__(self, path: Path) -> str:
         self.wait()
-        return self._done.get(path) or fingerprint(path)
+        assert self._done is not None
+        return self._done.get(str(path)) or fingerprint(path)
+
+
+def main(paths: Sequence[str]) -> None:
+    """Print ``digest path`` for every path that can be hashed."""
+    for name in paths:
+        try:
+            print(fingerprint(Path(name)), name, flush=True)
+        except OSError:
+            continue
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -7,9 +7,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from ..geometry.transforms import FloatArray
+from ..geometry.transforms import FloatArray, matrix_quaternions
 from .fields import choose_times, get, header, stamp_columns, time_paths, xyz, xyzw
 from .rows import Rows
 
@@ -127,7 +126,7 @@ def _column_major_matrices(values: FloatArray) -> tuple[FloatArray, FloatArray]:
         usable[usable] = np.linalg.det(rotations[usable]) > 1e-9
     quats = np.full((len(matrices), 4), np.nan)
     if usable.any():
-        quats[usable] = Rotation.from_matrix(rotations[usable]).as_quat()
+        quats[usable] = matrix_quaternions(rotations[usable])
     return positions, quats
 
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial.transform import Rotation
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -89,12 +88,63 @@ def canonical_quaternions(quats: FloatArray) -> FloatArray:
     return np.where(leading[:, np.newaxis] < 0.0, -quats, quats) + 0.0
 
 
+def rotation_matrices(quats: FloatArray) -> FloatArray:
+    """``(n, 3, 3)`` rotation matrices of ``(n, 4)`` quaternions (normalised here)."""
+    q = quats / np.linalg.norm(quats, axis=1, keepdims=True)
+    x, y, z, w = q.T
+    return np.stack(
+        [
+            np.stack([w * w + x * x - y * y - z * z, 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+            np.stack([2 * (x * y + z * w), w * w - x * x + y * y - z * z, 2 * (y * z - x * w)], -1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), w * w - x * x - y * y + z * z], -1),
+        ],
+        axis=1,
+    )
+
+
+def matrix_quaternions(matrices: FloatArray) -> FloatArray:
+    """``(n, 4)`` unit quaternions of ``(n, 3, 3)`` rotation matrices (determinant > 0).
+
+    A matrix that is not orthogonal (noise in a recorded one) is first replaced
+    by the nearest rotation (from its SVD); then the quaternion is computed from
+    the largest of the diagonal and the trace (Shepperd's method), which keeps
+    it accurate for every angle. Non-finite matrices give NaN.
+    """
+    m = np.array(matrices, dtype=np.float64, copy=True).reshape(-1, 3, 3)
+    finite = np.isfinite(m).all(axis=(1, 2))
+    gram = m @ m.transpose(0, 2, 1)
+    off = finite & ~np.isclose(gram, np.eye(3), rtol=0.0, atol=1e-12).all(axis=(1, 2))
+    if off.any():
+        u, _, vt = np.linalg.svd(m[off])
+        m[off] = u @ vt
+    trace = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
+    choice = np.argmax(np.stack([m[:, 0, 0], m[:, 1, 1], m[:, 2, 2], trace], axis=1), axis=1)
+    quats = np.empty((len(m), 4))
+    for axis in range(3):
+        j, k = (axis + 1) % 3, (axis + 2) % 3
+        chosen = choice == axis
+        c = m[chosen]
+        quats[chosen, axis] = 1.0 - trace[chosen] + 2.0 * c[:, axis, axis]
+        quats[chosen, j] = c[:, j, axis] + c[:, axis, j]
+        quats[chosen, k] = c[:, k, axis] + c[:, axis, k]
+        quats[chosen, 3] = c[:, k, j] - c[:, j, k]
+    chosen = choice == 3
+    c = m[chosen]
+    quats[chosen, 0] = c[:, 2, 1] - c[:, 1, 2]
+    quats[chosen, 1] = c[:, 0, 2] - c[:, 2, 0]
+    quats[chosen, 2] = c[:, 1, 0] - c[:, 0, 1]
+    quats[chosen, 3] = 1.0 + trace[chosen]
+    with np.errstate(invalid="ignore"):
+        unit: FloatArray = quats / np.linalg.norm(quats, axis=1, keepdims=True)
+    return unit
+
+
 def transforms_from_pq(positions: npt.ArrayLike, quats: npt.ArrayLike) -> FloatArray:
     """Build ``(n, 4, 4)`` transforms from ``(n, 3)`` positions and ``(n, 4)`` unit quaternions."""
     p = as_points(positions)
     q = as_quaternions(quats)
     transforms = np.zeros((len(p), 4, 4))
-    transforms[:, :3, :3] = Rotation.from_quat(q).as_matrix()
+    transforms[:, :3, :3] = rotation_matrices(q)
     transforms[:, :3, 3] = p
     transforms[:, 3, 3] = 1.0
     return transforms
@@ -102,7 +152,7 @@ def transforms_from_pq(positions: npt.ArrayLike, quats: npt.ArrayLike) -> FloatA
 
 def pq_from_transforms(transforms: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Split ``(n, 4, 4)`` transforms into ``(n, 3)`` positions and ``(n, 4)`` quaternions (canonical sign)."""
-    quats = Rotation.from_matrix(transforms[:, :3, :3]).as_quat()
+    quats = matrix_quaternions(transforms[:, :3, :3])
     return transforms[:, :3, 3].copy(), canonical_quaternions(quats)
 
 

@@ -159,7 +159,6 @@ def learn(
         settings = _settings_of(into, settings, given)
     hashes = fingerprints or Fingerprints(paths)
     if workers > 1 and len(paths) > 1:
-        hashes.wait()  # no thread running while the workers are forked
         read = partial(_read_streams, spec=spec, max_gap=settings.max_gap)
         streams = read_each(paths, read, workers, warn)
     else:
