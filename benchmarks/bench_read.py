@@ -27,7 +27,7 @@ from rosbags.rosbag1 import Reader as Bag1Reader
 
 from lira_cli.demo.inventory import take_inventory
 from lira_cli.recording import open_recording
-from lira_cli.recording.typesys import make_decoder
+from lira_cli.recording.typesys import make_codec
 from lira_cli.sim import write_recording
 from lira_cli.sim.conventions import ros2_tf
 from lira_cli.sim.motion import Teacher, pose, translate
@@ -60,7 +60,7 @@ def rosbags_all(path: Path) -> int:
     count = 0
     with Bag1Reader(path) as reader:
         decoders = {
-            c.id: make_decoder(c.msgtype, "ros1", "msg", c.msgdef.data)[0]
+            c.id: make_codec(c.msgtype, "ros1", "msg", c.msgdef.data)[0].decode
             for c in reader.connections
         }
         for conn, _, raw in reader.messages():
