@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import RecordingError
-from ..extract import TfAccumulator, collect, kind_of
+from ..extract import Kind, TfAccumulator, collect, kind_of
 from ..geometry.tf import TfEdge, TfTree
 from ..geometry.tracks import PoseTrack
 from ..geometry.transforms import FloatArray, normalize_quaternions
@@ -144,6 +144,17 @@ def default_selection(stats: TopicStats) -> bool:
     return kind is not None
 
 
+def topic_kinds(
+    topics: list[TopicStats], select: Callable[[TopicStats], bool] = default_selection
+) -> dict[str, Kind]:
+    """The kind of data of every decodable topic ``select`` accepts."""
+    return {
+        t.topic: kind
+        for t in topics
+        if t.problem is None and (kind := kind_of(t)) is not None and select(t)
+    }
+
+
 def take_inventory(
     path: Path,
     select: Callable[[TopicStats], bool] = default_selection,
@@ -163,11 +174,7 @@ def take_inventory(
     recording = open_recording(path)
     try:
         topics = recording.topics()
-        kinds = {
-            t.topic: kind
-            for t in topics
-            if t.problem is None and (kind := kind_of(t)) is not None and select(t)
-        }
+        kinds = topic_kinds(topics, select)
         chosen = [t for t in topics if t.topic in kinds]
         total = (
             sum(t.count or 0 for t in chosen) if all(t.count is not None for t in chosen) else None

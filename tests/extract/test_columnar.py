@@ -23,11 +23,12 @@ from rosbags.rosbag1 import Writer as Bag1Writer
 from rosbags.rosbag2 import StoragePlugin
 from rosbags.rosbag2 import Writer as Bag2Writer
 
-from lira_cli.demo.inventory import default_selection
-from lira_cli.extract import Collector, collect, kind_of
+from lira_cli.demo.inventory import topic_kinds
+from lira_cli.extract import Collector, collect
 from lira_cli.recording import open_recording
 from lira_cli.sim.franka_msgs import ROS1_TYPES, ROS2_TYPES
 from lira_cli.writing.typesys import TypeRegistry
+from tests.recording.test_real_recordings import REAL_RECORDINGS as ALL_REAL
 from tests.support import REAL, SAMPLES
 
 T0 = 1_767_225_600_000_000_000
@@ -36,12 +37,7 @@ T0 = 1_767_225_600_000_000_000
 def collected(path: Path, *, columnar: bool) -> tuple[Collector, Any]:
     recording = open_recording(path)
     try:
-        topics = recording.topics()
-        kinds = {
-            t.topic: kind
-            for t in topics
-            if t.problem is None and (kind := kind_of(t)) is not None and default_selection(t)
-        }
+        kinds = topic_kinds(recording.topics())
         return collect(recording, kinds, columnar=columnar), recording.report
     finally:
         recording.close()
@@ -303,17 +299,8 @@ def test_columns_equal_per_message_decoding_on_sample_data(path: Path) -> None:
     assert assert_same(path) > 0
 
 
-REAL_RECORDINGS = [
-    "ROS_example.bag",
-    "tf_example.bag",
-    "tf_example_ros2",
-    "nav2_turtlebot.mcap",
-    "example.bag",
-    "example-lz4.bag",
-    "example-bz2.bag",
-    "talker_sqlite3",
-    "topics_and_services_mcap",
-]
+#: Directories are read as a whole; the storage files inside them are read by the other tests.
+REAL_RECORDINGS = [name for name in ALL_REAL if "/" not in name]
 
 
 @pytest.mark.skipif(not REAL.is_dir(), reason="../shared/real-recordings is not here")
