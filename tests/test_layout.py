@@ -25,6 +25,7 @@ MAY_IMPORT: dict[str, set[str]] = {
     "writing": {"errors", "recording"},
     "sim": {"errors", "geometry", "writing"},
     "survey": {"errors", "demo", "extract", "parallel", "recording"},
+    "view": {"errors", "geometry", "demo", "model", "query", "fingerprint"},
 }
 #: Third-party libraries and the only places that may import them.
 LIBRARIES = {
@@ -32,6 +33,8 @@ LIBRARIES = {
     "rosbags": {"recording", "writing"},
     "typer": {"cli"},
     "rich": {"cli"},
+    "foxglove": {"view"},
+    "matplotlib": {"view"},
 }
 
 

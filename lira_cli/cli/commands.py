@@ -7,7 +7,7 @@ import math
 import shlex
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import typer
 
@@ -393,6 +393,7 @@ def inspect(
 
 
 QUERY = "Query"
+VIEW = "View"
 
 
 @app.command()
@@ -474,11 +475,25 @@ def query(
             show_default=False,
         ),
     ] = None,
+    view: Annotated[
+        bool,
+        typer.Option(
+            "--view",
+            help='Serve the scene, the groups and the proposed goal to Foxglove over WebSocket while asking (needs pip install "lira-cli[view]").',
+            rich_help_panel=VIEW,
+        ),
+    ] = False,
+    view_port: Annotated[
+        int,
+        typer.Option(
+            "--view-port", help="Port of the --view server.", rich_help_panel=VIEW, min=1, max=65535
+        ),
+    ] = 8765,
 ) -> None:
     """Resolve the task's goals in a new scene, asking the teacher where they are ambiguous."""
     from ..model import load_model
     from ..query import QuerySettings, Session, load_scene
-    from .frontends import JsonLines, TextPrompt, stdin_stdout
+    from .frontends import JsonLines, TextPrompt, Viewing, stdin_stdout
     from .querying import Outputs, run_query
 
     if scene is None:
@@ -503,13 +518,119 @@ def query(
     settings = QuerySettings(grouping_distance, grouping_angle, feedback, move_tolerance)
     session = Session(model, the_scene, settings)
     stdin, stdout = stdin_stdout()
-    front = (
+    asking: JsonLines | TextPrompt = (
         JsonLines(stdin, stdout) if protocol == "jsonl" else TextPrompt(stdin, stdout, not no_map)
     )
+    front: JsonLines | TextPrompt | Viewing = asking
     outputs = Outputs(
         task, out, dry_run, plan, len(model.history), progress_before=list(model.progress)
     )
+    if view:
+        from ..view.foxglove import LiveView
+
+        live = LiveView(view_port, model.base_frame)
+        note_line(f"view: open {live.address} in Foxglove (Open connection, Foxglove WebSocket)")
+        front = Viewing(asking, live, grouping_distance / 2)
     run_query(session, front, outputs)
+
+
+def _view_content(task: Path, scene: Path | None, grouping_distance: float, demos: bool) -> Any:
+    from ..model import load_model
+    from ..query import QuerySettings, load_scene
+    from ..view.content import view_content
+
+    model = load_model(task)
+    the_scene = None
+    if scene is not None:
+        the_scene = load_scene(scene, _spec(None, None, None, None), None, model.parameters.max_gap)
+        for note in the_scene.notes:
+            warning_line(note)
+    return view_content(
+        model, the_scene, QuerySettings(grouping_distance), demos=demos, warn=warning_line
+    )
+
+
+@app.command()
+def view(
+    task: Annotated[Path, typer.Argument(help="Task file.")] = Path("task.json"),
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="MCAP file to write, for Foxglove or Lichtblick.")
+    ] = Path("view.mcap"),
+    scene: Annotated[
+        Path | None,
+        typer.Option(
+            "--scene",
+            help="Also draw this scene (JSON scene file or recording): its frames, the groups and the goals lira executes.",
+            show_default=False,
+        ),
+    ] = None,
+    demos: Annotated[
+        bool,
+        typer.Option(
+            "--demos",
+            help="Replay each demonstration: its recording when still on disk, else the poses the task stores.",
+        ),
+    ] = False,
+    grouping_distance: Annotated[
+        float,
+        typer.Option(
+            help="Grouping distance (m) of the scene's groups, as in lira query.",
+            rich_help_panel=VIEW,
+        ),
+    ] = 0.04,
+) -> None:
+    """Write what a task learned (and a scene's groups) as an MCAP file for Foxglove."""
+    from ..model.files import replace_atomically
+    from ..view.foxglove import sdk, write_view
+
+    sdk()
+    check_numbers(positive={"--grouping-distance": grouping_distance}, non_negative={})
+    check_output(output, "-o", [task, *([scene] if scene else [])])
+    content = _view_content(task, scene, grouping_distance, demos)
+    replace_atomically(output, lambda tmp: write_view(content, tmp))
+    note_line(
+        f"wrote {output}: {len(content.segments)} segments"
+        + (f", {len(content.demos)} demonstrations" if content.demos else "")
+        + (f", scene {content.scene}" if content.scene else "")
+        + "; open it in Foxglove or Lichtblick with a 3D panel"
+    )
+
+
+@app.command()
+def plot(
+    task: Annotated[Path, typer.Argument(help="Task file.")] = Path("task.json"),
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="Figure to write: .svg or .png.")
+    ] = Path("figure.svg"),
+    scene: Annotated[
+        Path | None,
+        typer.Option("--scene", help="Also draw this scene's groups.", show_default=False),
+    ] = None,
+    grouping_distance: Annotated[
+        float,
+        typer.Option(
+            help="Grouping distance (m) of the scene's groups, as in lira query.",
+            rich_help_panel=VIEW,
+        ),
+    ] = 0.04,
+) -> None:
+    """Draw a task as a figure: top and side views of paths, frames and candidate goals."""
+    from ..model.files import replace_atomically
+    from ..view.plot import plot as draw
+    from ..view.plot import pyplot
+
+    image_format = output.suffix.lower().lstrip(".")
+    if image_format not in ("svg", "png"):
+        msg = f"-o {output}: the figure must be a .svg or a .png file"
+        raise UsageError(msg)
+    pyplot()
+    check_numbers(positive={"--grouping-distance": grouping_distance}, non_negative={})
+    check_output(output, "-o", [task, *([scene] if scene else [])])
+    content = _view_content(task, scene, grouping_distance, demos=True)
+    title = task.name + (f" in {Path(content.scene).name}" if content.scene else "")
+    replace_atomically(output, lambda tmp: draw(content, tmp, image_format, title))
+    valid = sum(1 for s in content.segments for g in s.goals if g.valid)
+    note_line(f"wrote {output}: {len(content.segments)} segments, {valid} valid candidate goals")
 
 
 def _intended(flags: list[str] | None) -> dict[int, list[str]] | None:

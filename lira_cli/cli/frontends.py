@@ -1,4 +1,4 @@
-"""The two front ends of a query session: a text prompt and a JSON-lines protocol.
+"""The front ends of a query session: a text prompt, a JSON-lines protocol, and a live view.
 
 Both only translate: events of :class:`~lira_cli.query.Session` out, answers
 in. Neither decides anything about the task.
@@ -9,8 +9,9 @@ from __future__ import annotations
 import json
 import math
 import sys
+import time
 from collections.abc import Callable, Iterator
-from typing import Any, Protocol, TextIO
+from typing import TYPE_CHECKING, Any, Protocol, TextIO
 
 from pydantic import ValidationError
 from rich.console import Console
@@ -22,6 +23,9 @@ from ..query import Ask, Done, Event, Invalid, Resolved, Session
 from .output import note_line, warning_line
 from .querying import Outcome, text_summary
 from .render import candidate_name
+
+if TYPE_CHECKING:
+    from ..view.foxglove import LiveView
 
 
 class Quit:
@@ -258,6 +262,49 @@ class JsonLines:
     def finish(self, outcome: Outcome) -> None:
         """The protocol's last line, however the query ended."""
         self.emit({"event": "done", "questions": outcome.questions, "written": outcome.written})
+
+
+class Viewing:
+    """A front end that also shows every question live in Foxglove (``lira query --view``).
+
+    Args:
+        inner: The front end that asks (text prompt or JSON lines).
+        live: The Foxglove server.
+        radius: Radius (m) of a group, half the grouping distance.
+    """
+
+    def __init__(self, inner: TextPrompt | JsonLines, live: LiveView, radius: float) -> None:
+        self.inner = inner
+        self.live = live
+        self.radius = radius
+        self._published = 0
+
+    def show(self, event: Event, session: Session) -> None:
+        """Publish the question (or the goal resolved), then present the event."""
+        if isinstance(event, Ask | Resolved):
+            from ..view.content import question_view  # noqa: PLC0415 - only --view needs it
+
+            self._published += 1
+            segment = question_view(session, event)
+            what = "asks" if isinstance(event, Ask) else "resolved"
+            message = f"segment {event.segment}: lira {what}; {len(segment.groups)} group(s)"
+            self.live.publish(segment, self.radius, message, time.time_ns())
+        self.inner.show(event, session)
+
+    def ask(self, session: Session) -> Answer | Quit:
+        """The inner front end's answer."""
+        return self.inner.ask(session)
+
+    def run(self, session: Session) -> Done | None:
+        """Drive the session through this front end."""
+        return drive(session, self, warning_line, note_line)
+
+    def finish(self, outcome: Outcome) -> None:
+        """Report the end, and stop the server."""
+        try:
+            self.inner.finish(outcome)
+        finally:
+            self.live.stop()
 
 
 def render_map(session: Session, width: int = 61, height: int = 17) -> list[str]:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -99,17 +100,33 @@ def write_atomic(path: Path, text: str) -> None:
     A reader never sees a half-written file, and a failure leaves any
     existing file untouched.
     """
+
+    def write(tmp: Path) -> None:
+        with tmp.open("w", encoding="utf-8") as stream:
+            stream.write(text)
+
+    replace_atomically(path, write)
+
+
+def replace_atomically(path: Path, write: Callable[[Path], None]) -> None:
+    """Have ``write`` fill a temporary file beside ``path``, then rename it over ``path``.
+
+    Raises:
+        UsageError: The folder cannot take a new file.
+        ModelError: Writing failed; any existing file is untouched.
+    """
     path = Path(path)
     directory = path.parent if str(path.parent) else Path()
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
     except OSError as err:
         msg = f"{path}: cannot be written ({err.strerror or err}); check that {directory} exists and is writable"
         raise UsageError(msg) from err
+    os.close(fd)
+    tmp = Path(name)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as stream:
-            stream.write(text)
-            stream.flush()
+        write(tmp)
+        with tmp.open("rb") as stream:
             os.fsync(stream.fileno())
         if path.exists():
             os.chmod(tmp, path.stat().st_mode & 0o777)
@@ -119,7 +136,7 @@ def write_atomic(path: Path, text: str) -> None:
             os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException as err:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         if isinstance(err, OSError):
             msg = f"{path}: cannot be written ({err.strerror or err}); nothing was changed"
             raise ModelError(msg) from err
