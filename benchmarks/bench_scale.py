@@ -8,7 +8,8 @@ Every figure is a ratio (or a peak) measured in the same run on the same files:
 2. One ``lira query`` step with about 20,000 valid candidates (one
    demonstration with pairs, every object moved in the scene): the mean time
    of an answer and the peak traced memory of the session.
-3. ``lira --help`` against ``python -c "import numpy"``.
+3. ``lira view`` of the pairs task against ``lira inspect --json`` of it.
+4. ``lira --help`` against ``python -c "import numpy"``.
 
 Run: ``python benchmarks/bench_scale.py [--frames N] [--runs R]``.
 """
@@ -145,6 +146,17 @@ def main() -> None:
             f"  with --pairs   {t_pairs:6.2f} s  peak RSS {max(m for _, m in pairs):6.0f} MB  task {size:.0f} MB"
         )
         print(f"  ratio          {t_pairs / t_plain:6.2f}x")
+        task = str(folder / "p.json")
+        inspect = min(run_process(lira("inspect", task, "--json"))[0] for _ in range(args.runs))
+        view = [
+            run_process(lira("view", task, "-o", str(folder / "v.mcap"))) for _ in range(args.runs)
+        ]
+        t_view = min(t for t, _ in view)
+        print("view of that task with pairs")
+        print(
+            f"  lira view      {t_view:6.2f} s  peak RSS {max(m for _, m in view):6.0f} MB   "
+            f"lira inspect --json {inspect:.2f} s   ratio {t_view / inspect:.2f}x"
+        )
         subprocess.run(
             lira("learn", demos[0], "-o", str(folder / "one.json"), "--pairs", "--force"),
             check=True,
