@@ -364,7 +364,12 @@ class LiveView:
         foxglove = sdk()
         channels_module = importlib.import_module("foxglove.channels")
         self.context = foxglove.Context()
-        self.server = foxglove.start_server(name="lira query", port=port, context=self.context)
+        try:
+            self.server = foxglove.start_server(name="lira query", port=port, context=self.context)
+        except RuntimeError as err:
+            why = str(err).removeprefix("FoxgloveError: ")
+            msg = f"--view-port {port}: the Foxglove server cannot start ({why}); choose another port with --view-port"
+            raise UsageError(msg) from None
         self.base = base
         self.tf = channels_module.FrameTransformsChannel("/tf", context=self.context)
         self.groups = channels_module.SceneUpdateChannel("/lira/groups", context=self.context)

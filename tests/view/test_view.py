@@ -258,3 +258,21 @@ def test_query_view_serves_the_groups_and_updates_them_after_an_answer(
     assert re.search(
         r"view: open ws://127\.0\.0\.1:\d+", process.stderr.read() if process.stderr else ""
     )
+
+
+def test_query_view_on_a_port_in_use_is_one_clear_error(
+    lira: Lira, learned: dict[str, Path]
+) -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
+        result = lira(
+            "query", learned["boxes"], "--scene", scene, "--view", "--view-port", port, "--dry-run"
+        )
+
+    assert result.exit_code != 0
+    assert f"--view-port {port}: the Foxglove server cannot start" in result.stderr
+    assert "internal error" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
