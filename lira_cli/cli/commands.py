@@ -534,6 +534,16 @@ def query(
     run_query(session, front, outputs)
 
 
+ViewGroupingOption = Annotated[
+    float,
+    typer.Option(
+        "--grouping-distance",
+        help="Grouping distance (m) of the scene's groups, as in lira query.",
+        rich_help_panel=VIEW,
+    ),
+]
+
+
 def _view_content(task: Path, scene: Path | None, grouping_distance: float, demos: bool) -> Any:
     from ..model import load_model
     from ..query import QuerySettings, load_scene
@@ -571,13 +581,7 @@ def view(
             help="Replay each demonstration: its recording when still on disk, else the poses the task stores.",
         ),
     ] = False,
-    grouping_distance: Annotated[
-        float,
-        typer.Option(
-            help="Grouping distance (m) of the scene's groups, as in lira query.",
-            rich_help_panel=VIEW,
-        ),
-    ] = 0.04,
+    grouping_distance: ViewGroupingOption = 0.04,
 ) -> None:
     """Write what a task learned (and a scene's groups) as an MCAP file for Foxglove."""
     from ..model.files import replace_atomically
@@ -606,13 +610,7 @@ def plot(
         Path | None,
         typer.Option("--scene", help="Also draw this scene's groups.", show_default=False),
     ] = None,
-    grouping_distance: Annotated[
-        float,
-        typer.Option(
-            help="Grouping distance (m) of the scene's groups, as in lira query.",
-            rich_help_panel=VIEW,
-        ),
-    ] = 0.04,
+    grouping_distance: ViewGroupingOption = 0.04,
 ) -> None:
     """Draw a task as a figure: top and side views of paths, frames and candidate goals."""
     from ..model.files import replace_atomically

@@ -201,17 +201,16 @@ def _groups_entity(segment: SegmentView, radius: float, base: str, ns: int) -> A
                 color=_color((0.2, 0.5, 1.0, 1.0)),
             )
         )
+    return _update(
+        f"segment{segment.index}/groups", base, ns, spheres=spheres, texts=texts, arrows=arrows
+    )
+
+
+def _update(entity: str, base: str, ns: int, **primitives: list[Any]) -> Any:
+    """A SceneUpdate of one entity in the base frame."""
+    m = _m()
     return m.SceneUpdate(
-        entities=[
-            m.SceneEntity(
-                timestamp=_stamp(ns),
-                frame_id=base,
-                id=f"segment{segment.index}/groups",
-                spheres=spheres,
-                texts=texts,
-                arrows=arrows,
-            )
-        ]
+        entities=[m.SceneEntity(timestamp=_stamp(ns), frame_id=base, id=entity, **primitives)]
     )
 
 
@@ -252,18 +251,7 @@ def _path_update(demo: DemoView, base: str, ns: int, count: int) -> Any:
                 text=kind,
             )
         )
-    return m.SceneUpdate(
-        entities=[
-            m.SceneEntity(
-                timestamp=_stamp(ns),
-                frame_id=base,
-                id=f"demo{count}/path",
-                lines=[line],
-                spheres=spheres,
-                texts=texts,
-            )
-        ]
-    )
+    return _update(f"demo{count}/path", base, ns, lines=[line], spheres=spheres, texts=texts)
 
 
 def _messages(content: ViewContent) -> Iterator[tuple[str, str, int, Any]]:
