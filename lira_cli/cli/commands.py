@@ -32,7 +32,7 @@ app = typer.Typer(
         "they are ambiguous (LIRA, CoRL 2020). Add --traceback to any command to see the stack of an error."
     ),
     no_args_is_help=True,
-    add_completion=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
     pretty_exceptions_enable=False,
 )
 
@@ -400,13 +400,13 @@ VIEW = "View"
 def query(
     task: Annotated[Path, typer.Argument(help="Task file.")] = Path("task.json"),
     scene: Annotated[
-        Path | None,
+        Path,
         typer.Option(
             "--scene",
             help="The new scene: a JSON scene file (schemas/scene.schema.json) or a recording.",
             show_default=False,
         ),
-    ] = None,
+    ] = ...,  # type: ignore[assignment]  # required: typer's spelling of no default
     feedback: Annotated[
         Feedback,
         typer.Option(
@@ -496,9 +496,6 @@ def query(
     from .frontends import JsonLines, TextPrompt, Viewing, stdin_stdout
     from .querying import Outputs, run_query
 
-    if scene is None:
-        msg = "--scene is required: a JSON scene file or a recording of the new scene"
-        raise UsageError(msg)
     check_numbers(
         positive={
             "--grouping-distance": grouping_distance,

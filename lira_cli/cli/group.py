@@ -38,6 +38,62 @@ def flag_names(group: TyperGroup) -> dict[str, str]:
     return flags
 
 
+#: Words shown for the values of options and arguments, instead of their Python types.
+METAVARS = {
+    "demos": "DEMO",
+    "recordings": "RECORDING",
+    "task": "TASK",
+    "scene": "SCENE",
+    "into": "TASK",
+    "output": "FILE",
+    "out": "FILE",
+    "plan": "FILE",
+    "ee": "SOURCE",
+    "gripper": "TOPIC",
+    "frame": "NAME=SOURCE",
+    "base": "FRAME",
+    "intended": "SEG=FRAME",
+    "at": "SECONDS",
+    "max_gap": "SECONDS",
+    "min_dwell": "SECONDS",
+    "grouping_angle": "RAD",
+    "variance_tolerance": "M2",
+    "workers": "N",
+    "scenes": "N",
+    "seed": "N",
+    "undo": "N",
+    "view_port": "PORT",
+}
+_BY_TYPE = {"float": "M", "int": "N", "str": "TEXT", "Path": "FILE"}
+
+
+def word_metavars(group: TyperGroup) -> None:
+    """Name every value in help as a word (``DEMO...``, ``M``, ``FILE``); flags take none."""
+    ctx = typer.Context(group, info_name="lira", **group.context_settings)
+    for param in [*group.params, group.get_help_option(ctx)]:
+        if param is not None and getattr(param, "is_flag", False) and param.metavar is None:
+            param.metavar = ""
+    for name in group.list_commands(ctx):
+        command = group.get_command(ctx, name)
+        if command is None:
+            continue
+        help_option = command.get_help_option(typer.Context(command, info_name=name, parent=ctx))
+        params: list[Any] = [*command.params, help_option]
+        for param in params:
+            if param is None or param.metavar is not None or param.name is None:
+                continue
+            if param.param_type_name == "argument":
+                # The word says it; the type column would repeat it as a Python type.
+                param.display_type_rich = lambda ctx: None
+            if getattr(param, "is_flag", False):
+                param.metavar = ""
+            elif param.name in METAVARS:
+                param.metavar = METAVARS[param.name]
+            else:
+                bare = getattr(param, "bare_type", lambda: "")()
+                param.metavar = _BY_TYPE.get(bare)
+
+
 class LiraGroup(TyperGroup):
     """Typer's group with lira's error handling around every command.
 
@@ -63,6 +119,7 @@ class LiraGroup(TyperGroup):
         else:
             argv = [a for a in argv if a != _TRACEBACK_FLAG]
         use_flags(flag_names(self))
+        word_metavars(self)
         if not argv:
             # No command: the overview, as `lira --help` prints it.
             typer.echo(self.get_help(typer.Context(self, info_name=prog_name or "lira")))

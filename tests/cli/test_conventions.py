@@ -96,3 +96,39 @@ def test_flags_must_be_finite_numbers(lira: Lira, chdir_tmp: Path, flags: list[s
     (chdir_tmp / "d.bag").write_text("never read: the flags are checked first")
 
     assert_clean_failure(lira("learn", "d.bag", *flags), 2, flags[0])
+
+
+COMMANDS = ["learn", "topics", "inspect", "query", "view", "plot", "simulate", "history"]
+
+
+@pytest.mark.parametrize("command", ["", *COMMANDS])
+def test_dash_h_is_help_and_help_names_values_with_words(lira: Lira, command: str) -> None:
+    args = [command] if command else []
+
+    short = lira(*args, "-h")
+    long = lira(*args, "--help")
+
+    assert short.exit_code == 0, short.stderr
+    assert short.stdout == long.stdout
+    for python_type in ("<list[", "<bool>", "<path>", "<float>", "<int>", "<str>"):
+        assert python_type not in short.stdout, python_type
+
+
+def test_learn_names_its_demonstrations_and_query_marks_the_scene_required(lira: Lira) -> None:
+    learn = lira("learn", "-h").stdout
+    query = lira("query", "-h").stdout
+
+    assert "DEMO" in learn
+    assert "--scene" in query
+    scene_line = next(line for line in query.splitlines() if "--scene" in line)
+    assert "*" in scene_line.split("--scene")[0]
+    assert "[required]" in query
+
+
+def test_shell_completion_is_offered(lira: Lira) -> None:
+    assert "--install-completion" in lira("--help").stdout
+
+    script = lira("--show-completion", "bash")
+
+    assert script.exit_code == 0
+    assert "complete" in script.stdout

@@ -200,7 +200,7 @@ def test_a_bad_task_scene_or_flag_is_refused_with_its_exit_code(
     (tmp_path / "notatask.json").write_text(json.dumps({"hello": 1}))
 
     assert lira("query", task).exit_code == 2
-    assert "--scene is required" in lira("query", task).stderr
+    assert "Missing option '--scene'" in lira("query", task).stderr
     result = lira("query", tmp_path / "notatask.json", "--scene", scene)
     assert result.exit_code == 1
     assert "not a valid lira task file" in result.stderr
