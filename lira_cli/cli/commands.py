@@ -224,6 +224,9 @@ def learn(
         ),
     ] = False,
     workers: WorkersOption = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print a JSON summary of what was learned on stdout.")
+    ] = False,
 ) -> None:
     """Learn a task model from demonstrations and write it as JSON."""
     from ..fingerprint import Fingerprints
@@ -244,6 +247,10 @@ def learn(
             "--open-above": open_above,
         },
     )
+    for demo in demos:
+        if not demo.exists():
+            msg = f"{demo}: no such file or directory; check the path"
+            raise UsageError(msg)
     target = output or into or Path("task.json")
     check_output(target, "-o" if output else "--into" if into else "the task file", demos)
     model_in = load_model(into) if into is not None else None
@@ -279,11 +286,37 @@ def learn(
         )
     save_model(model, target)
     resolved = sum(1 for s in model.segments if len(s.valid()) == 1)
+    if as_json:
+        summary = {
+            "written": str(target),
+            "demonstrations": [d.source for d in model.demonstrations],
+            "base_frame": model.base_frame,
+            "frames": model.frames,
+            "segments": [
+                {
+                    "index": s.index,
+                    "action": s.action_at_end,
+                    "candidates": len(s.candidates),
+                    "valid": len(s.valid()),
+                }
+                for s in model.segments
+            ],
+            "resolved": resolved,
+        }
+        typer.echo(json.dumps(summary, indent=2))
+        return
     note_line(
         f"wrote {target}: {len(model.segments)} segments from {len(model.demonstrations)} "
         f"demonstration{'s' if len(model.demonstrations) != 1 else ''}, {resolved} resolved, "
-        f"frames {', '.join(model.frames)}; see 'lira inspect {shlex.quote(str(target))}'"
+        f"frames {listing(model.frames)}; see 'lira inspect {shlex.quote(str(target))}'"
     )
+
+
+def listing(names: Sequence[str], most: int = 10) -> str:
+    """``a, b, c``, or the first ``most`` names and how many more."""
+    if len(names) <= most:
+        return ", ".join(names)
+    return f"{', '.join(names[:most])} ... and {len(names) - most} more"
 
 
 def _refuse_to_replace(target: Path) -> None:

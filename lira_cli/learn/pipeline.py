@@ -158,6 +158,7 @@ def learn(
     if into is not None:
         settings = _settings_of(into, settings, given)
     hashes = fingerprints or Fingerprints(paths)
+    _refuse_duplicates(paths, hashes, into)
     if workers > 1 and len(paths) > 1:
         read = partial(_read_streams, spec=spec, max_gap=settings.max_gap)
         streams = read_each(paths, read, workers, warn)
@@ -195,14 +196,6 @@ def learn(
     for path, s in zip(paths, streams, strict=True):
         demo = segment_demonstration(s, str(path), thresholds, settings)
         demos.append(_only_frames(demo, frames))
-    seen: dict[str, str] = {}
-    for demo in demos:
-        if demo.sha256 in seen:
-            warn(
-                f"{demo.source} is the same recording as {seen[demo.sha256]}: a demonstration counted "
-                "twice makes every variance smaller than it is"
-            )
-        seen.setdefault(demo.sha256, demo.source)
     check_agreement(demos)
     parameters = _parameters(settings, thresholds)
     segments = build_segments(
@@ -232,6 +225,22 @@ def learn(
         segments=segments,
         history=list(into.history) if into else [],
     )
+
+
+def _refuse_duplicates(paths: Sequence[Path], hashes: Fingerprints, into: TaskModel | None) -> None:
+    """The same recording twice would count one demonstration as two (every variance too small)."""
+    seen = {d.sha256: f"{d.source} (already in the task)" for d in into.demonstrations} if into else {}
+    for path in paths:
+        if not path.exists():
+            continue  # reading it says so
+        digest = hashes(path)
+        if digest in seen:
+            msg = (
+                f"{path} is the same recording as {seen[digest]}: a demonstration counted twice "
+                "makes every variance smaller than it is; give each demonstration once"
+            )
+            raise UsageError(msg)
+        seen[digest] = str(path)
 
 
 def _read_streams(path: Path, warn: Warn, *, spec: RoleSpec, max_gap: float) -> DemoStreams:

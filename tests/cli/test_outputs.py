@@ -98,3 +98,57 @@ def test_outputs_are_checked_before_any_question(
         assert fragment in result.stderr
         assert events == []
         assert task.read_bytes() == before
+
+
+def test_a_missing_input_is_reported_before_the_output_is_looked_at(
+    lira: Lira, tmp_path: Path
+) -> None:
+    demo = one_box_demo(tmp_path / "d.bag")
+    task = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", task).exit_code == 0
+    data = load(task)
+    data["history"] = [
+        {
+            "timestamp": "2026-12-13T00:00:00+00:00",
+            "scene": "s.json",
+            "segment": 2,
+            "feedback": "label",
+            "proposed": [["panda_link0"]],
+            "answer": {"kind": "no"},
+            "eliminated": [["panda_link0"]],
+        }
+    ]
+    task.write_text(json.dumps(data))
+
+    stderr = assert_clean_failure(
+        lira("learn", demo, tmp_path / "missing.bag", "-o", task), 2, "missing.bag"
+    )
+
+    assert "no such file or directory" in stderr
+    assert "answers of the teacher" not in stderr
+
+
+def test_learn_json_is_a_summary_for_programs(lira: Lira, tmp_path: Path) -> None:
+    demo = one_box_demo(tmp_path / "d.bag")
+    task = tmp_path / "task.json"
+
+    result = lira("learn", demo, "-o", task, "--json")
+
+    assert result.exit_code == 0, result.stderr
+    summary = json.loads(result.stdout)
+    model = load(task)
+    assert summary["written"] == str(task)
+    assert summary["frames"] == model["frames"]
+    assert [s["valid"] for s in summary["segments"]] == [
+        sum(1 for c in s["candidates"] if c["status"] == "valid") for s in model["segments"]
+    ]
+    assert "wrote" not in result.stderr
+
+
+def test_the_summary_line_lists_at_most_ten_frames() -> None:
+    from lira_cli.cli.commands import listing
+
+    names = [f"obj{i:03d}" for i in range(200)]
+
+    assert listing(names) == ", ".join(names[:10]) + " ... and 190 more"
+    assert listing(names[:10]) == ", ".join(names[:10])

@@ -96,14 +96,21 @@ def test_into_keeps_eliminations_made_by_feedback(tmp_path: Path, lira: Lira) ->
     assert segment_candidates(load(out), 2)["left"] == ("eliminated", "feedback")
 
 
-def test_the_same_recording_twice_is_a_warning(tmp_path: Path, lira: Lira) -> None:
+def test_the_same_recording_twice_is_an_error_also_through_into(tmp_path: Path, lira: Lira) -> None:
     demo = one_box_demo(tmp_path / "demo.bag")
+    copy = tmp_path / "copy.bag"
+    copy.write_bytes(demo.read_bytes())
     out = tmp_path / "task.json"
 
-    result = lira("learn", demo, demo, "-o", out)
+    twice = lira("learn", demo, copy, "-o", out)
 
-    assert result.exit_code == 0
-    assert "is the same recording as" in result.stderr
+    assert_clean_failure(twice, 2, f"{copy} is the same recording as {demo}")
+    assert not out.exists()
+    assert lira("learn", demo, "-o", out).exit_code == 0
+    before = out.read_bytes()
+    again = lira("learn", "--into", out, copy)
+    assert_clean_failure(again, 2, "already in the task")
+    assert out.read_bytes() == before
 
 
 def test_into_ranks_without_what_the_teacher_ruled_out(tmp_path: Path, lira: Lira) -> None:
@@ -139,7 +146,8 @@ def test_into_refuses_a_named_setting_that_differs_even_if_it_is_the_default(
 
     assert result.exit_code == 2
     assert "--manipulation-distance 0.02 differs from the 0.03" in result.stderr
-    assert lira("learn", "--into", task, demo).exit_code == 0
+    other = one_box_demo(tmp_path / "other.bag", seed=2)
+    assert lira("learn", "--into", task, other).exit_code == 0
     assert load(task)["parameters"]["manipulation_distance"] == 0.03
 
 
