@@ -38,6 +38,8 @@ class LiraError(Exception):
         super().__init__(message)
         self.message = message
         self.details = list(details)
+        #: A front end has already told a program (``--protocol jsonl``'s ``error`` event).
+        self.reported = False
 
     def __str__(self) -> str:
         return self.message

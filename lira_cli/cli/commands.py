@@ -524,6 +524,38 @@ def query(
     ] = 8765,
 ) -> None:
     """Resolve the task's goals in a new scene, asking the teacher where they are ambiguous."""
+    try:
+        _query(**locals())
+    except LiraError as err:
+        if protocol == "jsonl" and err.is_failure and not err.reported:
+            # Before the session could start: a program still sees the error and the end.
+            for event in (
+                {"event": "error", "message": err.message},
+                {"event": "done", "questions": 0, "written": None},
+            ):
+                typer.echo(json.dumps(event))
+        raise
+
+
+def _query(
+    task: Path,
+    scene: Path,
+    feedback: Feedback,
+    protocol: Protocol,
+    grouping_distance: float,
+    grouping_angle: float | None,
+    move_tolerance: float | None,
+    at: float | None,
+    ee: str | None,
+    frame: list[str] | None,
+    base: str | None,
+    no_map: bool,
+    out: Path | None,
+    dry_run: bool,
+    plan: Path | None,
+    view: bool,
+    view_port: int,
+) -> None:
     from ..model import load_model
     from ..query import QuerySettings, Session, load_scene
     from .frontends import JsonLines, TextPrompt, Viewing, stdin_stdout
@@ -561,7 +593,11 @@ def query(
         live = LiveView(view_port, model.base_frame)
         note_line(f"view: open {live.address} in Foxglove (Open connection, Foxglove WebSocket)")
         front = Viewing(asking, live, grouping_distance / 2)
-    run_query(session, front, outputs)
+    try:
+        run_query(session, front, outputs)
+    except LiraError as err:
+        err.reported = True  # the front end has said it
+        raise
 
 
 ViewGroupingOption = Annotated[

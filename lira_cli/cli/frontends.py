@@ -260,7 +260,9 @@ class JsonLines:
         return drive(session, self, warning_line, note_line)
 
     def finish(self, outcome: Outcome) -> None:
-        """The protocol's last line, however the query ended."""
+        """The protocol's last line, however the query ended; an error first, if one ended it."""
+        if outcome.error is not None:
+            self.emit({"event": "error", "message": outcome.error})
         self.emit({"event": "done", "questions": outcome.questions, "written": outcome.written})
 
 

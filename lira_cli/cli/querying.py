@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
-from ..errors import QuitRequested
+from ..errors import LiraError, QuitRequested
 from ..model import Progress, save_model, save_plan
 from ..query import Done, Session
 
@@ -30,6 +30,8 @@ class Outcome:
     unresolved: list[int] = field(default_factory=list)
     dry_run: bool = False
     plan: Path | None = None
+    #: What ended the query with an error, for a front end to report on its own channel.
+    error: str | None = None
 
 
 class Front(Protocol):
@@ -102,6 +104,10 @@ def run_query(session: Session, front: Front, outputs: Outputs) -> None:
             raise QuitRequested(msg)
         outputs.write(session, outcome)
         outcome.complete = True
+    except LiraError as err:
+        if err.is_failure:
+            outcome.error = err.message
+        raise
     finally:
         outcome.questions = session.questions
         outcome.unresolved = [p.index for p in session.plan if p.status == "unresolved"]

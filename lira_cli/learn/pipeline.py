@@ -229,7 +229,9 @@ def learn(
 
 def _refuse_duplicates(paths: Sequence[Path], hashes: Fingerprints, into: TaskModel | None) -> None:
     """The same recording twice would count one demonstration as two (every variance too small)."""
-    seen = {d.sha256: f"{d.source} (already in the task)" for d in into.demonstrations} if into else {}
+    seen = (
+        {d.sha256: f"{d.source} (already in the task)" for d in into.demonstrations} if into else {}
+    )
     for path in paths:
         if not path.exists():
             continue  # reading it says so

@@ -365,3 +365,37 @@ def test_a_dead_end_mid_query_still_reports_what_was_resolved(
     assert [e["event"] for e in events][-3:] == ["resolved", "resolved", "done"]
     assert events[-1] == {"event": "done", "questions": 1, "written": None}
     assert task.read_bytes() == before
+
+
+def _events(stdout: str) -> list[dict[str, Any]]:
+    return [json.loads(line) for line in stdout.splitlines() if line.strip()]
+
+
+def test_jsonl_reports_an_error_on_stdout_before_done(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    # Only the black box: the place segment has no candidate left in this scene.
+    scene = tmp_path / "black_only.json"
+    scene.write_text(
+        json.dumps(
+            {
+                "base_frame": "panda_link0",
+                "frames": {
+                    "box_black": {"position": [0.4, -0.22, 0.05], "orientation": [0, 0, 0, 1]}
+                },
+            }
+        )
+    )
+
+    during = lira("query", task, "--scene", scene, "--protocol", "jsonl", "--dry-run")
+    before = lira("query", task, "--scene", tmp_path / "missing.json", "--protocol", "jsonl")
+
+    for result in (during, before):
+        assert result.exit_code != 0
+        events = _events(result.stdout)
+        assert [e["event"] for e in events[-2:]] == ["error", "done"]
+        assert events[-2]["message"] in result.stderr
+        assert result.stderr.count("lira: error:") == 1
+    assert "segment 2" in _events(during.stdout)[-2]["message"]
+    assert "missing.json" in _events(before.stdout)[-2]["message"]
