@@ -96,7 +96,9 @@ def test_outputs_are_checked_before_any_question(
         result, events = query_jsonl(lira, [task, "--scene", scene, *flags], [{"answer": "no"}])
         assert result.exit_code == 2, result.stderr
         assert fragment in result.stderr
-        assert events == []
+        # No question was asked; a program sees the error and the end on stdout.
+        assert [e["event"] for e in events] == ["error", "done"]
+        assert fragment in events[0]["message"]
         assert task.read_bytes() == before
 
 

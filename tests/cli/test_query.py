@@ -362,7 +362,7 @@ def test_a_dead_end_mid_query_still_reports_what_was_resolved(
 
     assert result.exit_code == 1
     assert "segment 4" in result.stderr
-    assert [e["event"] for e in events][-3:] == ["resolved", "resolved", "done"]
+    assert [e["event"] for e in events][-4:] == ["resolved", "resolved", "error", "done"]
     assert events[-1] == {"event": "done", "questions": 1, "written": None}
     assert task.read_bytes() == before
 
