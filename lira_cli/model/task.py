@@ -113,12 +113,14 @@ class Candidate(_Model):
         )
     )
     variance: float | None = Field(
+        ge=0,
         description="Trace of the covariance of the relative goal positions over demonstrations (m²); "
-        "null with one demonstration."
+        "null with one demonstration.",
     )
     rotation_spread: float | None = Field(
+        ge=0,
         description="RMS geodesic angle (rad) of the relative orientations about their mean; "
-        "null with one demonstration."
+        "null with one demonstration.",
     )
     status: Literal["valid", "eliminated"]
     reason: Reason | None = None
@@ -247,7 +249,7 @@ class TaskModel(_Model):
     frames: list[str] = Field(description="Candidate frame names; the base frame first.")
     parameters: Parameters
     demonstrations: list[Demonstration] = Field(min_length=1)
-    segments: list[Segment]
+    segments: list[Segment] = Field(min_length=1)
     history: list[HistoryEntry] = Field(default_factory=list)
     progress: list[Progress] = Field(
         default_factory=list,
@@ -278,6 +280,14 @@ class TaskModel(_Model):
         for demo in self.demonstrations:
             if len(demo.segments) != len(self.segments):
                 msg = f"demonstration {demo.source} has {len(demo.segments)} segments, the task {len(self.segments)}"
+                raise ValueError(msg)
+        for position, entry in enumerate(self.history):
+            if entry.segment > len(self.segments):
+                msg = f"history[{position}] answers segment {entry.segment}, but the task has {len(self.segments)}"
+                raise ValueError(msg)
+        for position, stopped in enumerate(self.progress):
+            if len(stopped.segments) > len(self.segments):
+                msg = f"progress[{position}] holds {len(stopped.segments)} segments, but the task has {len(self.segments)}"
                 raise ValueError(msg)
         return self
 

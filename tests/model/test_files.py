@@ -41,7 +41,9 @@ def test_a_task_file_that_is_not_json(lira: Lira, tmp_path: Path) -> None:
     task.write_text("{not json")
 
     assert_clean_failure(lira("inspect", task), 1, "not valid JSON")
-    assert_clean_failure(lira("learn", "--into", task, tmp_path / "x.bag"), 1, "not valid JSON")
+    demo = tmp_path / "x.bag"
+    demo.write_bytes(b"#ROSBAG V2.0\n")
+    assert_clean_failure(lira("learn", "--into", task, demo), 1, "not valid JSON")
 
 
 @pytest.mark.parametrize(
@@ -64,6 +66,32 @@ def test_a_task_file_that_is_not_json(lira: Lira, tmp_path: Path) -> None:
         ),
         (lambda t: t["segments"][0]["candidates"][0].update(frames=["shelf"]), "not in frames"),
         (lambda t: t.update(frames=[]), "must start with the base frame"),
+        (
+            lambda t: t["segments"][0]["candidates"][0].update(variance=-0.001),
+            "segments[0].candidates[0].variance: Input should be greater than or equal to 0",
+        ),
+        (
+            lambda t: t["segments"][0]["candidates"][0].update(rotation_spread=-1.0),
+            "segments[0].candidates[0].rotation_spread",
+        ),
+        (lambda t: t["segments"][1].update(index=1), "segments[1].index is 1"),
+        (lambda t: t.update(segments=[]), "segments: List should have at least 1 item"),
+        (
+            lambda t: t.update(
+                history=[
+                    {
+                        "timestamp": "2026-12-13T00:00:00+00:00",
+                        "scene": "s.json",
+                        "segment": 99,
+                        "feedback": "label",
+                        "proposed": [["panda_link0"]],
+                        "answer": {"kind": "no"},
+                        "eliminated": [],
+                    }
+                ]
+            ),
+            "history[0] answers segment 99, but the task has 2",
+        ),
     ],
 )
 def test_a_task_file_must_be_consistent(
