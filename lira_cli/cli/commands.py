@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import shlex
@@ -319,21 +320,38 @@ def listing(names: Sequence[str], most: int = 10) -> str:
     return f"{', '.join(names[:most])} ... and {len(names) - most} more"
 
 
-def _refuse_to_replace(target: Path) -> None:
+def _refuse_to_replace(target: Path, flag: str = "-o") -> None:
     """Keep the teacher's answers, and files that are not task files, unless --force."""
     from ..model import load_model
 
     try:
         existing = load_model(target)
     except LiraError:
-        msg = f"{target} exists and is not a lira task file; write elsewhere with -o, or pass --force to replace it"
+        msg = f"{target} exists and is not a lira task file; write elsewhere with {flag}, or pass --force to replace it"
         raise UsageError(msg) from None
     if existing.history:
+        instead = (
+            f"add demonstrations with --into {target}, write elsewhere with -o"
+            if flag == "-o"
+            else f"query that task itself, write elsewhere with {flag}"
+        )
+        doing = "learning anew" if flag == "-o" else "this query"
         msg = (
-            f"{target} holds {len(existing.history)} answers of the teacher that learning anew would "
-            f"discard; add demonstrations with --into {target}, write elsewhere with -o, or pass --force"
+            f"{target} holds {len(existing.history)} answers of the teacher that {doing} would "
+            f"discard; {instead}, or pass --force"
         )
         raise UsageError(msg)
+
+
+def _refuse_a_foreign_plan(plan: Path) -> None:
+    """A --plan file that exists must be a plan lira wrote, unless --force."""
+    from ..model import Plan
+
+    try:
+        Plan.model_validate_json(plan.read_bytes())
+    except (OSError, ValueError):
+        msg = f"--plan {plan} exists and is not a lira plan; write the plan elsewhere, or pass --force to replace it"
+        raise UsageError(msg) from None
 
 
 def check_numbers(
@@ -516,6 +534,13 @@ def query(
             rich_help_panel=VIEW,
         ),
     ] = False,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force",
+            help="Replace an --out file that holds the teacher's answers or is not a task, and a --plan file that is not a plan.",
+        ),
+    ] = False,
     view_port: Annotated[
         int,
         typer.Option(
@@ -554,12 +579,10 @@ def _query(
     dry_run: bool,
     plan: Path | None,
     view: bool,
+    force: bool,
     view_port: int,
 ) -> None:
-    from ..model import load_model
-    from ..query import QuerySettings, Session, load_scene
-    from .frontends import JsonLines, TextPrompt, Viewing, stdin_stdout
-    from .querying import Outputs, run_query
+    from ..model.files import locked
 
     check_numbers(
         positive={
@@ -573,6 +596,57 @@ def _query(
         check_output(out or task, "--out" if out else "the task file", [scene])
     if plan is not None:
         check_output(plan, "--plan", [scene, task, *([out] if out else [])])
+    if not force:
+        if out is not None and out.exists() and out.resolve() != task.resolve():
+            _refuse_to_replace(out, "--out")
+        if plan is not None and plan.exists():
+            _refuse_a_foreign_plan(plan)
+    with locked(task) if not dry_run else contextlib.nullcontext():
+        _query_locked(
+            task,
+            scene,
+            feedback,
+            protocol,
+            grouping_distance,
+            grouping_angle,
+            move_tolerance,
+            at,
+            ee,
+            frame,
+            base,
+            no_map,
+            out,
+            dry_run,
+            plan,
+            view,
+            view_port,
+        )
+
+
+def _query_locked(
+    task: Path,
+    scene: Path,
+    feedback: Feedback,
+    protocol: Protocol,
+    grouping_distance: float,
+    grouping_angle: float | None,
+    move_tolerance: float | None,
+    at: float | None,
+    ee: str | None,
+    frame: list[str] | None,
+    base: str | None,
+    no_map: bool,
+    out: Path | None,
+    dry_run: bool,
+    plan: Path | None,
+    view: bool,
+    view_port: int,
+) -> None:
+    from ..model import load_model
+    from ..query import QuerySettings, Session, load_scene
+    from .frontends import JsonLines, TextPrompt, Viewing, stdin_stdout
+    from .querying import Outputs, run_query
+
     model = load_model(task)
     the_scene = load_scene(scene, _spec(ee, None, frame, base), at, model.parameters.max_gap)
     for note in the_scene.notes:

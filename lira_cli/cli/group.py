@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 import traceback
 from collections.abc import Sequence
 from typing import Any
@@ -125,10 +127,23 @@ class LiraGroup(TyperGroup):
             typer.echo(self.get_help(typer.Context(self, info_name=prog_name or "lira")))
             code = 0
         else:
-            code = _run(self, argv, prog_name or "lira", complete_var, show_traceback, extra)
+            # SIGTERM stops lira as Ctrl-C does: temporary files are removed, a query keeps
+            # what it resolved, and the lock on the task is released.
+            previous = _on_sigterm(signal.default_int_handler)
+            try:
+                code = _run(self, argv, prog_name or "lira", complete_var, show_traceback, extra)
+            finally:
+                _on_sigterm(previous)
         if standalone_mode:
             sys.exit(code)
         return code
+
+
+def _on_sigterm(handler: Any) -> Any:
+    """Set the SIGTERM handler (in the main thread only); the previous one."""
+    if threading.current_thread() is not threading.main_thread() or handler is None:
+        return None
+    return signal.signal(signal.SIGTERM, handler)
 
 
 def _run(

@@ -6,8 +6,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
+from pydantic import BaseModel
+
 from ..errors import LiraError, QuitRequested
-from ..model import Progress, save_model, save_plan
+from ..model import Progress
+from ..model.files import save_together
 from ..query import Done, Session
 
 
@@ -73,11 +76,15 @@ class Outputs:
             or model.progress != self.progress_before
         )
         target = self.out or self.task
+        documents: list[tuple[BaseModel, Path]] = []
         if not self.dry_run and (changed or self.out is not None):
-            save_model(model, target)
-            outcome.written = str(target)
+            documents.append((model, target))
         if complete and self.plan is not None:
-            save_plan(session.plan_document(str(self.task)), self.plan)
+            documents.append((session.plan_document(str(self.task)), self.plan))
+        # All of them or, when one cannot be written (a full disk), none.
+        save_together(documents)
+        if not self.dry_run and (changed or self.out is not None):
+            outcome.written = str(target)
 
 
 def run_query(session: Session, front: Front, outputs: Outputs) -> None:

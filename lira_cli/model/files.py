@@ -9,7 +9,8 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -18,6 +19,11 @@ from pydantic import BaseModel, ValidationError
 from .. import __version__
 from ..errors import LiraError, ModelError, SceneError, UsageError
 from .task import SCHEMA_VERSION, Plan, SceneFile, TaskModel
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows
+    fcntl = None  # type: ignore[assignment]
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -100,22 +106,28 @@ def write_atomic(path: Path, text: str) -> None:
     A reader never sees a half-written file, and a failure leaves any
     existing file untouched.
     """
+    replace_together([(path, _text_writer(text))])
 
+
+def _text_writer(text: str) -> Callable[[Path], None]:
     def write(tmp: Path) -> None:
         with tmp.open("w", encoding="utf-8") as stream:
             stream.write(text)
 
-    replace_atomically(path, write)
+    return write
 
 
 def replace_atomically(path: Path, write: Callable[[Path], None]) -> None:
-    """Have ``write`` fill a temporary file beside ``path``, then rename it over ``path``.
+    """Have ``write`` fill a temporary file beside ``path``, then rename it over ``path``."""
+    replace_together([(path, write)])
 
-    Raises:
-        UsageError: The folder cannot take a new file.
-        ModelError: Writing failed; any existing file is untouched.
-    """
-    path = Path(path)
+
+def _target(path: Path) -> Path:
+    """Where ``path`` writes: through a symbolic link to the file it points to."""
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
+
+
+def _temporary(path: Path) -> Path:
     directory = path.parent if str(path.parent) else Path()
     try:
         fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
@@ -123,31 +135,108 @@ def replace_atomically(path: Path, write: Callable[[Path], None]) -> None:
         msg = f"{path}: cannot be written ({err.strerror or err}); check that {directory} exists and is writable"
         raise UsageError(msg) from err
     os.close(fd)
-    tmp = Path(name)
+    return Path(name)
+
+
+def _finish_temporary(tmp: Path, path: Path) -> None:
+    with tmp.open("rb") as stream:
+        os.fsync(stream.fileno())
+    if path.exists():
+        os.chmod(tmp, path.stat().st_mode & 0o777)
+    else:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+
+
+def replace_together(outputs: Sequence[tuple[Path, Callable[[Path], None]]]) -> None:
+    """Write every output to a temporary file beside it, and rename them all only when all succeeded.
+
+    A symbolic link is written through to its target. A failure (a full disk,
+    SIGTERM, Ctrl-C) removes the temporary files and leaves every existing
+    file as it was.
+
+    Raises:
+        UsageError: A folder cannot take a new file.
+        ModelError: Writing failed; nothing was changed.
+    """
+    targets = [_target(Path(path)) for path, _ in outputs]
+    temporaries: list[Path] = []
     try:
-        write(tmp)
-        with tmp.open("rb") as stream:
-            os.fsync(stream.fileno())
-        if path.exists():
-            os.chmod(tmp, path.stat().st_mode & 0o777)
-        else:
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
+        for target, (_, write) in zip(targets, outputs, strict=True):
+            temporaries.append(_temporary(target))
+            write(temporaries[-1])
+            _finish_temporary(temporaries[-1], target)
     except BaseException as err:
-        tmp.unlink(missing_ok=True)
+        for tmp in temporaries:
+            tmp.unlink(missing_ok=True)
         if isinstance(err, OSError):
-            msg = f"{path}: cannot be written ({err.strerror or err}); nothing was changed"
+            where = targets[len(temporaries) - 1] if temporaries else targets[0]
+            msg = f"{where}: cannot be written ({err.strerror or err}); nothing was changed"
             raise ModelError(msg) from err
         raise
+    for tmp, target in zip(temporaries, targets, strict=True):
+        os.replace(tmp, target)
+
+
+@contextmanager
+def locked(path: Path, doing: str = "queried") -> Iterator[None]:
+    """Hold an advisory lock on ``path`` (a ``.NAME.lock`` file beside it) while the block runs.
+
+    Raises:
+        UsageError: Another lira holds it; the message names its process.
+    """
+    if fcntl is None:  # no advisory locks on Windows
+        yield  # type: ignore[unreachable]
+        return
+    lock = path.with_name(f".{path.name}.lock")
+    while True:
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as err:
+            msg = f"{path}: cannot be locked ({err.strerror or err}); check that its folder is writable"
+            raise UsageError(msg) from err
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            other = os.read(fd, 64).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            msg = (
+                f"{path} is being {doing} by another lira (process {other}); "
+                "finish that one first, or give this one --dry-run or --out"
+            )
+            raise UsageError(msg) from None
+        try:
+            same = os.stat(lock).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)  # the lock file was replaced while we waited for it: take the new one
+    os.ftruncate(fd, 0)
+    os.write(fd, str(os.getpid()).encode())
+    try:
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+        os.close(fd)
 
 
 def save_model(model: TaskModel, path: Path) -> None:
     """Write a task model atomically, as indented JSON."""
-    write_atomic(path, model.model_dump_json(indent=2) + "\n")
+    write_atomic(path, model_json(model))
 
 
 def save_plan(plan: Plan, path: Path) -> None:
     """Write a plan atomically, as indented JSON."""
-    write_atomic(path, plan.model_dump_json(indent=2) + "\n")
+    write_atomic(path, model_json(plan))
+
+
+def model_json(document: BaseModel) -> str:
+    """A task or plan as the indented JSON lira writes."""
+    return document.model_dump_json(indent=2) + "\n"
+
+
+def save_together(documents: Sequence[tuple[BaseModel, Path]]) -> None:
+    """Write tasks and plans all at once: all of them, or (on a failure) none."""
+    replace_together([(path, _text_writer(model_json(doc))) for doc, path in documents])

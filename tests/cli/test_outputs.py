@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from tests.support import (
     SAMPLES,
     Lira,
@@ -154,3 +156,122 @@ def test_the_summary_line_lists_at_most_ten_frames() -> None:
 
     assert listing(names) == ", ".join(names[:10]) + " ... and 190 more"
     assert listing(names[:10]) == ", ".join(names[:10])
+
+
+def _with_answer(task: Path) -> None:
+    data = load(task)
+    data["history"] = [
+        {
+            "timestamp": "2026-12-13T00:00:00+00:00",
+            "scene": "s.json",
+            "segment": 2,
+            "feedback": "label",
+            "proposed": [["box_orange"]],
+            "answer": {"kind": "no"},
+            "eliminated": [],
+        }
+    ]
+    task.write_text(json.dumps(data))
+
+
+BROKEN = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
+
+
+def test_query_out_over_answers_and_plan_over_a_foreign_file_need_force(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    other = tmp_path / "other.json"
+    other.write_text(task.read_text())
+    _with_answer(other)
+    notes = tmp_path / "notes.txt"
+    notes.write_text("my notes")
+    kept = other.read_bytes()
+
+    out = lira("query", task, "--scene", BROKEN, "--out", other, stdin="y\n")
+    plan = lira("query", task, "--scene", BROKEN, "--plan", notes, stdin="y\n")
+
+    assert_clean_failure(out, 2, "holds 1 answers", "--force")
+    assert_clean_failure(plan, 2, "is not a lira plan", "--force")
+    assert other.read_bytes() == kept
+    assert notes.read_text() == "my notes"
+    forced = lira("query", task, "--scene", BROKEN, "--plan", notes, "--force", stdin="y\n")
+    assert forced.exit_code == 0, forced.stderr
+    assert load(notes)["segments"]
+
+
+def test_an_output_that_is_a_symlink_is_written_through(lira: Lira, tmp_path: Path) -> None:
+    demo = one_box_demo(tmp_path / "d.bag")
+    real = tmp_path / "real.json"
+    link = tmp_path / "link.json"
+    real.write_text("an old file")
+    link.symlink_to(real.name)
+
+    assert lira("learn", demo, "-o", link, "--force").exit_code == 0
+
+    assert link.is_symlink()
+    assert load(real)["frames"]
+
+
+def test_a_second_query_of_a_task_in_use_is_refused_naming_the_other_process(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    import os
+
+    from lira_cli.model.files import locked
+
+    task = copy_task(learned["boxes"], tmp_path)
+    with locked(task):
+        result = lira("query", task, "--scene", BROKEN, stdin="y\n")
+        dry = lira("query", task, "--scene", BROKEN, "--dry-run", stdin="y\n")
+
+    assert_clean_failure(result, 2, "is being queried by another lira", f"process {os.getpid()}")
+    assert dry.exit_code == 0, dry.stderr
+    assert lira("query", task, "--scene", BROKEN, stdin="y\n").exit_code == 0
+    assert not (tmp_path / f".{task.name}.lock").exists()
+
+
+def test_sigterm_while_writing_leaves_no_temporary_file(
+    lira: Lira, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import os
+    import signal
+
+    demo = one_box_demo(tmp_path / "d.bag")
+    out = tmp_path / "task.json"
+    monkeypatch.setattr(os, "fsync", lambda fd: os.kill(os.getpid(), signal.SIGTERM))
+
+    result = lira("learn", demo, "-o", out)
+
+    assert result.exit_code == 130
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.bag"]
+
+
+def test_a_plan_that_cannot_be_written_changes_no_file(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import errno
+    import os
+
+    task = copy_task(learned["boxes"], tmp_path)
+    before = task.read_bytes()
+    plan = tmp_path / "plan.json"
+    real_fsync = os.fsync
+
+    def full_disk(fd: int) -> None:
+        if "plan.json" in os.readlink(f"/proc/self/fd/{fd}"):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", full_disk)
+
+    result, events = query_jsonl(
+        lira, [task, "--scene", BROKEN, "--plan", plan], [{"answer": "no"}, {"answer": "yes"}]
+    )
+
+    assert result.exit_code == 1
+    assert "No space left on device" in result.stderr
+    assert "nothing was changed" in result.stderr
+    assert task.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["task.json"]
+    assert [e["event"] for e in events][-2:] == ["error", "done"]
