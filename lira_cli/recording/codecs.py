@@ -12,38 +12,73 @@ import bz2
 import lz4.frame
 import zstandard
 
+#: The most lira inflates one chunk or message to: a decompression bomb stops here.
+MAX_INFLATE = 512 * 1024 * 1024
+
+
+class InflateError(ValueError):
+    """A chunk would inflate to more than its container says, or than lira allows."""
+
 
 def _unknown(compression: str) -> ValueError:
     return ValueError(f"unknown chunk compression {compression!r}")
 
 
+def _gib(n: int) -> str:
+    return f"{n / 2**30:.1f} GiB" if n >= 2**30 else f"{n / 2**20:.0f} MiB"
+
+
+def _cap(size: int | None) -> int:
+    if size is not None and size > MAX_INFLATE:
+        msg = (
+            f"a chunk declares {_gib(size)} uncompressed, more than the {_gib(MAX_INFLATE)} "
+            "lira inflates (a decompression bomb, or a damaged header)"
+        )
+        raise InflateError(msg)
+    return MAX_INFLATE if size is None else size
+
+
+def _bounded(data: bytes, compression: str, cap: int) -> bytes:
+    """Inflate at most ``cap + 1`` bytes, so that too much is seen without being made."""
+    if compression == "zstd":
+        with zstandard.ZstdDecompressor().stream_reader(data) as reader:
+            return bytes(reader.read(cap + 1))
+    if compression == "lz4":
+        return bytes(lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=cap + 1))
+    if compression == "bz2":
+        return bz2.BZ2Decompressor().decompress(data, max_length=cap + 1)
+    raise _unknown(compression)
+
+
 def decompress(data: bytes, compression: str, size: int | None = None) -> bytes:
-    """A whole compressed chunk or message.
+    """A whole compressed chunk or message, never inflated past its size or :data:`MAX_INFLATE`.
 
     Args:
         data: The compressed bytes.
         compression: The container's name of the codec.
-        size: The uncompressed size when the container records it (zstd
-            frames without a content size need it, or are streamed).
+        size: The uncompressed size when the container records it.
 
     Raises:
-        ValueError: Unknown compression.
+        InflateError: The size is over the limit, or the data inflates to more.
+        ValueError: Unknown compression (the codecs raise their own errors on damage).
     """
     if compression in ("", "none"):
         return data
-    if compression == "zstd":
-        if size is not None:
-            return bytes(zstandard.ZstdDecompressor().decompress(data, max_output_size=size))
-        return bytes(zstandard.ZstdDecompressor().decompressobj().decompress(data))
-    if compression == "lz4":
-        return bytes(lz4.frame.decompress(data))
-    if compression == "bz2":
-        return bz2.decompress(data)
-    raise _unknown(compression)
+    cap = _cap(size)
+    out = _bounded(data, compression, cap)
+    if len(out) > cap:
+        said = (
+            f"more than the {size} bytes it declares"
+            if size is not None
+            else f"more than {_gib(cap)}"
+        )
+        msg = f"a chunk inflates to {said} (a decompression bomb, or damage)"
+        raise InflateError(msg)
+    return out
 
 
 def decompress_prefix(data: bytes, compression: str) -> bytes:
-    """As much of a compressed chunk as ``data`` (possibly cut short) holds.
+    """As much of a compressed chunk as ``data`` (possibly cut short) holds, up to :data:`MAX_INFLATE`.
 
     Args:
         data: The compressed bytes, complete or cut anywhere.
@@ -55,9 +90,12 @@ def decompress_prefix(data: bytes, compression: str) -> bytes:
     if compression in ("", "none"):
         return data
     if compression == "zstd":
-        return bytes(zstandard.ZstdDecompressor().decompressobj().decompress(data))
-    if compression == "lz4":
-        return bytes(lz4.frame.LZ4FrameDecompressor().decompress(data))
-    if compression == "bz2":
-        return bz2.BZ2Decompressor().decompress(data)
-    raise _unknown(compression)
+        # Fed a little at a time, so that a bomb is stopped at the limit, not after it.
+        inflater = zstandard.ZstdDecompressor().decompressobj()
+        out = bytearray()
+        for start in range(0, len(data), 1024):
+            out += inflater.decompress(data[start : start + 1024])
+            if len(out) > MAX_INFLATE:
+                break
+        return bytes(out[:MAX_INFLATE])
+    return _bounded(data, compression, MAX_INFLATE)[:MAX_INFLATE]

@@ -298,7 +298,9 @@ def _chunk_data(header: dict[str, bytes], data: bytes, complete: bool = True) ->
     compression = header.get("compression", b"none").decode()
     if not complete:
         return decompress_prefix(data, compression)
-    return decompress(data, compression)
+    declared = header.get("size")
+    size = struct.unpack("<I", declared)[0] if declared is not None and len(declared) == 4 else None
+    return decompress(data, compression, size)
 
 
 def _records(stream: BinaryIO) -> Iterator[tuple[str, Any]]:

@@ -89,3 +89,53 @@ def test_a_corrupt_chunk_is_damage_not_garbage(tmp_path: Path, lira: Lira) -> No
         "grasp",
         "release",
     ]
+
+
+def _with_a_blob(path: Path, container: Any) -> Path:
+    """A demonstration with one 3 MB message of zeros (a few hundred bytes compressed)."""
+    messages = CONVENTIONS["ros2_tf" if container == "mcap" else "franka_ros1"](one_box_timeline())
+    t = messages[len(messages) // 2][2]
+    blob = ("/blob", "std_msgs/String", t, {"data": "\0" * 3_000_000})
+    return write(path, sorted([*messages, blob], key=lambda m: m[2]), container)
+
+
+@pytest.mark.parametrize(("container", "suffix"), [("mcap", ".mcap"), ("bag-lz4", ".bag"), ("bag-bz2", ".bag")])
+def test_a_chunk_that_declares_more_than_the_limit_is_refused_before_inflating(
+    tmp_path: Path, lira: Lira, monkeypatch: pytest.MonkeyPatch, container: Any, suffix: str
+) -> None:
+    from lira_cli.recording import codecs
+
+    path = _with_a_blob(tmp_path / f"bomb{suffix}", container)
+    monkeypatch.setattr(codecs, "MAX_INFLATE", 1_000_000)
+
+    result = lira("learn", path, "-o", tmp_path / "t.json")
+
+    assert "decompression bomb" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert "internal error" not in result.stderr
+
+
+def test_a_chunk_that_inflates_past_its_declared_size_is_stopped_there(tmp_path: Path) -> None:
+    import struct
+
+    from lira_cli.recording import open_recording
+
+    path = _with_a_blob(tmp_path / "liar.mcap", "mcap")
+    data = bytearray(path.read_bytes())
+    # Every chunk record (opcode 0x06) now says it holds 100 bytes: each is a little bomb.
+    pos = 8
+    while pos + 9 <= len(data):
+        opcode, length = struct.unpack_from("<BQ", data, pos)
+        if opcode == 0x06:
+            struct.pack_into("<Q", data, pos + 9 + 16, 100)
+        pos += 9 + length
+    path.write_bytes(bytes(data))
+
+    recording = open_recording(path)
+    try:
+        list(recording.blocks([t.topic for t in recording.topics()]))
+    finally:
+        recording.close()
+
+    assert recording.report.damage is not None
+    assert "more than the 100 bytes it declares" in recording.report.damage
