@@ -83,3 +83,12 @@ class QuitRequested(LiraError):  # noqa: N818 - the teacher's request, not a fai
 
     exit_code = 130
     is_failure = False
+
+
+def missing(path: object, what: str, fix: str) -> str:
+    """Why ``path`` cannot be read as ``what``: absent, or a link that leads nowhere."""
+    from pathlib import Path  # noqa: PLC0415 - errors imports nothing else at start-up
+
+    if Path(str(path)).is_symlink():
+        return f"{path}: a symbolic link that leads nowhere (a missing target, or a loop of links); {fix}"
+    return f"{path}: no such {what}; {fix}"

@@ -248,10 +248,10 @@ def learn(
             "--open-above": open_above,
         },
     )
+    from ..recording.registry import check_recording_path
+
     for demo in demos:
-        if not demo.exists():
-            msg = f"{demo}: no such file or directory; check the path"
-            raise UsageError(msg)
+        check_recording_path(demo)
     target = output or into or Path("task.json")
     check_output(target, "-o" if output else "--into" if into else "the task file", demos)
     model_in = load_model(into) if into is not None else None

@@ -7,6 +7,7 @@ import signal
 import sys
 import threading
 import traceback
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -131,7 +132,12 @@ class LiraGroup(TyperGroup):
             # what it resolved, and the lock on the task is released.
             previous = _on_sigterm(signal.default_int_handler)
             try:
-                code = _run(self, argv, prog_name or "lira", complete_var, show_traceback, extra)
+                # Overflow in absurd input is caught where it matters; never a raw numpy warning.
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    code = _run(
+                        self, argv, prog_name or "lira", complete_var, show_traceback, extra
+                    )
             finally:
                 _on_sigterm(previous)
         if standalone_mode:
@@ -163,30 +169,39 @@ def _run(
             standalone_mode=False,
             **extra,
         )
-    except LiraError as err:
+    except (typer.Exit, typer.Abort, KeyboardInterrupt, EOFError) as err:
+        exit_code = getattr(err, "exit_code", None)
+        return int(exit_code) if exit_code is not None else 130
+    except Exception as err:  # noqa: BLE001 - every failure becomes one line, not a traceback
         if show_traceback:
             traceback.print_exc()
+        return _report(err)
+    return int(result) if isinstance(result, int) else 0
+
+
+def _report(err: Exception) -> int:
+    """Say a failure in one line (and the detail lines of a LiraError); its exit code."""
+    if isinstance(err, LiraError):
         if err.is_failure:
             error_line(err.message, err.details)
         else:
             note_line(err.message)
         return err.exit_code
-    except (typer.Exit, typer.Abort, KeyboardInterrupt, EOFError) as err:
-        exit_code = getattr(err, "exit_code", None)
-        return int(exit_code) if exit_code is not None else 130
-    except typer.TyperException as err:
+    if isinstance(err, typer.TyperException):
         # The parser's usage errors (unknown option, bad value).
-        if show_traceback:
-            traceback.print_exc()
         ctx = getattr(err, "ctx", None)
         where = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
         error_line(f"{err.format_message()}{where}")
         return int(err.exit_code)
-    except Exception as err:  # noqa: BLE001 - the last resort: any failure becomes one line, not a traceback
-        if show_traceback:
-            traceback.print_exc()
+    if isinstance(err, OSError):
+        # The system refused a path (too long, a loop of links, no permission).
+        where = f"{err.filename}: " if err.filename else ""
+        error_line(f"{where}{err.strerror or err}; check the path")
+        return 2
+    if isinstance(err, MemoryError):
         error_line(
-            f"internal error: {type(err).__name__}: {err}; rerun with --traceback and report it"
+            "ran out of memory: a recording or task asks for more than there is (damaged sizes?)"
         )
         return 1
-    return int(result) if isinstance(result, int) else 0
+    error_line(f"internal error: {type(err).__name__}: {err}; rerun with --traceback and report it")
+    return 1

@@ -47,24 +47,29 @@ def stderr_console() -> Console:
     return Console(file=sys.stderr, highlight=False)
 
 
+def one_line(message: str) -> str:
+    """``message`` on one line: a newline or other control character (in a file name) escaped."""
+    return "".join(c if c.isprintable() or c == "\t" else repr(c)[1:-1] for c in message)
+
+
 def error_line(message: str, details: Sequence[str] = ()) -> None:
     """``lira: error: message`` on stderr, then any detail lines (a table, field errors)."""
     stream = sys.stderr
-    stream.write(f"{PROGRAM}: error: {in_flags(message)}\n")
+    stream.write(f"{PROGRAM}: error: {one_line(in_flags(message))}\n")
     for line in details:
-        stream.write(f"  {in_flags(line)}\n")
+        stream.write(f"  {one_line(in_flags(line))}\n")
     stream.flush()
 
 
 def warning_line(message: str) -> None:
     """``lira: warning: message`` on stderr."""
-    sys.stderr.write(f"{PROGRAM}: warning: {in_flags(message)}\n")
+    sys.stderr.write(f"{PROGRAM}: warning: {one_line(in_flags(message))}\n")
     sys.stderr.flush()
 
 
 def note_line(message: str) -> None:
     """``lira: message`` on stderr (informational)."""
-    sys.stderr.write(f"{PROGRAM}: {in_flags(message)}\n")
+    sys.stderr.write(f"{PROGRAM}: {one_line(in_flags(message))}\n")
     sys.stderr.flush()
 
 

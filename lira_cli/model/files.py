@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -17,7 +18,7 @@ from typing import Any, TypeVar
 from pydantic import BaseModel, ValidationError
 
 from .. import __version__
-from ..errors import LiraError, ModelError, SceneError, UsageError
+from ..errors import LiraError, ModelError, SceneError, UsageError, missing
 from .task import SCHEMA_VERSION, Plan, SceneFile, TaskModel
 
 try:
@@ -46,6 +47,12 @@ def _read_json(path: Path, noun: str, error: type[LiraError]) -> Any:
     except (UnicodeDecodeError, json.JSONDecodeError) as err:
         msg = f"{path}: not a {noun}: not valid JSON ({err})"
         raise error(msg) from err
+    except RecursionError:
+        msg = f"{path}: not a {noun}: its JSON is nested too deeply to read"
+        raise error(msg) from None
+    except ValueError as err:  # an integer of thousands of digits
+        msg = f"{path}: not a {noun}: {str(err).split(';')[0]}"
+        raise error(msg) from None
 
 
 def _validate(
@@ -61,6 +68,14 @@ def _validate(
         raise error(msg, lines) from err
 
 
+def is_pipe(path: Path) -> bool:
+    """A named pipe (``<(cat task.json)``): read once, as a stream."""
+    try:
+        return stat.S_ISFIFO(os.stat(path).st_mode)
+    except OSError:
+        return False
+
+
 def load_model(path: Path) -> TaskModel:
     """Read and validate a task file.
 
@@ -71,8 +86,8 @@ def load_model(path: Path) -> TaskModel:
     if path.is_dir():
         msg = f"{path} is a directory, not a task file"
         raise UsageError(msg)
-    if not path.is_file():
-        msg = f"{path}: no such task file; create one with 'lira learn DEMO -o {path}'"
+    if not path.is_file() and not is_pipe(path):
+        msg = missing(path, "task file", f"create one with 'lira learn DEMO -o {path}'")
         raise UsageError(msg)
     data = _read_json(path, "lira task file", ModelError)
     if not isinstance(data, dict):

@@ -10,9 +10,10 @@ import numpy as np
 from ..demo.inventory import take_inventory
 from ..demo.roles import RoleSpec, Source, resolve_base, resolve_ee, resolve_frames
 from ..demo.streams import frame_track
-from ..errors import LiraError, RoleError, SceneError, UsageError
+from ..errors import LiraError, RoleError, SceneError, UsageError, missing
 from ..geometry.transforms import FloatArray, normalize_quaternions, transforms_from_pq
 from ..model import TaskModel, load_scene_file
+from ..model.files import is_pipe
 
 
 @dataclass
@@ -33,7 +34,9 @@ class Scene:
 
 
 def is_scene_file(path: Path) -> bool:
-    """A JSON scene file (rather than a recording)."""
+    """A JSON scene file (rather than a recording); a pipe can only be one (a recording needs seeking)."""
+    if is_pipe(path):
+        return True
     if not path.is_file():
         return False
     if path.suffix.lower() == ".json":
@@ -50,7 +53,7 @@ def load_scene(path: Path, spec: RoleSpec, at: float | None = None, max_gap: flo
         SceneError, RecordingError, RoleError, DataError: The scene cannot be used.
     """
     if not path.exists():
-        msg = f"{path}: no such scene file or recording; check the path"
+        msg = missing(path, "scene file or recording", "check the path")
         raise UsageError(msg)
     if is_scene_file(path):
         if at is not None:
@@ -113,6 +116,10 @@ def scene_from_recording(path: Path, spec: RoleSpec, at: float | None, max_gap: 
     return Scene(str(path), base, frames, notes)
 
 
+#: No frame of a scene lies farther from the base than this (m): beyond it a value is absurd.
+FARTHEST = 10_000.0
+
+
 def check_scene(
     scene: Scene, model: TaskModel
 ) -> tuple[dict[str, FloatArray], list[str], list[str]]:
@@ -132,6 +139,14 @@ def check_scene(
             f"{model.base_frame!r}; give the poses in {model.base_frame}"
         )
         raise SceneError(msg)
+    for name, pose in scene.frames.items():
+        distance = float(np.abs(pose[:3, 3]).max()) if np.isfinite(pose).all() else np.inf
+        if distance > FARTHEST:
+            msg = (
+                f"{scene.source}: frame {name!r} is {distance:.3g} m from the base, beyond the "
+                f"{FARTHEST:.0f} m any robot reaches; check the scene's units and values"
+            )
+            raise SceneError(msg)
     warnings: list[str] = []
     remarks: list[str] = []
     known = [f for f in model.frames[1:] if f in scene.frames]

@@ -6,11 +6,12 @@ function that opens it) and one line in :data:`FORMATS`.
 
 from __future__ import annotations
 
+import stat
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import RecordingError, UsageError
+from ..errors import RecordingError, UsageError, missing
 from . import mcap, rosbag1, rosbag2
 from .base import Recording
 
@@ -48,6 +49,24 @@ def _supported() -> str:
     return ", ".join(names[:-1]) + " or " + names[-1]
 
 
+def check_recording_path(path: Path) -> None:
+    """A recording must be there, and be a file or directory (formats seek through their index).
+
+    Raises:
+        UsageError: ``path`` does not exist.
+        RecordingError: ``path`` is a pipe.
+    """
+    if not path.exists():
+        msg = missing(path, "file or directory", "check the path")
+        raise UsageError(msg)
+    if stat.S_ISFIFO(path.stat().st_mode):
+        msg = (
+            f"{path}: a pipe, not a file; a recording is read through its index, which needs "
+            "a file: save the stream to a file first"
+        )
+        raise RecordingError(msg)
+
+
 def open_recording(path: Path) -> Recording:
     """Open a recording of any supported format, recognised by its content.
 
@@ -55,9 +74,7 @@ def open_recording(path: Path) -> Recording:
         UsageError: ``path`` does not exist.
         RecordingError: ``path`` is not a recording lira can read.
     """
-    if not path.exists():
-        msg = f"{path}: no such file or directory; check the path"
-        raise UsageError(msg)
+    check_recording_path(path)
     try:
         return _open(path)
     except OSError as err:

@@ -99,7 +99,9 @@ def _with_a_blob(path: Path, container: Any) -> Path:
     return write(path, sorted([*messages, blob], key=lambda m: m[2]), container)
 
 
-@pytest.mark.parametrize(("container", "suffix"), [("mcap", ".mcap"), ("bag-lz4", ".bag"), ("bag-bz2", ".bag")])
+@pytest.mark.parametrize(
+    ("container", "suffix"), [("mcap", ".mcap"), ("bag-lz4", ".bag"), ("bag-bz2", ".bag")]
+)
 def test_a_chunk_that_declares_more_than_the_limit_is_refused_before_inflating(
     tmp_path: Path, lira: Lira, monkeypatch: pytest.MonkeyPatch, container: Any, suffix: str
 ) -> None:

@@ -1,0 +1,152 @@
+"""Inputs that used to hang, explode or escape as an internal error: each is one clear line now."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from tests.support import SAMPLES, Lira, assert_clean_failure, copy_task, query_jsonl
+
+BROKEN = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
+
+
+def assert_one_line(stderr: str) -> None:
+    assert stderr.count("lira: error:") == 1, stderr
+    assert "internal error" not in stderr
+    assert "Traceback" not in stderr
+    assert "RuntimeWarning" not in stderr
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ("[" * 100_000 + "]" * 100_000, "nested too deeply"),
+        (
+            '{"base_frame": "panda_link0", "frames": {"a": {"position": [1' + "0" * 5000 + "]}}}",
+            "digits",
+        ),
+    ],
+    ids=["100k nested brackets", "5000-digit integer"],
+)
+def test_absurd_json_in_a_scene_or_task_is_one_line(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path, text: str, fragment: str
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    bad = tmp_path / "bad.json"
+    bad.write_text(text)
+
+    scene = lira("query", task, "--scene", bad, "--dry-run")
+    model = lira("inspect", bad)
+
+    for result in (scene, model):
+        assert result.exit_code == 1
+        assert fragment in result.stderr
+        assert_one_line(result.stderr)
+
+
+def test_scene_poses_at_1e308_are_refused_without_a_numpy_warning(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    scene = json.loads(BROKEN.read_text())
+    scene["frames"]["box_green"]["position"] = [1e308, 1e308, 1e308]
+    huge = tmp_path / "huge.json"
+    huge.write_text(json.dumps(scene))
+
+    result, events = query_jsonl(lira, [task, "--scene", huge, "--dry-run"], [])
+
+    assert result.exit_code == 1
+    assert "box_green" in result.stderr
+    assert "beyond the 10000 m" in result.stderr
+    assert_one_line(result.stderr)
+    assert [e["event"] for e in events] == ["error", "done"]
+
+
+def test_a_push_of_1e400_is_an_invalid_answer(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+
+    result, events = query_jsonl(
+        lira,
+        [task, "--scene", BROKEN, "--feedback", "push", "--dry-run"],
+        ['{"answer": "push", "direction": [1e400, 0, 0]}', {"answer": "yes"}],
+    )
+
+    assert result.exit_code == 0, result.stderr
+    assert "invalid" in [e["event"] for e in events]
+    assert events[-1]["event"] == "done"
+
+
+def test_symbolic_link_loops_are_named_as_such(lira: Lira, tmp_path: Path) -> None:
+    one, two = tmp_path / "one.bag", tmp_path / "two.bag"
+    one.symlink_to(two)
+    two.symlink_to(one)
+
+    for command in ("learn", "topics", "inspect"):
+        result = lira(command, one)
+        assert result.exit_code != 0
+        assert "a symbolic link that leads nowhere" in result.stderr
+        assert_one_line(result.stderr)
+
+
+def test_names_too_long_for_the_system_are_one_line(lira: Lira, tmp_path: Path) -> None:
+    long_name = tmp_path / ("a" * 300 + ".bag")
+    long_path = Path("/tmp/" + "b/" * 2100 + "task.json")
+
+    for result in (lira("learn", long_name), lira("inspect", long_path), lira("topics", long_name)):
+        assert result.exit_code != 0
+        assert_one_line(result.stderr)
+
+
+def test_a_file_name_with_a_newline_does_not_split_the_error_line(
+    lira: Lira, tmp_path: Path
+) -> None:
+    odd = tmp_path / "bad\nname.bag"
+    odd.write_bytes(b"#ROSBAG V2.0\n")
+
+    result = lira("learn", odd)
+
+    assert result.exit_code != 0
+    assert_one_line(result.stderr)
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert "bad\\nname.bag" in result.stderr
+
+
+def test_a_non_utf8_file_name_is_one_line(lira: Lira, tmp_path: Path) -> None:
+    name = os.fsdecode(os.path.join(os.fsencode(tmp_path), b"\xff\xfe.bag"))
+    Path(name).write_bytes(b"not a bag")
+
+    result = lira("learn", name)
+
+    assert result.exit_code != 0
+    assert_one_line(result.stderr)
+
+
+def test_a_pipe_is_read_as_a_json_scene_or_task_and_refused_as_a_recording(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    import threading
+
+    task = copy_task(learned["boxes"], tmp_path)
+
+    def pipe(name: str, content: bytes) -> Path:
+        path = tmp_path / name
+        os.mkfifo(path)
+        threading.Thread(target=lambda: path.write_bytes(content), daemon=True).start()
+        return path
+
+    scene = lira(
+        "query", task, "--scene", pipe("scene", BROKEN.read_bytes()), "--dry-run", stdin="y\n"
+    )
+    shown = lira("inspect", pipe("task", task.read_bytes()))
+    recording = tmp_path / "stream.bag"
+    os.mkfifo(recording)
+    refused = lira("learn", recording, "-o", tmp_path / "t.json")
+
+    assert scene.exit_code == 0, scene.stderr
+    assert shown.exit_code == 0, shown.stderr
+    assert_clean_failure(refused, 1, "a pipe, not a file", "save the stream to a file first")
