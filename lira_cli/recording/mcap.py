@@ -37,6 +37,7 @@ from .base import (
     TopicStats,
     decoded_messages,
     definition_problem,
+    format_problem,
     gathered,
     ros_type_name,
     topics_from_connections,
@@ -123,13 +124,25 @@ class McapRecording:
         self._channels: dict[int, _ChannelInfo] | None = None
 
     def _read_summary(self) -> Any:
+        """The summary section, None when the file must be read record by record (and why, in the report)."""
+        linear = "it was read record by record"
+        problem = _summary_crc_problem(self._file)
+        if problem is not None:
+            self.report.remarks.append(f"{problem}; {linear}")
+            return None
         try:
             summary = self._reader.get_summary()
-        except Exception:  # noqa: BLE001 - a cut file ends in garbage; it is then read linearly
+        except Exception as err:  # noqa: BLE001 - a cut file ends in garbage; it is then read linearly
+            self.report.remarks.append(
+                f"its summary section cannot be read ({format_problem(err)}: a cut or damaged file); {linear}"
+            )
             return None
-        if summary is None or not summary.chunk_indexes:
+        if summary is None:
+            self.report.remarks.append(
+                f"it has no summary section (a recorder that was stopped early?); {linear}"
+            )
             return None
-        return summary
+        return summary if summary.chunk_indexes else None
 
     def close(self) -> None:
         """Close the file."""
@@ -191,6 +204,27 @@ def _messages_of(
             yield record.channel_id, record.log_time, record.data
 
 
+def _summary_crc_problem(stream: BinaryIO) -> str | None:
+    """Why the summary section does not match its CRC in the footer, None when it does (or has none)."""
+    stream.seek(0, 2)
+    size = stream.tell()
+    footer = 9 + 20 + len(MAGIC)
+    if size < len(MAGIC) + footer:
+        return None
+    stream.seek(size - footer)
+    tail = stream.read(footer)
+    opcode, length, summary_start, _, crc = struct.unpack_from("<BQQQI", tail)
+    if opcode != Opcode.FOOTER or length != 20 or tail[-len(MAGIC) :] != MAGIC:
+        return None  # no intact footer: reading the summary fails and says so
+    if crc == 0 or summary_start == 0 or summary_start > size - footer:
+        return None
+    stream.seek(summary_start)
+    covered = stream.read(size - len(MAGIC) - 4 - summary_start)
+    if zlib.crc32(covered) != crc:
+        return "its summary section does not match its CRC (damaged)"
+    return None
+
+
 def _summary_channels(summary: Any, stream: BinaryIO) -> dict[int, _ChannelInfo]:
     """Channels with counts from the summary and time spans from the message indexes."""
     counts = summary.statistics.channel_message_counts if summary.statistics else {}
@@ -250,7 +284,8 @@ def _scanned_channels(records: Iterator[Any]) -> dict[int, _ChannelInfo]:
         if isinstance(record, Schema):
             schemas[record.id] = record
         elif isinstance(record, Channel):
-            infos[record.id] = _ChannelInfo(record, schemas.get(record.schema_id), 0)
+            # The summary section repeats every channel after the data: keep the counts.
+            infos.setdefault(record.id, _ChannelInfo(record, schemas.get(record.schema_id), 0))
         elif isinstance(record, McapMessage) and record.channel_id in infos:
             info = infos[record.channel_id]
             t = record.log_time / 1e9
@@ -311,7 +346,11 @@ def _chunk_data(offset: int, body: bytes, complete: bool) -> bytes:
     # start, end, uncompressed size and CRC, then the compression name and the records.
     (name_length,) = struct.unpack_from("<I", body, 28) if len(body) >= 32 else (None,)
     if name_length is None or len(body) < 32 + name_length + 8:
-        msg = f"the file ends in the middle of a chunk at byte {offset}"
+        msg = (
+            f"the chunk at byte {offset} is too short to be one ({len(body)} bytes; damaged)"
+            if complete
+            else f"the file ends in the middle of a chunk at byte {offset}"
+        )
         raise _DamageError(msg)
     compression = body[32 : 32 + name_length].decode()
     records = body[32 + name_length + 8 :]

@@ -141,3 +141,69 @@ def test_a_chunk_that_inflates_past_its_declared_size_is_stopped_there(tmp_path:
 
     assert recording.report.damage is not None
     assert "more than the 100 bytes it declares" in recording.report.damage
+
+
+def _mcap_records(data: bytes) -> list[tuple[int, int, int]]:
+    """``(offset, opcode, length)`` of every top-level record of an MCAP file."""
+    import struct
+
+    records, pos = [], 8
+    while pos + 9 <= len(data):
+        opcode, length = struct.unpack_from("<BQ", data, pos)
+        records.append((pos, opcode, length))
+        pos += 9 + length
+    return records
+
+
+def test_an_mcap_missing_its_last_byte_is_read_with_a_warning(tmp_path: Path, lira: Lira) -> None:
+    full = write(tmp_path / "full.mcap", CONVENTIONS["ros2_tf"](one_box_timeline()), "mcap")
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(full.read_bytes()[:-1])
+
+    topics = lira.json("topics", cut)["recordings"][0]["topics"]
+    task, stderr = learn_task(lira, cut, tmp_path)
+
+    assert all(t["count"] > 0 for t in topics)
+    assert "summary section cannot be read" in stderr
+    assert task["segments"]
+
+
+def test_a_flipped_bit_in_the_mcap_summary_is_caught_by_its_crc(tmp_path: Path, lira: Lira) -> None:
+    import struct
+
+    full = write(tmp_path / "full.mcap", CONVENTIONS["ros2_tf"](one_box_timeline()), "mcap")
+    data = bytearray(full.read_bytes())
+    _, _, summary_start, _, _ = struct.unpack_from("<BQQQI", data, len(data) - 37)
+    data[summary_start + 30] ^= 0x04
+    flipped = tmp_path / "flipped.mcap"
+    flipped.write_bytes(bytes(data))
+
+    task, stderr = learn_task(lira, flipped, tmp_path)
+    (tmp_path / "ref").mkdir()
+    reference, _ = learn_task(lira, full, tmp_path / "ref")
+
+    assert "does not match its CRC" in stderr
+    assert task["segments"] == reference["segments"]
+
+
+def test_a_zero_length_mcap_chunk_is_called_damaged_not_cut(tmp_path: Path) -> None:
+    import struct
+
+    from lira_cli.recording import open_recording
+
+    full = write(tmp_path / "full.mcap", CONVENTIONS["ros2_tf"](one_box_timeline()), "mcap")
+    data = full.read_bytes()
+    offset, _, length = next(r for r in _mcap_records(data) if r[1] == 0x06)
+    empty = data[:offset] + struct.pack("<BQ", 0x06, 0) + data[offset + 9 + length :]
+    broken = tmp_path / "empty_chunk.mcap"
+    broken.write_bytes(empty)
+
+    recording = open_recording(broken)
+    try:
+        list(recording.blocks([t.topic for t in recording.topics()]))
+    finally:
+        recording.close()
+
+    assert recording.report.damage is not None
+    assert "too short to be one" in recording.report.damage
+    assert "ends in the middle" not in recording.report.damage
