@@ -11,7 +11,7 @@ from the storage files it holds.
 from __future__ import annotations
 
 import sqlite3
-from collections.abc import Collection, Iterator
+from collections.abc import Collection, Iterable, Iterator
 from dataclasses import replace
 from functools import partial
 from pathlib import Path
@@ -121,9 +121,39 @@ class RosbagsRecording:
         wanted = {c.id: c for c in self._reader.connections if c.topic in topics}
         if not wanted:
             return
-        rows = until_damage(self._reader.messages(connections=list(wanted.values())), self.report)
-        raw = ((conn.id, timestamp, self._payload(stored)) for conn, timestamp, stored in rows)
+        if self._reader.compression_mode == "message" and self._dbs:
+            # Each message is compressed on its own: one that does not inflate is skipped and
+            # counted, not the end of the reading (rosbags' reader stops at the first).
+            by_topic = {c.topic: c.id for c in reversed(list(wanted.values()))}
+            stored_rows = until_damage(self._sqlite_rows(list(by_topic)), self.report)
+            raw = self._inflated(stored_rows, by_topic)
+        else:
+            messages = self._reader.messages(connections=list(wanted.values()))
+            rows = until_damage(messages, self.report)
+            raw = ((conn.id, timestamp, self._payload(stored)) for conn, timestamp, stored in rows)
         yield from gathered(raw, lambda cid: _info(wanted[cid]))
+
+    def _sqlite_rows(self, topics: list[str]) -> Iterator[tuple[str, int, bytes]]:
+        """``(topic, timestamp, stored bytes)`` of the topics' messages, file by file, in time order."""
+        marks = ", ".join("?" for _ in topics)
+        for db in self._dbs:
+            with sqlite3.connect(f"file:{db}?immutable=1", uri=True) as conn:
+                yield from conn.execute(
+                    "SELECT t.name, m.timestamp, m.data FROM messages m JOIN topics t "
+                    f"ON m.topic_id = t.id WHERE t.name IN ({marks}) ORDER BY m.timestamp",
+                    topics,
+                )
+
+    def _inflated(
+        self, rows: Iterable[tuple[str, int, bytes]], by_topic: dict[str, int]
+    ) -> Iterator[tuple[int, int, bytes]]:
+        for topic, timestamp, stored in rows:
+            try:
+                data = decompress(stored, "zstd")
+            except Exception:  # noqa: BLE001 - zstandard raises its own error on a bad blob
+                self.report.undecodable[topic] = self.report.undecodable.get(topic, 0) + 1
+                continue
+            yield by_topic[topic], timestamp, data
 
     def _payload(self, stored: bytes) -> bytes:
         if not self.compressed and stored[:4] == ZSTD_MAGIC:

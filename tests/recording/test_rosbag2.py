@@ -75,3 +75,26 @@ def test_copying_a_bag_keeps_its_fingerprint(tmp_path: Path, lira: Lira) -> None
     first, _ = learn_task(lira, bag, tmp_path)
     second, _ = learn_task(lira, copy, tmp_path)
     assert first["demonstrations"][0]["sha256"] == second["demonstrations"][0]["sha256"]
+
+
+def test_one_bad_blob_in_a_compressed_bag_is_skipped_and_counted(
+    tmp_path: Path, lira: Lira
+) -> None:
+    import sqlite3
+
+    from tests.support import CONVENTIONS, one_box_timeline, write
+
+    bag = write(tmp_path / "bag", CONVENTIONS["ros2_tf"](one_box_timeline()), "rosbag2-zstd")
+    db = next(bag.glob("*.db3"))
+    with sqlite3.connect(db) as conn:
+        (row,) = conn.execute(
+            "SELECT m.id FROM messages m JOIN topics t ON m.topic_id = t.id "
+            "WHERE t.name = '/joint_states' ORDER BY m.timestamp LIMIT 1 OFFSET 10"
+        ).fetchone()
+        conn.execute("UPDATE messages SET data = ? WHERE id = ?", (b"\x28\xb5\x2f\xfdgarbage", row))
+
+    result = lira("learn", bag, "-o", tmp_path / "task.json")
+
+    assert result.exit_code == 0, result.stderr
+    assert "1 messages of /joint_states could not be decoded and were skipped" in result.stderr
+    assert "damaged" not in result.stderr
