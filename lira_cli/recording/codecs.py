@@ -38,15 +38,31 @@ def _cap(size: int | None) -> int:
     return MAX_INFLATE if size is None else size
 
 
+#: Inflated in steps of this many bytes: a codec allocates its whole output limit up front.
+_STEP = 8 * 1024 * 1024
+
+
 def _bounded(data: bytes, compression: str, cap: int) -> bytes:
-    """Inflate at most ``cap + 1`` bytes, so that too much is seen without being made."""
+    """Inflate at most ``cap + 1`` bytes, step by step, so that too much is seen without being made."""
+    out = bytearray()
     if compression == "zstd":
         with zstandard.ZstdDecompressor().stream_reader(data) as reader:
-            return bytes(reader.read(cap + 1))
+            while len(out) <= cap and (piece := reader.read(min(_STEP, cap + 1 - len(out)))):
+                out += piece
+        return bytes(out)
     if compression == "lz4":
-        return bytes(lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=cap + 1))
+        lz4_inflater = lz4.frame.LZ4FrameDecompressor()
+        piece = lz4_inflater.decompress(data, max_length=min(_STEP, cap + 1))
+        out += piece
+        while len(out) <= cap and not lz4_inflater.eof and not lz4_inflater.needs_input:
+            out += lz4_inflater.decompress(b"", max_length=min(_STEP, cap + 1 - len(out)))
+        return bytes(out)
     if compression == "bz2":
-        return bz2.BZ2Decompressor().decompress(data, max_length=cap + 1)
+        bz2_inflater = bz2.BZ2Decompressor()
+        out += bz2_inflater.decompress(data, max_length=min(_STEP, cap + 1))
+        while len(out) <= cap and not bz2_inflater.eof and not bz2_inflater.needs_input:
+            out += bz2_inflater.decompress(b"", max_length=min(_STEP, cap + 1 - len(out)))
+        return bytes(out)
     raise _unknown(compression)
 
 

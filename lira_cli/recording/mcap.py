@@ -334,7 +334,11 @@ def _read_record(stream: BinaryIO) -> tuple[int, int, bytes, bool] | None:
         msg = f"the file ends in the middle of a record at byte {offset}"
         raise _DamageError(msg)
     opcode, length = struct.unpack("<BQ", head)
-    body = stream.read(length)
+    here = stream.tell()
+    left = stream.seek(0, 2) - here
+    stream.seek(here)
+    # A damaged length: read what the file holds, never allocate what it cannot.
+    body = stream.read(min(length, left))
     return offset, opcode, body, len(body) == length
 
 

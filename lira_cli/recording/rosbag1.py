@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
-from rosbags.rosbag1 import Reader, ReaderError
+from rosbags.rosbag1 import Reader
 
 from ..errors import RecordingError
 from .base import (
@@ -96,9 +96,12 @@ class Rosbag1Recording:
         self._open_problem: str | None = None
         self._connections: dict[Any, _Connection] = {}
         try:
+            # rosbags trusts every length in the index (a damaged one asks it for gigabytes):
+            # the index is checked to fit in the file first.
+            _check_index(path)
             reader = Reader(path)
             reader.open()
-        except (ReaderError, OSError, struct.error, ValueError, KeyError) as err:
+        except Exception as err:  # noqa: BLE001 - rosbags raises its own, struct.error, and asserts on a damaged index
             # No or damaged index: read the records themselves.
             not_indexed = "not indexed" in str(err)
             self._open_problem = (
@@ -157,6 +160,46 @@ class Rosbag1Recording:
                     self._connections[conn_id].saw(timestamp / 1e9)
         # The scan's damage is reported again when messages are read.
         self.report.damage = None
+
+
+def _check_index(path: Path) -> None:
+    """Raise unless the bag header, the index records and each chunk's index data fit in the file."""
+    with path.open("rb") as stream:
+        stream.readline()
+        record = _read_record(stream)
+        if record is None or not record[2]:
+            raise EOFError(_CUT)
+        header = record[0]
+        try:
+            (index_pos,) = struct.unpack("<Q", header["index_pos"])
+            (conn_count,) = struct.unpack("<I", header["conn_count"])
+            (chunk_count,) = struct.unpack("<I", header["chunk_count"])
+        except (KeyError, struct.error):
+            msg = "the bag header is damaged"
+            raise ValueError(msg) from None
+        if index_pos == 0:
+            msg = "not indexed"
+            raise ValueError(msg)
+        stream.seek(index_pos)
+        chunk_positions = []
+        for _ in range(conn_count + chunk_count):
+            record = _read_record(stream)
+            if record is None or not record[2]:
+                raise EOFError(_CUT)
+            if record[0].get("op", b"\x00")[0] == 0x06 and "chunk_pos" in record[0]:
+                count = len(record[1]) // 8
+                chunk_positions.append((struct.unpack("<Q", record[0]["chunk_pos"])[0], count))
+        for position, connections in chunk_positions:
+            stream.seek(position)
+            _read_record(stream)  # the chunk itself; its data is skipped by the read
+            for _ in range(connections):
+                index = _read_record(stream)
+                if index is None or not index[2]:
+                    raise EOFError(_CUT)
+                entries = index[0].get("count", b"")
+                if len(entries) != 4 or struct.unpack("<I", entries)[0] * 12 != len(index[1]):
+                    msg = "an index record does not match its count"
+                    raise ValueError(msg)
 
 
 def _indexed_connections(reader: Any) -> dict[Any, _Connection]:
@@ -284,13 +327,23 @@ def _read_record(stream: BinaryIO) -> tuple[dict[str, bytes], bytes, bool] | Non
     if len(head) < 4:
         raise EOFError(_CUT)
     (header_length,) = struct.unpack("<I", head)
+    if header_length > _left(stream):
+        raise EOFError(_CUT)  # a damaged length: never allocate what the file cannot hold
     header = stream.read(header_length)
     size = stream.read(4)
     if len(header) < header_length or len(size) < 4:
         raise EOFError(_CUT)
     (data_length,) = struct.unpack("<I", size)
-    data = stream.read(data_length)
+    data = stream.read(min(data_length, _left(stream)))
     return _read_header(header), data, len(data) == data_length
+
+
+def _left(stream: BinaryIO) -> int:
+    """Bytes from the position to the end of ``stream``."""
+    here = stream.tell()
+    end = stream.seek(0, 2)
+    stream.seek(here)
+    return end - here
 
 
 def _chunk_data(header: dict[str, bytes], data: bytes, complete: bool = True) -> bytes:
