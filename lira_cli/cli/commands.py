@@ -6,6 +6,7 @@ import contextlib
 import json
 import math
 import shlex
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
@@ -255,7 +256,7 @@ def learn(
     target = output or into or Path("task.json")
     check_output(target, "-o" if output else "--into" if into else "the task file", demos)
     model_in = load_model(into) if into is not None else None
-    if model_in is None and not force and target.exists():
+    if model_in is None and not force and target != STDOUT and target.exists():
         _refuse_to_replace(target)
     given = {
         name: value
@@ -307,7 +308,8 @@ def learn(
         typer.echo(json.dumps(summary, indent=2))
         return
     note_line(
-        f"wrote {target}: {len(model.segments)} segments from {len(model.demonstrations)} "
+        f"wrote {'the task to standard output' if target == STDOUT else target}: "
+        f"{len(model.segments)} segments from {len(model.demonstrations)} "
         f"demonstration{'s' if len(model.demonstrations) != 1 else ''}, {resolved} resolved, "
         f"frames {listing(model.frames)}; see 'lira inspect {shlex.quote(str(target))}'"
     )
@@ -374,7 +376,9 @@ def check_numbers(
 
 
 def check_output(path: Path, flag: str, inputs: Sequence[Path]) -> None:
-    """An output must be a file in an existing folder, and none of the inputs."""
+    """An output must be a file in an existing folder, and none of the inputs (``-``: stdout)."""
+    if path == STDOUT:
+        return
     if path.is_dir():
         msg = f"{flag} {path} is a directory; give a file name"
         raise UsageError(msg)
@@ -443,6 +447,8 @@ def inspect(
     render_model(stdout_console(), model, task)
 
 
+#: ``-``: standard output for -o, --out and --plan, standard input for a task to read.
+STDOUT = Path("-")
 QUERY = "Query"
 VIEW = "View"
 
@@ -596,10 +602,16 @@ def _query(
         check_output(out or task, "--out" if out else "the task file", [scene])
     if plan is not None:
         check_output(plan, "--plan", [scene, task, *([out] if out else [])])
+    if STDOUT in (task, scene):
+        msg = "lira query reads the teacher's answers on standard input: give the task and the scene as files, not -"
+        raise UsageError(msg)
+    if protocol == "jsonl" and STDOUT in (out, plan):
+        msg = "--protocol jsonl writes its events on standard output: give --out and --plan a file, not -"
+        raise UsageError(msg)
     if not force:
-        if out is not None and out.exists() and out.resolve() != task.resolve():
+        if out is not None and out != STDOUT and out.exists() and out.resolve() != task.resolve():
             _refuse_to_replace(out, "--out")
-        if plan is not None and plan.exists():
+        if plan is not None and plan != STDOUT and plan.exists():
             _refuse_a_foreign_plan(plan)
     with locked(task) if not dry_run else contextlib.nullcontext():
         _query_locked(
@@ -654,6 +666,8 @@ def _query_locked(
     settings = QuerySettings(grouping_distance, grouping_angle, feedback, move_tolerance)
     session = Session(model, the_scene, settings)
     stdin, stdout = stdin_stdout()
+    if STDOUT in (out, plan):
+        stdout = sys.stderr  # standard output carries the task or the plan: the prompt moves aside
     asking: JsonLines | TextPrompt = (
         JsonLines(stdin, stdout) if protocol == "jsonl" else TextPrompt(stdin, stdout, not no_map)
     )

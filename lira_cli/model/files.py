@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import stat
+import sys
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -41,9 +42,14 @@ def validation_lines(err: ValidationError) -> list[str]:
     return [f"{_field_path(e['loc'])}: {e['msg']}" for e in err.errors()]
 
 
+#: The path that means standard input (when read) or standard output (when written).
+STREAM = Path("-")
+
+
 def _read_json(path: Path, noun: str, error: type[LiraError]) -> Any:
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        text = sys.stdin.read() if path == STREAM else path.read_text(encoding="utf-8")
+        return json.loads(text)
     except (UnicodeDecodeError, json.JSONDecodeError) as err:
         msg = f"{path}: not a {noun}: not valid JSON ({err})"
         raise error(msg) from err
@@ -86,7 +92,7 @@ def load_model(path: Path) -> TaskModel:
     if path.is_dir():
         msg = f"{path} is a directory, not a task file"
         raise UsageError(msg)
-    if not path.is_file() and not is_pipe(path):
+    if path != STREAM and not path.is_file() and not is_pipe(path):
         msg = missing(path, "task file", f"create one with 'lira learn DEMO -o {path}'")
         raise UsageError(msg)
     data = _read_json(path, "lira task file", ModelError)
@@ -167,14 +173,16 @@ def _finish_temporary(tmp: Path, path: Path) -> None:
 def replace_together(outputs: Sequence[tuple[Path, Callable[[Path], None]]]) -> None:
     """Write every output to a temporary file beside it, and rename them all only when all succeeded.
 
-    A symbolic link is written through to its target. A failure (a full disk,
-    SIGTERM, Ctrl-C) removes the temporary files and leaves every existing
-    file as it was.
+    A symbolic link is written through to its target; ``-`` is standard
+    output, written last. A failure (a full disk, SIGTERM, Ctrl-C) removes
+    the temporary files and leaves every existing file as it was.
 
     Raises:
         UsageError: A folder cannot take a new file.
         ModelError: Writing failed; nothing was changed.
     """
+    to_stdout = [write for path, write in outputs if Path(path) == STREAM]
+    outputs = [(path, write) for path, write in outputs if Path(path) != STREAM]
     targets = [_target(Path(path)) for path, _ in outputs]
     temporaries: list[Path] = []
     try:
@@ -192,6 +200,21 @@ def replace_together(outputs: Sequence[tuple[Path, Callable[[Path], None]]]) -> 
         raise
     for tmp, target in zip(temporaries, targets, strict=True):
         os.replace(tmp, target)
+    for write in to_stdout:
+        _to_stdout(write)
+
+
+def _to_stdout(write: Callable[[Path], None]) -> None:
+    """What ``write`` would put in a file, on standard output."""
+    with tempfile.TemporaryDirectory() as folder:
+        tmp = Path(folder) / "out"
+        write(tmp)
+        data = tmp.read_bytes()
+    if hasattr(sys.stdout, "buffer"):
+        sys.stdout.buffer.write(data)
+    else:  # a text stream (a test's)
+        sys.stdout.write(data.decode())
+    sys.stdout.flush()
 
 
 @contextmanager

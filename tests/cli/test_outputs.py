@@ -275,3 +275,35 @@ def test_a_plan_that_cannot_be_written_changes_no_file(
     assert task.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["task.json"]
     assert [e["event"] for e in events][-2:] == ["error", "done"]
+
+
+def test_dash_is_standard_output_for_outputs_and_standard_input_for_a_task(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    demo = one_box_demo(tmp_path / "d.bag")
+
+    learned_json = lira("learn", demo, "-o", "-")
+    task = copy_task(learned["boxes"], tmp_path)
+    inspected = lira("inspect", "-", "--json", stdin=task.read_text())
+    plan = lira("query", task, "--scene", BROKEN, "--dry-run", "--plan", "-", stdin="y\n")
+
+    assert learned_json.exit_code == 0, learned_json.stderr
+    assert json.loads(learned_json.stdout)["frames"]
+    assert "standard output" in learned_json.stderr
+    assert not (tmp_path / "-").exists()
+    assert inspected.exit_code == 0, inspected.stderr
+    assert json.loads(inspected.stdout)
+    assert plan.exit_code == 0, plan.stderr
+    assert json.loads(plan.stdout)["segments"]
+
+
+def test_dash_cannot_be_the_task_scene_or_a_jsonl_output_of_a_query(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+
+    assert_clean_failure(lira("query", "-", "--scene", BROKEN), 2, "answers on standard input")
+    assert_clean_failure(lira("query", task, "--scene", "-"), 2, "answers on standard input")
+    result, events = query_jsonl(lira, [task, "--scene", BROKEN, "--plan", "-"], [])
+    assert_clean_failure(result, 2, "--protocol jsonl writes its events on standard output")
+    assert [e["event"] for e in events] == ["error", "done"]
