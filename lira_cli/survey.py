@@ -25,7 +25,13 @@ from .recording import TopicStats
 
 @dataclass
 class TopicRow:
-    """One topic of the survey."""
+    """One topic of the survey.
+
+    Attributes:
+        role: What lira does with it, as text (``frame box_black``, ``not used: ...``).
+        use: The same for programs: ``{"role": "frame", "name": "box_black"}``,
+            ``{"role": "gripper", "detail": "..."}``, ``{"role": "not used", "reason": "..."}``.
+    """
 
     topic: str
     types: list[str]
@@ -36,6 +42,7 @@ class TopicRow:
     connections: int
     role: str
     problem: str | None
+    use: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass
@@ -60,6 +67,7 @@ class Survey:
     topics: list[TopicRow]
     frames: list[FrameRow]
     roles: dict[str, Any]
+    size: int = 0
     problems: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
 
@@ -68,6 +76,7 @@ class Survey:
         return {
             "path": str(self.path),
             "format": self.format_name,
+            "size": self.size,
             "start": self.start,
             "duration": None if self.start is None or self.end is None else self.end - self.start,
             "topics": [vars(t) for t in self.topics],
@@ -128,15 +137,21 @@ def survey(path: Path, spec: RoleSpec, progress: ProgressCallback | None = None)
             for frame in robot_frames(inv, base, tip):
                 frame_roles.setdefault(frame, "robot")
             for name, reason in skipped.items():
-                frame_roles.setdefault(name, f"not a candidate: {reason}")
+                topic = next((t for t in inv.poses if reason.startswith(t)), None)
+                if topic is not None:
+                    why = reason[len(topic) :].removeprefix(":").strip()
+                    topic_roles.setdefault(topic, f"not used: {why}")
+                else:
+                    frame_roles.setdefault(name, f"not a candidate: {reason}")
             for ancestor in inv.tf.ancestors(base):
                 frame_roles.setdefault(ancestor, "above the base")
     return Survey(
+        size=_size(path),
         path=path,
         format_name=inv.format_name,
         start=inv.span[0] if inv.span else None,
         end=inv.span[1] if inv.span else None,
-        topics=[_topic_row(inv, stats, topic_roles) for stats in inv.topics],
+        topics=[_topic_row(inv, stats, topic_roles, roles) for stats in inv.topics],
         frames=[_frame_row(inv, frame, frame_roles) for frame in inv.tf.frames],
         roles=roles,
         problems=problems,
@@ -150,7 +165,9 @@ def _mark(
     (frame_roles if source.kind == "tf" else topic_roles)[source.name] = role
 
 
-def _topic_row(inv: Inventory, stats: TopicStats, topic_roles: dict[str, str]) -> TopicRow:
+def _topic_row(
+    inv: Inventory, stats: TopicStats, topic_roles: dict[str, str], roles: dict[str, Any]
+) -> TopicRow:
     kind = kind_of(stats)
     problem = stats.problem or inv.report.skipped.get(stats.topic)
     if stats.topic in topic_roles:
@@ -160,9 +177,9 @@ def _topic_row(inv: Inventory, stats: TopicStats, topic_roles: dict[str, str]) -
     elif problem:
         role = "skipped"
     elif kind is not None:
-        role = "-"
+        role = f"not used: {_why_unused(inv, stats, kind, roles)}"
     else:
-        role = "not used"
+        role = "not used: lira reads no field of this type"
     return TopicRow(
         topic=stats.topic,
         types=stats.msgtypes,
@@ -173,7 +190,48 @@ def _topic_row(inv: Inventory, stats: TopicStats, topic_roles: dict[str, str]) -
         connections=stats.connections,
         role=role,
         problem=problem,
+        use=_use(role, problem),
     )
+
+
+def _why_unused(inv: Inventory, stats: TopicStats, kind: str, roles: dict[str, Any]) -> str:
+    if kind in ("joints", "width", "bool"):
+        if roles["gripper"]:
+            return f"the gripper is {roles['gripper']}"
+        return "no finger joints, or not named like a gripper"
+    if stats.topic not in inv.poses:
+        return "no usable sample (every pose NaN, infinite or zero)"
+    if any(
+        t in stats.msgtypes for t in ("franka_msgs/FrankaState", "franka_msgs/FrankaRobotState")
+    ):
+        return "a robot state, not the end-effector chosen"
+    if roles["ee"] is None or roles["base"] is None:
+        return "the end-effector or the base is not found, so no candidate is"
+    return "not named with --frame"
+
+
+def _use(role: str, problem: str | None) -> dict[str, str]:
+    """The role as a structured object, for ``--json``."""
+    if problem:
+        return {"role": "skipped", "reason": problem}
+    head, _, rest = role.partition(": ")
+    if head == "not used":
+        return {"role": "not used", "reason": rest}
+    if role.startswith("frame "):
+        return {"role": "frame", "name": role.removeprefix("frame ")}
+    if role.startswith("gripper"):
+        return {"role": "gripper", "detail": role.removeprefix("gripper").strip(" ()")}
+    return {"role": role.lower()}
+
+
+def _size(path: Path) -> int:
+    """Bytes of the recording: its file, or the files of a bag directory."""
+    try:
+        if path.is_dir():
+            return sum(p.stat().st_size for p in path.iterdir() if p.is_file())
+        return path.stat().st_size
+    except OSError:
+        return 0
 
 
 def _frame_row(inv: Inventory, frame: str, frame_roles: dict[str, str]) -> FrameRow:

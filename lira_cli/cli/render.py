@@ -7,13 +7,15 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
+from rich.tree import Tree
 
 from ..learn.diagnostics import never_separated_warnings
 from ..model import Candidate, HistoryEntry, Segment, TaskModel
 from ..query.grouping import likeliest_as_demonstrated
 from ..study import Report
-from ..survey import Survey
+from ..survey import FrameRow, Survey, TopicRow
 from .output import in_flags
 
 
@@ -33,52 +35,126 @@ def _utc(seconds: float | None) -> str:
 
 
 def render_survey(console: Console, survey: Survey) -> None:
-    """Topics, TF frames and roles of one recording."""
+    """Topics, TF frames (as a tree) and roles of one recording; no name is ever cut."""
     duration = (
-        f"{survey.end - survey.start:.2f} s from {_utc(survey.start)}"
+        f"{survey.end - survey.start:.2f} s, {_utc(survey.start)} to {_utc(survey.end)}"
         if survey.start is not None and survey.end is not None
         else "unknown span"
     )
-    console.print(f"[bold]{survey.path}[/bold]  {survey.format_name}, {duration}")
-    table = Table(show_edge=False, pad_edge=False)
-    for column in ("topic", "type", "count", "rate Hz", "span s", "role"):
-        table.add_column(
-            column, justify="right" if column in ("count", "rate Hz", "span s") else "left"
-        )
-    for row in survey.topics:
-        span = None if row.first is None or row.last is None else row.last - row.first
-        role = row.role if not row.problem else f"{row.role}: {row.problem}"
-        conns = f" ({row.connections} connections)" if row.connections > 1 else ""
-        table.add_row(
-            row.topic + conns,
-            ", ".join(row.types),
-            "-" if row.count is None else str(row.count),
-            _fmt(row.rate, 1),
-            _fmt(span, 2),
-            role,
-        )
-    console.print(table)
+    console.print(
+        f"[bold]{escape(str(survey.path))}[/bold]  {survey.format_name}, {_bytes(survey.size)}, {duration}",
+        highlight=False,
+    )
+    names = max((len(r.topic) + len(", ".join(r.types)) for r in survey.topics), default=0)
+    if names + 40 > console.width:
+        # Too narrow for a table that keeps every name whole: a block per topic.
+        _topic_blocks(console, survey)
+    else:
+        console.print(_topic_table(survey))
     if survey.frames:
-        frames = Table(show_edge=False, pad_edge=False, title="TF frames", title_justify="left")
-        for column in ("frame", "parent", "kind", "samples", "role"):
-            frames.add_column(column, justify="right" if column == "samples" else "left")
-        for f in survey.frames:
-            kind = "-" if f.static is None else ("static" if f.static else "dynamic")
-            frames.add_row(f.frame, f.parent or "(root)", kind, str(f.samples), f.role)
-        console.print(frames)
+        console.print(_tf_tree(survey))
     roles = survey.roles
     console.print(
-        f"roles: end-effector [bold]{roles['ee'] or '?'}[/bold], gripper [bold]{roles['gripper'] or '?'}[/bold], "
-        f"base [bold]{roles['base'] or '?'}[/bold], frames: "
-        + (", ".join(f"{n} ({s})" for n, s in roles["frames"].items()) or "none")
+        f"roles: end-effector [bold]{escape(roles['ee'] or '?')}[/bold], gripper [bold]{escape(roles['gripper'] or '?')}[/bold], "
+        f"base [bold]{escape(roles['base'] or '?')}[/bold], frames: "
+        + (escape(", ".join(f"{n} ({s})" for n, s in roles["frames"].items())) or "none")
     )
     for problem in survey.problems:
         console.print(
-            f"[yellow]not found[/yellow] {in_flags(problem)}", markup=True, highlight=False
+            f"[yellow]not found[/yellow] {escape(in_flags(problem))}", markup=True, highlight=False
         )
     for warning in survey.warnings:
-        console.print(f"[yellow]note[/yellow] {in_flags(warning)}")
+        console.print(f"[yellow]note[/yellow] {escape(in_flags(warning))}")
     console.print()
+
+
+def _role_text(row: TopicRow) -> str:
+    return row.role if not row.problem else f"{row.role}: {row.problem}"
+
+
+def _topic_table(survey: Survey) -> Table:
+    table = Table(show_edge=False, pad_edge=False)
+    for column in ("topic", "type", "count", "rate Hz", "span s", "role"):
+        numeric = column in ("count", "rate Hz", "span s")
+        # The names never shrink (the caller checked they fit); the role folds.
+        table.add_column(
+            column,
+            justify="right" if numeric else "left",
+            no_wrap=column != "role",
+            overflow="fold",
+        )
+    for row in survey.topics:
+        span = None if row.first is None or row.last is None else row.last - row.first
+        conns = f" ({row.connections} connections)" if row.connections > 1 else ""
+        table.add_row(
+            escape(row.topic + conns),
+            escape(", ".join(row.types)),
+            "-" if row.count is None else str(row.count),
+            _fmt(row.rate, 1),
+            _fmt(span, 2),
+            escape(_role_text(row)),
+        )
+    return table
+
+
+def _topic_blocks(console: Console, survey: Survey) -> None:
+    """Each topic on its own line, whole, and what the table would say under it."""
+    for row in survey.topics:
+        span = None if row.first is None or row.last is None else row.last - row.first
+        conns = f" ({row.connections} connections)" if row.connections > 1 else ""
+        console.print(f"[bold]{escape(row.topic)}[/bold]{conns}", soft_wrap=True, highlight=False)
+        console.print(f"  {escape(', '.join(row.types))}", soft_wrap=True, highlight=False)
+        count = "-" if row.count is None else str(row.count)
+        console.print(
+            f"  {count} message{'' if count == '1' else 's'}, {_fmt(row.rate, 1)} Hz over {_fmt(span, 2)} s; {escape(_role_text(row))}",
+            highlight=False,
+        )
+
+
+def _tf_tree(survey: Survey) -> Tree:
+    """The TF frames as a tree from their roots, each with its kind, rate and role."""
+    span = (
+        survey.end - survey.start
+        if survey.start is not None and survey.end is not None and survey.end > survey.start
+        else None
+    )
+    children: dict[str | None, list[FrameRow]] = {}
+    for frame in survey.frames:
+        children.setdefault(frame.parent, []).append(frame)
+    known = {f.frame for f in survey.frames}
+    tree = Tree("TF frames", guide_style="dim")
+
+    def label(f: FrameRow) -> str:
+        if f.static is None:
+            kind = "root"
+        elif f.static:
+            kind = "static"
+        else:
+            kind = (
+                f"{f.samples / span:.1f} Hz" if span and f.samples > 1 else f"{f.samples} samples"
+            )
+        return f"{escape(f.frame)}  [dim]{kind}[/dim]  {escape(f.role)}"
+
+    def grow(node: Tree, parent: str, depth: int) -> None:
+        for child in children.get(parent, []):
+            if depth < 64:  # a loop in a broken tree must not recurse forever
+                grow(node.add(label(child)), child.frame, depth + 1)
+
+    roots = [f for f in survey.frames if f.parent is None or f.parent not in known]
+    for root in roots:
+        if root.parent is not None and root.parent not in known:
+            node = tree.add(f"{escape(root.parent)}  [dim]root[/dim]")
+            grow(node.add(label(root)), root.frame, 1)
+        else:
+            grow(tree.add(label(root)), root.frame, 1)
+    return tree
+
+
+def _bytes(size: int) -> str:
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if size >= scale:
+            return f"{size / scale:.1f} {unit}"
+    return f"{size} B"
 
 
 def _valid_table(segment: Segment) -> Table:

@@ -1,0 +1,78 @@
+"""lira topics: every name whole at any width, the container described, TF as a tree, roles explained."""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import pytest
+from rich.console import Console
+
+from lira_cli.cli.render import render_survey
+from lira_cli.demo.roles import RoleSpec
+from lira_cli.survey import survey
+from tests.support import CONVENTIONS, SAMPLES, Lira, one_box_messages, one_box_timeline, write
+
+LONG_TOPIC = "/a_rather_long_namespace/of_a_lab_robot/with_a_camera_and_mocap/vrpn_client_node/box_black/pose"
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A demonstration whose mocap topic name is longer than 80 columns, and an unused pose topic."""
+    messages = one_box_messages("franka_ros1")
+    renamed = [
+        (LONG_TOPIC if t == "/vrpn_client_node/box/pose" else t, m, s, f) for t, m, s, f in messages
+    ]
+    folder = tmp_path_factory.mktemp("topics")
+    return write(folder / "long.bag", renamed, "bag")
+
+
+@pytest.mark.parametrize("width", [80, 200])
+@pytest.mark.parametrize("name", ["long", "stacking"])
+def test_every_topic_and_type_name_is_whole_at_any_width(
+    recording: Path, width: int, name: str
+) -> None:
+    path = recording if name == "long" else SAMPLES / "stacking" / "demo1.mcap"
+    described = survey(path, RoleSpec())
+    buffer = io.StringIO()
+
+    render_survey(Console(file=buffer, width=width, color_system=None), described)
+
+    lines = buffer.getvalue().splitlines()
+    for row in described.topics:
+        assert any(row.topic in line for line in lines), row.topic
+        for msgtype in row.types:
+            assert any(msgtype in line for line in lines), msgtype
+    assert "…" not in buffer.getvalue()
+
+
+def test_topics_describes_the_container_and_draws_tf_as_a_tree(lira: Lira) -> None:
+    path = SAMPLES / "stacking" / "demo1.mcap"
+
+    out = lira("topics", path).stdout
+
+    assert "MCAP, 443.9 kB" in out
+    assert "2026-01-01 00:10:00 UTC to 2026-01-01 00:10:25 UTC" in out
+    assert "TF frames" in out
+    assert "└── panda_link0  static  base (a candidate)" in out
+    assert "panda_link1  30.0 Hz  robot" in out
+
+
+def test_topics_json_gives_structured_roles_and_says_why_a_topic_is_not_used(
+    lira: Lira, tmp_path: Path
+) -> None:
+    demo = write(tmp_path / "d.bag", CONVENTIONS["franka_ros1"](one_box_timeline()), "bag")
+
+    named = json.loads(
+        lira("topics", demo, "--json", "--frame", "target=/vrpn_client_node/target/pose").stdout
+    )
+    plain = json.loads(lira("topics", demo, "--json").stdout)
+
+    uses = {t["topic"]: t["use"] for t in plain["recordings"][0]["topics"]}
+    assert uses["/vrpn_client_node/box/pose"] == {"role": "frame", "name": "box"}
+    assert uses["/franka_state_controller/franka_states"] == {"role": "end-effector"}
+    assert plain["recordings"][0]["size"] == demo.stat().st_size
+    unused = {t["topic"]: t for t in named["recordings"][0]["topics"]}["/vrpn_client_node/box/pose"]
+    assert unused["use"] == {"role": "not used", "reason": "not named with --frame"}
+    assert unused["role"] == "not used: not named with --frame"
