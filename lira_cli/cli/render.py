@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -159,11 +160,20 @@ def _bytes(size: int) -> str:
 
 def _valid_table(segment: Segment) -> Table:
     table = Table(show_edge=False, pad_edge=False)
-    for column in ("candidate", "goal in frame x y z", "variance m²", "rot. spread rad"):
+    columns = (
+        "candidate",
+        "goal in frame x y z (m)",
+        "orientation r p y (°)",
+        "spread (mm)",
+        "rot. spread (°)",
+    )
+    for column in columns:
         table.add_column(column, justify="left" if column == "candidate" else "right")
     for c in segment.valid():
+        spread = None if c.variance is None else 1000.0 * math.sqrt(c.variance)
+        rotation = None if c.rotation_spread is None else math.degrees(c.rotation_spread)
         table.add_row(
-            candidate_name(c.frames), _goal(c), _fmt(c.variance, 6), _fmt(c.rotation_spread, 3)
+            candidate_name(c.frames), _goal(c), _orientation(c), _fmt(spread, 1), _fmt(rotation, 1)
         )
     return table
 
@@ -173,6 +183,17 @@ def _goal(c: Candidate) -> str:
     if len(c.frames) == 2:
         return f"{x:.2f}·|ab| {y:+.3f} {z:+.3f}"
     return f"{x:+.3f} {y:+.3f} {z:+.3f}"
+
+
+def _orientation(c: Candidate) -> str:
+    """Roll, pitch and yaw (fixed axes x, y, z) of the goal in its frame, in degrees."""
+    x, y, z, w = c.relative_goal.orientation
+    norm = math.sqrt(x * x + y * y + z * z + w * w) or 1.0
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return " ".join(f"{math.degrees(a):+.0f}" for a in (roll, pitch, yaw))
 
 
 def render_model(console: Console, model: TaskModel, path: Path) -> None:
@@ -189,7 +210,7 @@ def render_model(console: Console, model: TaskModel, path: Path) -> None:
     for demo in model.demonstrations:
         events = ", ".join(f"{e.kind} at {e.time:.2f} s" for e in demo.events)
         console.print(
-            f"  demonstration {demo.source} ({demo.format}, {demo.duration:.2f} s): {events}"
+            f"  demonstration {demo.source} ({demo.format}, duration {demo.duration:.2f} s): {events}"
         )
     for segment in model.segments:
         valid = segment.valid()
@@ -206,7 +227,7 @@ def render_model(console: Console, model: TaskModel, path: Path) -> None:
         console.print()
         console.print(
             f"[bold]segment {segment.index}[/bold]: ends with {segment.action_at_end} ({state}, "
-            f"{segment.duration:.2f} s), {verdict}"
+            f"mean duration {segment.duration:.2f} s), {verdict}"
         )
         for prior in segment.priors:
             console.print(f"  prior {prior.name}: {prior.detail}")

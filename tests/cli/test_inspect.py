@@ -51,3 +51,26 @@ def test_inspect_defaults_to_task_json(
     monkeypatch.chdir(tmp_path)
 
     assert lira("inspect").exit_code == 0
+
+
+def test_inspect_shows_units_orientations_and_spreads_in_mm(
+    lira: Lira, learned: dict[str, Path]
+) -> None:
+    import math
+
+    from lira_cli.model import load_model
+
+    out = lira("inspect", learned["boxes"]).stdout
+    model = load_model(learned["boxes"])
+    box = next(c for c in model.segments[0].candidates if c.status == "valid")
+
+    for header in (
+        "goal in frame x y z (m)",
+        "orientation r p y (°)",
+        "spread (mm)",
+        "rot. spread (°)",
+    ):
+        assert header in out
+    assert "mean duration" in out
+    assert f"{1000 * math.sqrt(box.variance or 0):.1f}" in out
+    assert f"{math.degrees(box.rotation_spread or 0):.1f}" in out
