@@ -369,8 +369,25 @@ def resolve_roles(inv: Inventory, spec: RoleSpec) -> Roles:
     Raises:
         RoleError: A role is missing or ambiguous.
     """
-    gripper = resolve_gripper(inv, spec)
-    ee = resolve_ee(inv, spec)
+    # The gripper and the end-effector are found independently: a recording missing both
+    # says so at once, rather than one per run.
+    problems: list[RoleError] = []
+    gripper = ee = None
+    try:
+        gripper = resolve_gripper(inv, spec)
+    except RoleError as err:
+        problems.append(err)
+    try:
+        ee = resolve_ee(inv, spec)
+    except RoleError as err:
+        problems.append(err)
+    if problems:
+        if len(problems) == 1:
+            raise problems[0]
+        msg = f"{inv.path}: {len(problems)} roles are missing"
+        raise RoleError(msg, [p.message.removeprefix(f"{inv.path}: ") for p in problems])
+    assert gripper is not None
+    assert ee is not None
     base = resolve_base(inv, spec, ee)
     frames, tip, skipped = resolve_frames(inv, spec, ee, base)
     return Roles(ee=ee, gripper=gripper, base=base, frames=frames, robot_tip=tip, skipped=skipped)

@@ -112,8 +112,9 @@ def test_a_file_name_with_a_newline_does_not_split_the_error_line(
 
     assert result.exit_code != 0
     assert_one_line(result.stderr)
-    assert len(result.stderr.strip().splitlines()) == 1
-    assert "bad\\nname.bag" in result.stderr
+    first, *details = result.stderr.strip().splitlines()
+    assert "bad\\nname.bag" in first
+    assert all(line.startswith("  ") for line in details)  # indented detail lines only
 
 
 def test_a_non_utf8_file_name_is_one_line(lira: Lira, tmp_path: Path) -> None:

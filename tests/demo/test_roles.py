@@ -309,3 +309,19 @@ def test_sources_and_frame_names_are_spelled_as_on_the_command_line() -> None:
     assert frame_name_for_topic("/tracker/cup/odom") == "cup"
     assert frame_name_for_topic("/tracker/cup/odom", child_frame_id="/mug") == "mug"
     assert frame_name_for_topic("/pose") == "pose"
+
+
+def test_every_missing_role_is_reported_at_once(lira: Lira, tmp_path: Path) -> None:
+    messages = [
+        m for m in CONVENTIONS["franka_ros1"](one_box_timeline()) if m[0].startswith("/vrpn")
+    ]
+    demo = write(tmp_path / "mocap_only.bag", messages, "bag")
+
+    result = lira("learn", demo, "-o", tmp_path / "t.json")
+
+    assert result.exit_code == 1
+    assert "2 roles are missing" in result.stderr
+    assert "no gripper found" in result.stderr
+    assert "--gripper" in result.stderr
+    assert "no end-effector found" in result.stderr
+    assert "--ee" in result.stderr
