@@ -248,3 +248,18 @@ def triple(values: Iterable[float] | FloatArray) -> tuple[float, float, float]:
     """Three numbers as the ``(x, y, z)`` an answer or a scene takes."""
     x, y, z = (float(v) for v in values)
     return x, y, z
+
+
+def one_answer(segment: int = 2, proposed: str = "panda_link0", **fields: Any) -> dict[str, Any]:
+    """A history entry as a task file stores it: the teacher said no to ``proposed``."""
+    entry = {
+        "timestamp": "2026-12-13T00:00:00+00:00",
+        "scene": "s.json",
+        "segment": segment,
+        "feedback": "label",
+        "proposed": [[proposed]],
+        "answer": {"kind": "no"},
+        "eliminated": [[proposed]],
+    }
+    entry.update(fields)
+    return entry

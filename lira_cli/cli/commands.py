@@ -25,6 +25,7 @@ from .output import in_flags, note_line, read_progress, stdout_console, warning_
 # recording libraries load.
 if TYPE_CHECKING:
     from ..demo.roles import RoleSpec
+    from ..query import QuerySettings
 
 app = typer.Typer(
     cls=LiraGroup,
@@ -589,6 +590,7 @@ def _query(
     view_port: int,
 ) -> None:
     from ..model.files import locked
+    from ..query import QuerySettings
 
     check_numbers(
         positive={
@@ -614,56 +616,45 @@ def _query(
         if plan is not None and plan != STDOUT and plan.exists():
             _refuse_a_foreign_plan(plan)
     with locked(task) if not dry_run else contextlib.nullcontext():
-        _query_locked(
+        _run_locked(
             task,
             scene,
-            feedback,
-            protocol,
-            grouping_distance,
-            grouping_angle,
-            move_tolerance,
             at,
-            ee,
-            frame,
-            base,
+            _spec(ee, None, frame, base),
+            protocol,
             no_map,
             out,
             dry_run,
             plan,
             view,
             view_port,
+            QuerySettings(grouping_distance, grouping_angle, feedback, move_tolerance),
         )
 
 
-def _query_locked(
+def _run_locked(
     task: Path,
     scene: Path,
-    feedback: Feedback,
-    protocol: Protocol,
-    grouping_distance: float,
-    grouping_angle: float | None,
-    move_tolerance: float | None,
     at: float | None,
-    ee: str | None,
-    frame: list[str] | None,
-    base: str | None,
+    spec: RoleSpec,
+    protocol: Protocol,
     no_map: bool,
     out: Path | None,
     dry_run: bool,
     plan: Path | None,
     view: bool,
     view_port: int,
+    settings: QuerySettings,
 ) -> None:
     from ..model import load_model
-    from ..query import QuerySettings, Session, load_scene
+    from ..query import Session, load_scene
     from .frontends import JsonLines, TextPrompt, Viewing, stdin_stdout
     from .querying import Outputs, run_query
 
     model = load_model(task)
-    the_scene = load_scene(scene, _spec(ee, None, frame, base), at, model.parameters.max_gap)
+    the_scene = load_scene(scene, spec, at, model.parameters.max_gap)
     for note in the_scene.notes:
         warning_line(note)
-    settings = QuerySettings(grouping_distance, grouping_angle, feedback, move_tolerance)
     session = Session(model, the_scene, settings)
     stdin, stdout = stdin_stdout()
     if STDOUT in (out, plan):
@@ -680,7 +671,7 @@ def _query_locked(
 
         live = LiveView(view_port, model.base_frame)
         note_line(f"view: open {live.address} in Foxglove (Open connection, Foxglove WebSocket)")
-        front = Viewing(asking, live, grouping_distance / 2)
+        front = Viewing(asking, live, settings.grouping_distance / 2)
     try:
         run_query(session, front, outputs)
     except LiraError as err:

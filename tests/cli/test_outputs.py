@@ -13,6 +13,7 @@ from tests.support import (
     assert_clean_failure,
     copy_task,
     load,
+    one_answer,
     one_box_demo,
     query_jsonl,
 )
@@ -32,23 +33,19 @@ def test_a_failed_learn_leaves_an_existing_task_untouched(lira: Lira, tmp_path: 
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.bag", "d.bag", "task.json"]
 
 
-def test_learning_anew_over_feedback_needs_force(lira: Lira, tmp_path: Path) -> None:
+def learned_with_an_answer(lira: Lira, tmp_path: Path) -> tuple[Path, Path]:
+    """A demonstration, and the task learned from it holding one answer of the teacher."""
     demo = one_box_demo(tmp_path / "d.bag")
     task = tmp_path / "task.json"
     assert lira("learn", demo, "-o", task).exit_code == 0
     data = load(task)
-    data["history"] = [
-        {
-            "timestamp": "2026-12-13T00:00:00+00:00",
-            "scene": "s.json",
-            "segment": 2,
-            "feedback": "label",
-            "proposed": [["panda_link0"]],
-            "answer": {"kind": "no"},
-            "eliminated": [["panda_link0"]],
-        }
-    ]
+    data["history"] = [one_answer()]
     task.write_text(json.dumps(data))
+    return demo, task
+
+
+def test_learning_anew_over_feedback_needs_force(lira: Lira, tmp_path: Path) -> None:
+    demo, task = learned_with_an_answer(lira, tmp_path)
 
     assert_clean_failure(
         lira("learn", demo, "-o", task), 2, "1 answers of the teacher", "--into", "--force"
@@ -107,22 +104,7 @@ def test_outputs_are_checked_before_any_question(
 def test_a_missing_input_is_reported_before_the_output_is_looked_at(
     lira: Lira, tmp_path: Path
 ) -> None:
-    demo = one_box_demo(tmp_path / "d.bag")
-    task = tmp_path / "task.json"
-    assert lira("learn", demo, "-o", task).exit_code == 0
-    data = load(task)
-    data["history"] = [
-        {
-            "timestamp": "2026-12-13T00:00:00+00:00",
-            "scene": "s.json",
-            "segment": 2,
-            "feedback": "label",
-            "proposed": [["panda_link0"]],
-            "answer": {"kind": "no"},
-            "eliminated": [["panda_link0"]],
-        }
-    ]
-    task.write_text(json.dumps(data))
+    demo, task = learned_with_an_answer(lira, tmp_path)
 
     stderr = assert_clean_failure(
         lira("learn", demo, tmp_path / "missing.bag", "-o", task), 2, "missing.bag"
@@ -160,17 +142,7 @@ def test_the_summary_line_lists_at_most_ten_frames() -> None:
 
 def _with_answer(task: Path) -> None:
     data = load(task)
-    data["history"] = [
-        {
-            "timestamp": "2026-12-13T00:00:00+00:00",
-            "scene": "s.json",
-            "segment": 2,
-            "feedback": "label",
-            "proposed": [["box_orange"]],
-            "answer": {"kind": "no"},
-            "eliminated": [],
-        }
-    ]
+    data["history"] = [one_answer(proposed="box_orange", eliminated=[])]
     task.write_text(json.dumps(data))
 
 

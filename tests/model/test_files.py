@@ -11,7 +11,7 @@ import pytest
 
 from lira_cli.errors import ModelError
 from lira_cli.model import write_atomic
-from tests.support import Lira, assert_clean_failure, load, one_box_demo
+from tests.support import Lira, assert_clean_failure, load, one_answer, one_box_demo
 
 
 def test_an_invalid_task_file_lists_errors_field_by_field(lira: Lira, tmp_path: Path) -> None:
@@ -77,19 +77,7 @@ def test_a_task_file_that_is_not_json(lira: Lira, tmp_path: Path) -> None:
         (lambda t: t["segments"][1].update(index=1), "segments[1].index is 1"),
         (lambda t: t.update(segments=[]), "segments: List should have at least 1 item"),
         (
-            lambda t: t.update(
-                history=[
-                    {
-                        "timestamp": "2026-12-13T00:00:00+00:00",
-                        "scene": "s.json",
-                        "segment": 99,
-                        "feedback": "label",
-                        "proposed": [["panda_link0"]],
-                        "answer": {"kind": "no"},
-                        "eliminated": [],
-                    }
-                ]
-            ),
+            lambda t: t.update(history=[one_answer(segment=99, eliminated=[])]),
             "history[0] answers segment 99, but the task has 2",
         ),
     ],
