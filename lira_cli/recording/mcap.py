@@ -247,8 +247,11 @@ def _message_indexes(stream: BinaryIO, chunk_index: Any) -> dict[int, np.ndarray
     offsets = chunk_index.message_index_offsets
     if not offsets:
         return {}
-    stream.seek(min(offsets.values()))
-    block = stream.read(chunk_index.message_index_length)
+    start = min(offsets.values())
+    end = stream.seek(0, 2)
+    stream.seek(start)
+    # A damaged summary may ask for more than the file holds: never allocate that.
+    block = stream.read(max(0, min(chunk_index.message_index_length, end - start)))
     indexes = {}
     pos = 0
     while pos + 9 <= len(block):

@@ -207,3 +207,33 @@ def test_a_zero_length_mcap_chunk_is_called_damaged_not_cut(tmp_path: Path) -> N
     assert recording.report.damage is not None
     assert "too short to be one" in recording.report.damage
     assert "ends in the middle" not in recording.report.damage
+
+
+def test_a_summary_asking_for_terabytes_of_message_index_reads_what_the_file_holds(
+    tmp_path: Path,
+) -> None:
+    import struct
+    import tracemalloc
+
+    from lira_cli.demo.inventory import take_inventory
+    from lira_cli.errors import LiraError
+
+    full = write(tmp_path / "full.mcap", CONVENTIONS["ros2_tf"](one_box_timeline()), "mcap")
+    data = bytearray(full.read_bytes())
+    struct.pack_into("<I", data, len(data) - 8 - 4, 0)  # no summary CRC to catch it
+    for offset, opcode, _ in _mcap_records(bytes(data)):
+        if opcode == 0x08:  # a chunk index: its message index length is now 1 TB
+            (map_length,) = struct.unpack_from("<I", data, offset + 9 + 32)
+            struct.pack_into("<Q", data, offset + 9 + 32 + 4 + map_length, 10**12)
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(data))
+
+    tracemalloc.start()
+    try:
+        take_inventory(damaged)
+    except LiraError:
+        pass
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+
+    assert peak < 50_000_000
