@@ -212,6 +212,7 @@ def test_a_zero_length_mcap_chunk_is_called_damaged_not_cut(tmp_path: Path) -> N
 def test_a_summary_asking_for_terabytes_of_message_index_reads_what_the_file_holds(
     tmp_path: Path,
 ) -> None:
+    import contextlib
     import struct
     import tracemalloc
 
@@ -229,10 +230,8 @@ def test_a_summary_asking_for_terabytes_of_message_index_reads_what_the_file_hol
     damaged.write_bytes(bytes(data))
 
     tracemalloc.start()
-    try:
+    with contextlib.suppress(LiraError):
         take_inventory(damaged)
-    except LiraError:
-        pass
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
 
