@@ -43,6 +43,7 @@ class TopicRow:
     role: str
     problem: str | None
     use: dict[str, str] = field(default_factory=dict)
+    encodings: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -68,6 +69,7 @@ class Survey:
     frames: list[FrameRow]
     roles: dict[str, Any]
     size: int = 0
+    container: dict[str, str] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
 
@@ -77,6 +79,7 @@ class Survey:
             "path": str(self.path),
             "format": self.format_name,
             "size": self.size,
+            "container": self.container,
             "start": self.start,
             "duration": None if self.start is None or self.end is None else self.end - self.start,
             "topics": [vars(t) for t in self.topics],
@@ -147,6 +150,7 @@ def survey(path: Path, spec: RoleSpec, progress: ProgressCallback | None = None)
                 frame_roles.setdefault(ancestor, "above the base")
     return Survey(
         size=_size(path),
+        container=inv.container,
         path=path,
         format_name=inv.format_name,
         start=inv.span[0] if inv.span else None,
@@ -191,6 +195,7 @@ def _topic_row(
         role=role,
         problem=problem,
         use=_use(role, problem),
+        encodings=stats.encodings,
     )
 
 

@@ -22,6 +22,7 @@ from lira_cli.demo.roles import RoleSpec
 from lira_cli.errors import LiraError
 from lira_cli.model import load_model
 from lira_cli.query import load_scene
+from lira_cli.recording import codecs
 from tests.support import CONVENTIONS, SAMPLES, one_box_timeline, write
 
 #: Each example must finish within this (s) and peak below this many traced bytes.
@@ -61,7 +62,19 @@ def mutate(data: bytes, edits: list[tuple[str, int, int, int]]) -> bytes:
 
 
 def bounded(call: Callable[[], object]) -> None:
-    """``call`` gives a result or a LiraError, quickly and in bounded memory."""
+    """``call`` gives a result or a LiraError, quickly and in bounded memory.
+
+    The inflation limit is lowered to 16 MiB, so that the bound checks that nothing
+    is held beyond it (at 512 MiB a mutated chunk may legitimately inflate that far).
+    """
+    codecs.MAX_INFLATE, limit = 16 * 1024 * 1024, codecs.MAX_INFLATE
+    try:
+        _measured(call)
+    finally:
+        codecs.MAX_INFLATE = limit
+
+
+def _measured(call: Callable[[], object]) -> None:
     tracemalloc.start()
     start = time.perf_counter()
     try:

@@ -42,11 +42,17 @@ def render_survey(console: Console, survey: Survey) -> None:
         if survey.start is not None and survey.end is not None
         else "unknown span"
     )
+    facts = "".join(
+        f", {escape(value)} {key}"
+        if key in ("chunks", "storage files")
+        else f", {key} {escape(value)}"
+        for key, value in survey.container.items()
+    )
     console.print(
-        f"[bold]{escape(str(survey.path))}[/bold]  {survey.format_name}, {_bytes(survey.size)}, {duration}",
+        f"[bold]{escape(str(survey.path))}[/bold]  {survey.format_name}, {_bytes(survey.size)}{facts}, {duration}",
         highlight=False,
     )
-    names = max((len(r.topic) + len(", ".join(r.types)) for r in survey.topics), default=0)
+    names = max((len(r.topic) + len(_types(r)) for r in survey.topics), default=0)
     if names + 40 > console.width:
         # Too narrow for a table that keeps every name whole: a block per topic.
         _topic_blocks(console, survey)
@@ -69,6 +75,12 @@ def render_survey(console: Console, survey: Survey) -> None:
     console.print()
 
 
+def _types(row: TopicRow) -> str:
+    """``sensor_msgs/JointState (cdr)``: the types, and how the messages are serialised."""
+    encodings = f" ({', '.join(row.encodings)})" if row.encodings else ""
+    return ", ".join(row.types) + encodings
+
+
 def _role_text(row: TopicRow) -> str:
     return row.role if not row.problem else f"{row.role}: {row.problem}"
 
@@ -89,7 +101,7 @@ def _topic_table(survey: Survey) -> Table:
         conns = f" ({row.connections} connections)" if row.connections > 1 else ""
         table.add_row(
             escape(row.topic + conns),
-            escape(", ".join(row.types)),
+            escape(_types(row)),
             "-" if row.count is None else str(row.count),
             _fmt(row.rate, 1),
             _fmt(span, 2),
@@ -104,7 +116,7 @@ def _topic_blocks(console: Console, survey: Survey) -> None:
         span = None if row.first is None or row.last is None else row.last - row.first
         conns = f" ({row.connections} connections)" if row.connections > 1 else ""
         console.print(f"[bold]{escape(row.topic)}[/bold]{conns}", soft_wrap=True, highlight=False)
-        console.print(f"  {escape(', '.join(row.types))}", soft_wrap=True, highlight=False)
+        console.print(f"  {escape(_types(row))}", soft_wrap=True, highlight=False)
         count = "-" if row.count is None else str(row.count)
         console.print(
             f"  {count} message{'' if count == '1' else 's'}, {_fmt(row.rate, 1)} Hz over {_fmt(span, 2)} s; {escape(_role_text(row))}",

@@ -75,6 +75,7 @@ class Inventory:
         joint_names: Joint names seen on each JointState topic.
         report: Damage, undecodable messages and skipped topics.
         warnings: Cleaning notes (NaN samples dropped, quaternions normalised).
+        container: What the container says of itself (compression, chunks, storage id).
     """
 
     path: Path
@@ -86,6 +87,7 @@ class Inventory:
     joint_names: dict[str, list[str]]
     report: ReadReport
     warnings: list[str] = field(default_factory=list)
+    container: dict[str, str] = field(default_factory=dict)
 
     def msgtype(self, topic: str) -> str | None:
         """The (first) type of ``topic``, None when the recording has no such topic."""
@@ -187,6 +189,7 @@ def take_inventory(
         )
         report = recording.report
         format_name = recording.format_name
+        container = recording.container()
     finally:
         recording.close()
 
@@ -204,6 +207,7 @@ def take_inventory(
         joint_names={topic: acc.names_seen for topic, acc in collected.joints.items()},
         report=report,
         warnings=warnings,
+        container=container,
     )
     for topic, acc in collected.poses.items():
         times, positions, quats = acc.arrays()

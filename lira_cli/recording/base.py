@@ -34,6 +34,7 @@ class TopicStats:
         last: Time of the last message, None if unknown.
         connections: Number of connections (publishers) on the topic.
         problem: Why its messages cannot be decoded, None when they can.
+        encodings: How its messages are serialised (``cdr``, ``ros1``, ``json``).
     """
 
     topic: str
@@ -43,6 +44,7 @@ class TopicStats:
     last: float | None = None
     connections: int = 1
     problem: str | None = None
+    encodings: list[str] = field(default_factory=list)
 
     @property
     def rate(self) -> float | None:
@@ -63,6 +65,7 @@ class ConnectionStats:
     first: float | None = None
     last: float | None = None
     problem: str | None = None
+    encoding: str = ""
 
 
 def topics_from_connections(connections: Iterable[ConnectionStats]) -> list[TopicStats]:
@@ -88,6 +91,7 @@ def topics_from_connections(connections: Iterable[ConnectionStats]) -> list[Topi
                 last=max(lasts) if lasts else None,
                 connections=len(conns),
                 problem=problems[0] if len(problems) == len(conns) else None,
+                encodings=sorted({c.encoding for c in conns if c.encoding}),
             )
         )
     return sorted(stats, key=lambda s: s.topic)
@@ -348,6 +352,10 @@ class Recording(Protocol):
 
     def topics(self) -> list[TopicStats]:
         """Every topic, with what the index says of it."""
+        ...
+
+    def container(self) -> dict[str, str]:
+        """What the container says of itself: compression, chunk count, storage id."""
         ...
 
     def blocks(self, topics: Collection[str]) -> Iterator[Block]:

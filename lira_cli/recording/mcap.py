@@ -169,9 +169,29 @@ class McapRecording:
                 info.first,
                 info.last,
                 definition_problem(partial(_codec_for, info)),
+                info.channel.message_encoding,
             )
             for info in self._channel_infos().values()
         )
+
+    def container(self) -> dict[str, str]:
+        """Chunk count and compression (from the summary), the profile and writing library."""
+        facts: dict[str, str] = {}
+        summary = self._summary
+        if summary is not None:
+            chunks = summary.chunk_indexes
+            facts["chunks"] = str(len(chunks))
+            names = sorted({c.compression or "none" for c in chunks})
+            facts["compression"] = ", ".join(names) if names else "none"
+        try:
+            header = self._reader.get_header()
+        except Exception:  # noqa: BLE001 - a damaged header only loses these facts
+            return facts
+        if header.profile:
+            facts["profile"] = header.profile
+        if header.library:
+            facts["library"] = header.library
+        return facts
 
     # -- messages --------------------------------------------------------
 

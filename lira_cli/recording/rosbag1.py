@@ -123,10 +123,26 @@ class Rosbag1Recording:
         """Every topic with its types, counts and time span."""
         return topics_from_connections(
             ConnectionStats(
-                c.topic, c.msgtype, c.count, c.first, c.last, definition_problem(c.codec)
+                c.topic, c.msgtype, c.count, c.first, c.last, definition_problem(c.codec), "ros1"
             )
             for c in self._connections.values()
         )
+
+    def container(self) -> dict[str, str]:
+        """Chunk count and compression, from the index (unknown without one)."""
+        if self._reader is None:
+            return {"index": "missing or damaged"}
+        infos = self._reader.chunk_infos
+        facts = {"chunks": str(len(infos))}
+        if infos:
+            with self.path.open("rb") as stream:
+                stream.seek(infos[0].pos)
+                record = _read_record(stream)
+            if record is not None:
+                facts["compression"] = (
+                    record[0].get("compression", b"none").decode(errors="replace")
+                )
+        return facts
 
     def messages(self, topics: Collection[str]) -> Iterator[Message]:
         """Decode the messages of ``topics`` one by one; damage ends the iteration early."""

@@ -76,6 +76,16 @@ class RosbagsRecording:
         """Close the bag."""
         self._reader.close()
 
+    def container(self) -> dict[str, str]:
+        """Storage id, compression mode and format, as metadata.yaml records them."""
+        facts = {"storage": "sqlite3" if self._dbs else "mcap"}
+        mode = self._reader.compression_mode
+        if mode:
+            facts["compression"] = f"{self._reader.compression_format or '?'} per {mode}"
+        else:
+            facts["compression"] = "none"
+        return facts
+
     def _spans(self) -> dict[str, tuple[int, int, int]]:
         """Count, first and last timestamp (ns) per topic, straight from the sqlite index."""
         spans: dict[str, list[int]] = {}
@@ -103,6 +113,7 @@ class RosbagsRecording:
                 ros_type_name(c.msgtype),
                 max(c.msgcount, 0),
                 problem=definition_problem(partial(_codec, c)),
+                encoding=getattr(c.ext, "serialization_format", "cdr"),
             )
             for c in self._reader.connections
         )
@@ -186,6 +197,17 @@ class SplitRecording:
         for part in self._parts:
             part.close()
 
+    def container(self) -> dict[str, str]:
+        """The facts of every storage file, and how many there are."""
+        facts = {"storage files": str(len(self._parts))}
+        for part in self._parts:
+            for key, value in part.container().items():
+                if key in facts and value not in facts[key].split(", "):
+                    facts[key] += f", {value}"
+                else:
+                    facts.setdefault(key, value)
+        return facts
+
     def topics(self) -> list[TopicStats]:
         """Topics of all parts, merged by name."""
         merged: dict[str, TopicStats] = {}
@@ -201,6 +223,7 @@ class SplitRecording:
                     if None in (have.count, stats.count)
                     else (have.count or 0) + (stats.count or 0)
                 )
+                have.encodings = sorted(set(have.encodings) | set(stats.encodings))
                 have.first = _min(have.first, stats.first)
                 have.last = _max(have.last, stats.last)
                 have.problem = have.problem and stats.problem

@@ -76,3 +76,17 @@ def test_topics_json_gives_structured_roles_and_says_why_a_topic_is_not_used(
     unused = {t["topic"]: t for t in named["recordings"][0]["topics"]}["/vrpn_client_node/box/pose"]
     assert unused["use"] == {"role": "not used", "reason": "not named with --frame"}
     assert unused["role"] == "not used: not named with --frame"
+
+
+def test_topics_names_the_container_and_each_topics_encoding(lira: Lira) -> None:
+    bag = lira("topics", SAMPLES / "boxes" / "demo1.bag").stdout
+    mcap = lira("topics", SAMPLES / "stacking" / "demo1.mcap").stdout
+    rosbag2 = json.loads(lira("topics", SAMPLES / "fruit" / "demo1", "--json").stdout)
+
+    assert "ROS1 bag, 252.7 kB, 2 chunks, compression lz4" in bag
+    assert "sensor_msgs/JointState (ros1)" in bag
+    assert "7 chunks, compression zstd, profile ros2" in mcap
+    assert "tf2_msgs/TFMessage (cdr)" in mcap
+    described = rosbag2["recordings"][0]
+    assert described["container"] == {"storage": "sqlite3", "compression": "zstd per message"}
+    assert all(t["encodings"] == ["cdr"] for t in described["topics"])

@@ -195,6 +195,19 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+def _next_update(ws: Any, cls: Any) -> dict[str, Any] | None:
+    """The next SceneUpdate on subscription 7 within 5 s, None when none comes."""
+    try:
+        while True:
+            frame = ws.recv(timeout=5)
+            if isinstance(frame, bytes) and frame[0] == 1:
+                (subscription,) = struct.unpack_from("<I", frame, 1)
+                assert subscription == 7
+                return dict(MessageToDict(cls.FromString(frame[13:])))
+    except TimeoutError:
+        return None
+
+
 def test_query_view_serves_the_groups_and_updates_them_after_an_answer(
     learned: dict[str, Path], tmp_path: Path
 ) -> None:
@@ -235,18 +248,19 @@ def test_query_view_serves_the_groups_and_updates_them_after_an_answer(
                     {"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channel["id"]}]}
                 )
             )
-            process.stdin.write(json.dumps({"answer": "no"}) + "\n")
-            process.stdin.flush()
-            second = json.loads(process.stdout.readline())
-            assert second["event"] == "ask", second
             cls = message_class("foxglove.SceneUpdate", base64.b64decode(channel["schema"]))
-            while True:
-                frame = ws.recv(timeout=10)
-                if isinstance(frame, bytes) and frame[0] == 1:
-                    (subscription,) = struct.unpack_from("<I", frame, 1)
-                    assert subscription == 7
-                    update = MessageToDict(cls.FromString(frame[13:]))
+            # The server takes the subscription in its own thread: an answer given before
+            # it has may be published to nobody, so answer until an update arrives.
+            update = None
+            for _ in range(3):
+                process.stdin.write(json.dumps({"answer": "no"}) + "\n")
+                process.stdin.flush()
+                second = json.loads(process.stdout.readline())
+                assert second["event"] == "ask", second
+                update = _next_update(ws, cls)
+                if update is not None:
                     break
+            assert update is not None, "no update after three answers"
         texts = [t["text"] for t in update["entities"][0]["texts"]]
         proposed = [t for t in texts if t.startswith("proposed: ")]
         assert proposed == ["proposed: " + ", ".join("+".join(f) for f in second["group"])]
