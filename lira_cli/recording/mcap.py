@@ -183,14 +183,21 @@ class McapRecording:
             facts["chunks"] = str(len(chunks))
             names = sorted({c.compression or "none" for c in chunks})
             facts["compression"] = ", ".join(names) if names else "none"
-        try:
-            header = self._reader.get_header()
-        except Exception:  # noqa: BLE001 - a damaged header only loses these facts
+        # The header record, read here: the mcap library would allocate whatever its
+        # length field says, and a damaged one says gigabytes.
+        self._file.seek(len(MAGIC))
+        record = _read_record(self._file)
+        if record is None or record[1] != Opcode.HEADER or not record[3]:
             return facts
-        if header.profile:
-            facts["profile"] = header.profile
-        if header.library:
-            facts["library"] = header.library
+        body, pos = record[2], 0
+        for name in ("profile", "library"):
+            if pos + 4 > len(body):
+                break
+            (size,) = struct.unpack_from("<I", body, pos)
+            value = body[pos + 4 : pos + 4 + size].decode(errors="replace")
+            pos += 4 + size
+            if value:
+                facts[name] = value
         return facts
 
     # -- messages --------------------------------------------------------
