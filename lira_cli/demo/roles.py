@@ -8,12 +8,15 @@ use.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, TypeVar
 
 from ..errors import RoleError
 from ..extract import GRIPPER_TYPES_TEXT, is_robot_state, kind_of
 from .inventory import Inventory
+
+T = TypeVar("T")
 
 #: End-effector TF frames, most specific class first.
 EE_FRAME_CLASSES = (
@@ -369,25 +372,32 @@ def resolve_roles(inv: Inventory, spec: RoleSpec) -> Roles:
     Raises:
         RoleError: A role is missing or ambiguous.
     """
-    # The gripper and the end-effector are found independently: a recording missing both
-    # says so at once, rather than one per run.
+    # Every role that can be looked for is: a recording missing several says so at once,
+    # rather than one per run (the base needs the end-effector, the frames the base).
     problems: list[RoleError] = []
-    gripper = ee = None
-    try:
-        gripper = resolve_gripper(inv, spec)
-    except RoleError as err:
-        problems.append(err)
-    try:
-        ee = resolve_ee(inv, spec)
-    except RoleError as err:
-        problems.append(err)
+
+    def attempt(find: Callable[[], T]) -> T | None:
+        try:
+            return find()
+        except RoleError as err:
+            problems.append(err)
+            return None
+
+    gripper = attempt(lambda: resolve_gripper(inv, spec))
+    ee = attempt(lambda: resolve_ee(inv, spec))
+    base = attempt(lambda: resolve_base(inv, spec, ee)) if ee is not None else None
+    found = (
+        attempt(lambda: resolve_frames(inv, spec, ee, base))
+        if ee is not None and base is not None
+        else None
+    )
     if problems:
         if len(problems) == 1:
             raise problems[0]
         msg = f"{inv.path}: {len(problems)} roles are missing"
         raise RoleError(msg, [p.message.removeprefix(f"{inv.path}: ") for p in problems])
-    assert gripper is not None
-    assert ee is not None
-    base = resolve_base(inv, spec, ee)
-    frames, tip, skipped = resolve_frames(inv, spec, ee, base)
+    if gripper is None or ee is None or base is None or found is None:  # pragma: no cover
+        msg = f"{inv.path}: a role was not found"  # every failure above raised
+        raise RoleError(msg)
+    frames, tip, skipped = found
     return Roles(ee=ee, gripper=gripper, base=base, frames=frames, robot_tip=tip, skipped=skipped)

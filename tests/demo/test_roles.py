@@ -325,3 +325,21 @@ def test_every_missing_role_is_reported_at_once(lira: Lira, tmp_path: Path) -> N
     assert "--gripper" in result.stderr
     assert "no end-effector found" in result.stderr
     assert "--ee" in result.stderr
+
+
+def test_a_missing_gripper_and_a_wrong_base_are_reported_together(
+    lira: Lira, tmp_path: Path
+) -> None:
+    messages = [
+        m
+        for m in CONVENTIONS["franka_ros1"](one_box_timeline())
+        if "gripper" not in m[0] and m[0] != "/joint_states"
+    ]
+    demo = write(tmp_path / "no_gripper.bag", messages, "bag")
+
+    result = lira("learn", demo, "-o", tmp_path / "t.json", "--base", "nowhere")
+
+    assert result.exit_code == 1
+    assert "2 roles are missing" in result.stderr
+    assert "no gripper found" in result.stderr
+    assert "--base nowhere" in result.stderr
