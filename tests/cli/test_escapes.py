@@ -151,3 +151,25 @@ def test_a_pipe_is_read_as_a_json_scene_or_task_and_refused_as_a_recording(
     assert scene.exit_code == 0, scene.stderr
     assert shown.exit_code == 0, shown.stderr
     assert_clean_failure(refused, 1, "a pipe, not a file", "save the stream to a file first")
+
+
+def test_a_franka_state_whose_rotation_is_all_zeros_is_a_dropped_sample(
+    lira: Lira, tmp_path: Path
+) -> None:
+    from tests.support import CONVENTIONS, one_box_timeline, write
+
+    messages = CONVENTIONS["franka_ros1"](one_box_timeline())
+    states = [i for i, m in enumerate(messages) if m[1] == "franka_msgs/FrankaState"]
+    for i in states[10:13]:
+        topic, msgtype, stamp, fields = messages[i]
+        matrix = list(fields["O_T_EE"])
+        for k in (0, 1, 2, 4, 5, 6, 8, 9, 10):  # the rotation, column-major
+            matrix[k] = 0.0
+        messages[i] = (topic, msgtype, stamp, dict(fields, O_T_EE=matrix))
+    demo = write(tmp_path / "zeros.bag", messages, "bag")
+
+    result = lira("learn", demo, "-o", tmp_path / "t.json")
+
+    assert result.exit_code == 0, result.stderr
+    assert "dropped 3 of" in result.stderr
+    assert "Non-positive determinant" not in result.stderr
