@@ -158,7 +158,6 @@ def learn(
     if into is not None:
         settings = _settings_of(into, settings, given)
     hashes = fingerprints or Fingerprints(paths)
-    _refuse_duplicates(paths, hashes, into)
     if workers > 1 and len(paths) > 1:
         read = partial(_read_streams, spec=spec, max_gap=settings.max_gap)
         streams = read_each(paths, read, workers, warn)
@@ -167,6 +166,7 @@ def learn(
             load_streams(path, spec, settings.max_gap, progress(path), warn) for path in paths
         ]
     streams = [replace(s, sha256=hashes(s.path)) for s in streams]
+    _refuse_duplicates(streams, into)
     bases = {s.roles.base for s in streams} | ({into.base_frame} if into else set())
     if len(bases) > 1:
         listing = "; ".join(f"{s.path}: {s.roles.base}" for s in streams)
@@ -227,22 +227,19 @@ def learn(
     )
 
 
-def _refuse_duplicates(paths: Sequence[Path], hashes: Fingerprints, into: TaskModel | None) -> None:
+def _refuse_duplicates(streams: Sequence[DemoStreams], into: TaskModel | None) -> None:
     """The same recording twice would count one demonstration as two (every variance too small)."""
     seen = (
         {d.sha256: f"{d.source} (already in the task)" for d in into.demonstrations} if into else {}
     )
-    for path in paths:
-        if not path.exists():
-            continue  # reading it says so
-        digest = hashes(path)
-        if digest in seen:
+    for s in streams:
+        if s.sha256 in seen:
             msg = (
-                f"{path} is the same recording as {seen[digest]}: a demonstration counted twice "
+                f"{s.path} is the same recording as {seen[s.sha256]}: a demonstration counted twice "
                 "makes every variance smaller than it is; give each demonstration once"
             )
             raise UsageError(msg)
-        seen[digest] = str(path)
+        seen[s.sha256] = str(s.path)
 
 
 def _read_streams(path: Path, warn: Warn, *, spec: RoleSpec, max_gap: float) -> DemoStreams:
