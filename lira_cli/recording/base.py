@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable, Collection, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, BinaryIO, Protocol, TypeVar
 
 import numpy as np
 
@@ -331,6 +331,14 @@ def decoded_messages(blocks: Iterable[Block], report: ReadReport) -> Iterator[Me
         if codec is not None:
             for _, message in decoding.decode_rows(block, codec, range(len(block))):
                 yield message
+
+
+def bytes_left(stream: BinaryIO) -> int:
+    """Bytes from the position to the end of ``stream`` (a damaged length is checked against it)."""
+    here = stream.tell()
+    end = stream.seek(0, 2)
+    stream.seek(here)
+    return max(0, end - here)
 
 
 def until_damage(records: Iterable[T], report: ReadReport) -> Iterator[T]:

@@ -81,6 +81,13 @@ class Layout:
     paths: dict[str, np.dtype[Any]] = field(default_factory=dict)
 
 
+def gather(data: np.ndarray, positions: np.ndarray, dtype: str) -> np.ndarray:
+    """The value of ``dtype`` (``"<u4"``, ...) at each byte position of ``data`` (checked in bounds)."""
+    width = np.dtype(dtype).itemsize
+    raw = np.ascontiguousarray(data[positions[:, None] + np.arange(width)])
+    return raw.view(dtype)[:, 0]
+
+
 def compile_layout(store: Any, typename: str, encoding: Encoding) -> Layout:
     """The layout of ``typename`` in rosbags' typestore ``store``.
 

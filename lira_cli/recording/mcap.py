@@ -35,6 +35,7 @@ from .base import (
     Message,
     ReadReport,
     TopicStats,
+    bytes_left,
     decoded_messages,
     definition_problem,
     format_problem,
@@ -44,6 +45,7 @@ from .base import (
     until_damage,
 )
 from .codecs import decompress, decompress_prefix
+from .columns import gather
 from .typesys import DefinitionFormat, make_codec
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -274,11 +276,9 @@ def _message_indexes(stream: BinaryIO, chunk_index: Any) -> dict[int, np.ndarray
     offsets = chunk_index.message_index_offsets
     if not offsets:
         return {}
-    start = min(offsets.values())
-    end = stream.seek(0, 2)
-    stream.seek(start)
+    stream.seek(min(offsets.values()))
     # A damaged summary may ask for more than the file holds: never allocate that.
-    block = stream.read(max(0, min(chunk_index.message_index_length, end - start)))
+    block = stream.read(min(chunk_index.message_index_length, bytes_left(stream)))
     indexes = {}
     pos = 0
     while pos + 9 <= len(block):
@@ -364,11 +364,8 @@ def _read_record(stream: BinaryIO) -> tuple[int, int, bytes, bool] | None:
         msg = f"the file ends in the middle of a record at byte {offset}"
         raise _DamageError(msg)
     opcode, length = struct.unpack("<BQ", head)
-    here = stream.tell()
-    left = stream.seek(0, 2) - here
-    stream.seek(here)
     # A damaged length: read what the file holds, never allocate what it cannot.
-    body = stream.read(min(length, left))
+    body = stream.read(min(length, bytes_left(stream)))
     return offset, opcode, body, len(body) == length
 
 
@@ -475,11 +472,6 @@ def _indexed_blocks(
                 )
 
 
-def _gather(buffer: np.ndarray, pos: np.ndarray, width: int, dtype: str) -> np.ndarray:
-    raw = np.ascontiguousarray(buffer[pos[:, None] + np.arange(width)])
-    return raw.view(dtype)[:, 0]
-
-
 def _locate(
     data: bytes, channel_id: int, entries: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
@@ -495,8 +487,8 @@ def _locate(
     offsets = entries[:, 1].astype(np.int64)
     if offsets.min() < 0 or offsets.max() + 31 > len(buffer):
         return None
-    lengths = _gather(buffer, offsets + 1, 8, "<u8").astype(np.int64)
-    channels = _gather(buffer, offsets + 9, 2, "<u2")
+    lengths = gather(buffer, offsets + 1, "<u8").astype(np.int64)
+    channels = gather(buffer, offsets + 9, "<u2")
     if (
         (buffer[offsets] != Opcode.MESSAGE).any()
         or (channels != channel_id).any()
@@ -504,5 +496,5 @@ def _locate(
         or (offsets + 9 + lengths).max() > len(buffer)
     ):
         return None
-    times = _gather(buffer, offsets + 15, 8, "<u8").astype(np.int64)
+    times = gather(buffer, offsets + 15, "<u8").astype(np.int64)
     return offsets + 31, lengths - 22, times, offsets

@@ -27,6 +27,7 @@ from .base import (
     Message,
     ReadReport,
     TopicStats,
+    bytes_left,
     decoded_messages,
     definition_problem,
     gathered,
@@ -35,6 +36,7 @@ from .base import (
     until_damage,
 )
 from .codecs import decompress, decompress_prefix
+from .columns import gather
 from .typesys import make_codec
 
 MAGIC = b"#ROSBAG V2.0\n"
@@ -137,11 +139,9 @@ class Rosbag1Recording:
         if infos:
             with self.path.open("rb") as stream:
                 stream.seek(infos[0].pos)
-                record = _read_record(stream)
-            if record is not None:
-                facts["compression"] = (
-                    record[0].get("compression", b"none").decode(errors="replace")
-                )
+                head = _record_header(stream)  # the header only: not the chunk's megabyte
+            if head is not None:
+                facts["compression"] = head[0].get("compression", b"none").decode(errors="replace")
         return facts
 
     def messages(self, topics: Collection[str]) -> Iterator[Message]:
@@ -292,12 +292,6 @@ def _index_entries(entries: list[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return times, chunks, offsets
 
 
-def _u32(data: np.ndarray, pos: np.ndarray) -> np.ndarray:
-    """Little-endian uint32 at every position (positions already checked in bounds)."""
-    raw = np.ascontiguousarray(data[pos[:, None] + np.arange(4)])
-    return raw.view("<u4")[:, 0].astype(np.int64)
-
-
 def _locate(
     data: bytes, times: np.ndarray, chunks: np.ndarray, offsets: np.ndarray, chunk_pos: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
@@ -310,10 +304,10 @@ def _locate(
         return off, off, times[mine], off
     if off.min() < 0 or off.max() + 4 > size:
         return None
-    header = off + 4 + _u32(buffer, off)
+    header = off + 4 + gather(buffer, off, "<u4").astype(np.int64)
     if header.max() + 4 > size:
         return None
-    lengths = _u32(buffer, header)
+    lengths = gather(buffer, header, "<u4").astype(np.int64)
     starts = header + 4
     if (starts + lengths).max() > size:
         return None
@@ -337,29 +331,30 @@ _CUT = "the file ends in the middle of a record"
 
 def _read_record(stream: BinaryIO) -> tuple[dict[str, bytes], bytes, bool] | None:
     """The next record: its header fields, its data and whether the data is complete."""
+    head = _record_header(stream)
+    if head is None:
+        return None
+    fields, data_length = head
+    data = stream.read(min(data_length, bytes_left(stream)))
+    return fields, data, len(data) == data_length
+
+
+def _record_header(stream: BinaryIO) -> tuple[dict[str, bytes], int] | None:
+    """The next record's header fields and data length, leaving the stream at its data."""
     head = stream.read(4)
     if not head:
         return None
     if len(head) < 4:
         raise EOFError(_CUT)
     (header_length,) = struct.unpack("<I", head)
-    if header_length > _left(stream):
+    if header_length > bytes_left(stream):
         raise EOFError(_CUT)  # a damaged length: never allocate what the file cannot hold
     header = stream.read(header_length)
     size = stream.read(4)
     if len(header) < header_length or len(size) < 4:
         raise EOFError(_CUT)
     (data_length,) = struct.unpack("<I", size)
-    data = stream.read(min(data_length, _left(stream)))
-    return _read_header(header), data, len(data) == data_length
-
-
-def _left(stream: BinaryIO) -> int:
-    """Bytes from the position to the end of ``stream``."""
-    here = stream.tell()
-    end = stream.seek(0, 2)
-    stream.seek(here)
-    return end - here
+    return _read_header(header), data_length
 
 
 def _chunk_data(header: dict[str, bytes], data: bytes, complete: bool = True) -> bytes:
