@@ -279,14 +279,12 @@ class Viewing:
         self.inner = inner
         self.live = live
         self.radius = radius
-        self._published = 0
 
     def show(self, event: Event, session: Session) -> None:
         """Publish the question (or the goal resolved), then present the event."""
         if isinstance(event, Ask | Resolved):
             from ..view.content import question_view  # noqa: PLC0415 - only --view needs it
 
-            self._published += 1
             segment = question_view(session, event)
             what = "asks" if isinstance(event, Ask) else "resolved"
             message = f"segment {event.segment}: lira {what}; {len(segment.groups)} group(s)"
