@@ -1,15 +1,16 @@
 """What every recording adapter gives the rest of lira.
 
 An adapter opens one container format (MCAP, ROS1 bag, rosbag2) with its
-third-party library and yields :class:`Message` objects: the topic, the time
-and the decoded message. Nothing outside ``lira_cli.recording`` imports the
-recording libraries.
+third-party library and hands out :class:`Block` objects: the raw payloads of
+one connection lying in one buffer, with their times and their order in the
+file, and the codec that decodes them (see :mod:`.typesys`). Nothing outside
+``lira_cli.recording`` imports the recording libraries.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Collection, Iterable, Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, BinaryIO, Protocol, TypeVar
 
@@ -218,6 +219,13 @@ class Block:
 ConnectionInfo = tuple[str, str, Callable[[], tuple[Codec, str | None]]]
 
 
+def _starts(lengths: IntArray) -> IntArray:
+    """Offsets of messages of these lengths laid end to end."""
+    starts = np.zeros(len(lengths), dtype=np.int64)
+    np.cumsum(lengths[:-1], out=starts[1:])
+    return starts
+
+
 def joined_block(
     key: Any,
     info: ConnectionInfo,
@@ -227,8 +235,6 @@ def joined_block(
 ) -> Block:
     """A block of messages met one by one: their payloads joined into one buffer."""
     lengths = np.fromiter((len(p) for p in payloads), dtype=np.int64, count=len(payloads))
-    starts = np.zeros(len(lengths), dtype=np.int64)
-    np.cumsum(lengths[:-1], out=starts[1:])
     topic, msgtype, build = info
     return Block(
         key,
@@ -236,10 +242,32 @@ def joined_block(
         msgtype,
         build,
         b"".join(payloads),
-        starts,
+        _starts(lengths),
         lengths,
         np.asarray(times, dtype=np.int64),
         np.asarray(order, dtype=np.int64),
+    )
+
+
+def compacted(block: Block) -> Block:
+    """The block with its payloads copied out of its buffer (a chunk, with its images)."""
+    view = memoryview(block.buffer)
+    ends = (block.starts + block.lengths).tolist()
+    payloads = [view[a:b] for a, b in zip(block.starts.tolist(), ends, strict=True)]
+    info = (block.topic, block.msgtype, block.build)
+    return joined_block(block.key, info, block.times, payloads, block.order)
+
+
+def concatenated(blocks: Sequence[Block]) -> Block:
+    """Blocks of one connection as one, in the order given."""
+    lengths = np.concatenate([b.lengths for b in blocks])
+    return replace(
+        blocks[0],
+        buffer=b"".join(b.buffer for b in blocks),
+        starts=_starts(lengths),
+        lengths=lengths,
+        times=np.concatenate([b.times for b in blocks]),
+        order=np.concatenate([b.order for b in blocks]),
     )
 
 

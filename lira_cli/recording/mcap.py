@@ -9,7 +9,6 @@ recorder that was killed) or with a damaged chunk is read up to the damage.
 from __future__ import annotations
 
 import io
-import json
 import struct
 import zlib
 from collections.abc import Collection, Iterable, Iterator
@@ -31,7 +30,6 @@ from .base import (
     Codec,
     ConnectionInfo,
     ConnectionStats,
-    DefinitionError,
     Message,
     ReadReport,
     TopicStats,
@@ -46,7 +44,7 @@ from .base import (
 )
 from .codecs import decompress, decompress_prefix
 from .columns import gather
-from .typesys import DefinitionFormat, make_codec
+from .typesys import SCHEMA_FORMATS, DefinitionFormat, codec_for
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -54,17 +52,6 @@ MAGIC = b"\x89MCAP0\r\n"
 def sniff(path: Path, head: bytes) -> bool:
     """An MCAP file starts with its magic bytes."""
     return head.startswith(MAGIC)
-
-
-_SCHEMA_FORMATS: dict[str, DefinitionFormat] = {
-    "ros2msg": "msg",
-    "ros1msg": "msg",
-    "ros2idl": "idl",
-}
-
-
-def _json_decode(raw: bytes | memoryview) -> Any:
-    return json.loads(bytes(raw))
 
 
 @dataclass
@@ -87,20 +74,12 @@ class _ChannelInfo:
 
 
 def _codec_for(info: _ChannelInfo) -> tuple[Codec, str | None]:
-    """Codec of one channel and an optional note; raises DefinitionError."""
-    encoding = info.channel.message_encoding
+    """Codec of one channel (by its message encoding) and an optional note; raises DefinitionError."""
     schema = info.schema
-    if encoding == "json":
-        return Codec(_json_decode), None
-    if encoding not in ("cdr", "ros1"):
-        msg = f"message encoding {encoding!r} is not supported (lira reads cdr, ros1 and json)"
-        raise DefinitionError(msg)
-    if schema is None or not schema.name:
-        msg = "the channel has no schema, so its message type is unknown"
-        raise DefinitionError(msg)
-    fmt: DefinitionFormat = _SCHEMA_FORMATS.get(schema.encoding, "")
-    text = schema.data.decode("utf-8", errors="replace") if fmt else ""
-    return make_codec(schema.name, "ros1" if encoding == "ros1" else "cdr", fmt, text)
+    fmt: DefinitionFormat = SCHEMA_FORMATS.get(schema.encoding, "") if schema else ""
+    text = schema.data.decode("utf-8", errors="replace") if schema and fmt else ""
+    name = schema.name if schema is not None and schema.name else None
+    return codec_for(info.channel.message_encoding, name, fmt, text)
 
 
 class McapRecording:

@@ -37,7 +37,7 @@ from .base import (
 )
 from .codecs import decompress, decompress_prefix
 from .columns import gather
-from .typesys import make_codec
+from .typesys import codec_for
 
 MAGIC = b"#ROSBAG V2.0\n"
 
@@ -66,7 +66,7 @@ class _Connection:
 
     def codec(self) -> tuple[Codec, str | None]:
         """A codec from the connection's own definition."""
-        return make_codec(self.msgtype, "ros1", "msg", self.definition)
+        return codec_for("ros1", self.msgtype, "msg", self.definition)
 
     @property
     def info(self) -> ConnectionInfo:

@@ -38,7 +38,7 @@ from .base import (
 )
 from .codecs import decompress
 from .mcap import McapRecording
-from .typesys import DefinitionFormat, make_codec
+from .typesys import DefinitionFormat, codec_for
 
 SQLITE_MAGIC = b"SQLite format 3\x00"
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
@@ -180,7 +180,8 @@ def _info(conn: Any) -> tuple[str, str, Any]:
 def _codec(conn: Any) -> tuple[Codec, str | None]:
     name = conn.msgdef.format.name
     fmt: DefinitionFormat = "msg" if name == "MSG" else "idl" if name == "IDL" else ""
-    return make_codec(conn.msgtype, "cdr", fmt, conn.msgdef.data)
+    encoding = getattr(conn.ext, "serialization_format", "") or "cdr"
+    return codec_for(encoding, conn.msgtype, fmt, conn.msgdef.data)
 
 
 class SplitRecording:

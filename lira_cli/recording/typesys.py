@@ -1,4 +1,5 @@
-"""Decoding ROS1 and CDR messages from the definitions stored in a recording.
+"""Decoding messages from the definitions stored in a recording: one decoder factory per
+message encoding (:data:`DECODERS`), the seam where another encoding would be added.
 
 The only reader module that imports rosbags' type system. Each distinct
 definition gets its own typestore, so one connection with a bad or
@@ -8,6 +9,8 @@ AnyReader refuses the whole bag in that case).
 
 from __future__ import annotations
 
+import json
+from collections.abc import Callable
 from functools import lru_cache
 from typing import Any, Literal
 
@@ -123,3 +126,55 @@ def make_codec(
         return _codec(store, fullname, encoding), f"{problem}; using the standard definition"
     msg = f"{problem}, and {msgtype} is not a standard type"
     raise DefinitionError(msg)
+
+
+#: Schema encodings (MCAP's, the Foxglove WebSocket protocol's) to the definition format.
+SCHEMA_FORMATS: dict[str, DefinitionFormat] = {
+    "ros2msg": "msg",
+    "ros1msg": "msg",
+    "ros2idl": "idl",
+}
+
+#: Builds the codec of one message type from its stored definition:
+#: ``(msgtype or None when there is no schema, definition format, definition text)``.
+DecoderFactory = Callable[[str | None, DefinitionFormat, str], tuple[Codec, str | None]]
+
+
+def _json_decode(raw: bytes | memoryview) -> Any:
+    return json.loads(bytes(raw))
+
+
+def _json(msgtype: str | None, fmt: DefinitionFormat, text: str) -> tuple[Codec, str | None]:
+    """JSON messages carry their field names: no schema is needed."""
+    return Codec(_json_decode), None
+
+
+def _ros(encoding: Encoding) -> DecoderFactory:
+    def factory(msgtype: str | None, fmt: DefinitionFormat, text: str) -> tuple[Codec, str | None]:
+        if not msgtype:
+            msg = "the channel has no schema, so its message type is unknown"
+            raise DefinitionError(msg)
+        return make_codec(msgtype, encoding, fmt, text)
+
+    return factory
+
+
+#: Message encoding (the containers' names) to its decoder factory.
+DECODERS: dict[str, DecoderFactory] = {"cdr": _ros("cdr"), "ros1": _ros("ros1"), "json": _json}
+
+
+def codec_for(
+    encoding: str, msgtype: str | None, fmt: DefinitionFormat, text: str
+) -> tuple[Codec, str | None]:
+    """The codec of messages in ``encoding`` (see :data:`DECODERS`) and an optional note.
+
+    Raises:
+        DefinitionError: The encoding is not one lira reads, or the definition does not work.
+    """
+    factory = DECODERS.get(encoding)
+    if factory is None:
+        names = list(DECODERS)
+        known = ", ".join(names[:-1]) + " and " + names[-1]
+        msg = f"message encoding {encoding!r} is not supported (lira reads {known})"
+        raise DefinitionError(msg)
+    return factory(msgtype, fmt, text)
