@@ -37,7 +37,7 @@ from rosbags.rosbag1 import Writer
 
 from lira_cli.sim.conventions import franka_ros1
 from lira_cli.sim.franka_msgs import ROS1_TYPES
-from lira_cli.sim.motion import Teacher, pose, translate
+from lira_cli.sim.motion import Demonstrator, pose, translate
 from lira_cli.sim.tasks import HOME, grasp_in
 from lira_cli.writing.typesys import TypeRegistry
 
@@ -52,7 +52,7 @@ NEEDED = [
 
 def _timeline(seconds: float, seed: int) -> object:
     layout = {f"obj{i}": pose(0.35 + 0.07 * i, -0.3 + 0.1 * i, 0.05, 0.1 * i) for i in range(6)}
-    teacher = Teacher(START + 1000 * seed, HOME, layout, np.random.default_rng(seed))
+    teacher = Demonstrator(START + 1000 * seed, HOME, layout, np.random.default_rng(seed))
     teacher.hold(0.5)
     teacher.pick("obj0", grasp_in(0.02), 0.05)
     teacher.place(layout["obj5"] @ translate((0.0, 0.0, 0.05)) @ grasp_in(0.02))

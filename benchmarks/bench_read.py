@@ -30,7 +30,7 @@ from lira_cli.recording import open_recording
 from lira_cli.recording.typesys import make_codec
 from lira_cli.sim import write_recording
 from lira_cli.sim.conventions import ros2_tf
-from lira_cli.sim.motion import Teacher, pose, translate
+from lira_cli.sim.motion import Demonstrator, pose, translate
 from lira_cli.sim.tasks import HOME, grasp_in
 
 REAL = Path(__file__).resolve().parents[2] / "shared" / "real-recordings"
@@ -81,7 +81,7 @@ def lira_all(path: Path) -> int:
 def demo_with_images(folder: Path, frames: int) -> Path:
     """A pick-and-place recording (ROS2 MCAP, /tf) with ``frames`` 640x480 mono images."""
     layout = {"box": pose(0.45, -0.15, 0.05, 0.3), "target": pose(0.55, 0.15, 0.05, -0.2)}
-    teacher = Teacher(1_767_225_600.0, HOME, layout, np.random.default_rng(0))
+    teacher = Demonstrator(1_767_225_600.0, HOME, layout, np.random.default_rng(0))
     teacher.hold(0.5)
     teacher.pick("box", grasp_in(0.02), 0.05)
     teacher.place(layout["target"] @ translate((0.0, 0.0, 0.05)) @ grasp_in(0.02))

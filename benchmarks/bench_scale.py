@@ -31,7 +31,7 @@ from lira_cli.model import Answer, load_model, transforms_from_poses
 from lira_cli.query import Scene, Session
 from lira_cli.sim import write_recording
 from lira_cli.sim.conventions import ros2_tf
-from lira_cli.sim.motion import Teacher, pose, translate
+from lira_cli.sim.motion import Demonstrator, pose, translate
 from lira_cli.sim.tasks import HOME, grasp_in
 
 START = 1_767_225_600.0
@@ -46,7 +46,7 @@ def make_demos(folder: Path, frames: int) -> list[Path]:
         layout = {f"obj{i:03d}": pose(x, y, 0.05, yaw) for i, (x, y, yaw) in enumerate(spots)}
         layout["box"] = pose(0.45, -0.2 + 0.05 * d, 0.05, 0.3)
         layout["target"] = pose(0.6, 0.2 - 0.1 * d, 0.05, 0.0)
-        teacher = Teacher(START + 100 * d, HOME, layout, np.random.default_rng(d))
+        teacher = Demonstrator(START + 100 * d, HOME, layout, np.random.default_rng(d))
         teacher.hold(0.5)
         teacher.pick("box", grasp_in(0.02), 0.05)
         teacher.place(layout["target"] @ translate((0.0, 0.0, 0.05)) @ grasp_in(0.02))

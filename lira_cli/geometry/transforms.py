@@ -1,11 +1,9 @@
 """Rigid-body geometry, vectorised over samples.
 
-Conventions, written down once for the whole of lira:
+Units, the quaternion order and sign, and the base frame are stated once, in
+the README's "Conventions"; :func:`canonical_quaternions` is their code. What
+the arrays add to them:
 
-- Units are metres, seconds and radians.
-- Quaternions are ``(x, y, z, w)``, scalar last (the ROS order), unit norm.
-  Where a sign must be chosen, ``w > 0`` (with ``w = 0``, the first non-zero
-  of x, y, z is positive).
 - A transform ``A2B`` is a 4x4 homogeneous matrix that maps coordinates of a
   point in frame A to coordinates in frame B; equivalently, the pose of A
   expressed in B. ``ee2base`` is the end-effector pose in the base frame.

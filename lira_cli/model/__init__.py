@@ -1,115 +1,61 @@
 """The task, scene and plan models (a public contract), their files and JSON Schemas.
 
-``task`` defines the pydantic models and the literal types they share;
-``convert`` turns model poses into arrays and back; ``files`` reads,
-validates and writes them; ``schemas`` generates ``schemas/*.schema.json``.
+``kinds`` holds the literal types the models share and ``answers`` the
+teacher's answers and feedback modes (both cost nothing to import);
+``task`` defines the pydantic models; ``convert`` turns model poses into
+arrays and back; ``files`` reads, validates and writes them; ``schemas``
+generates ``schemas/*.schema.json``.
 """
 
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from .kinds import Action, AnswerKind, EventKind, Feedback, Reason
+from .kinds import Action as Action
+from .kinds import AnswerKind as AnswerKind
+from .kinds import EventKind as EventKind
+from .kinds import Feedback as Feedback
+from .kinds import Reason as Reason
 
+# The names below are listed once, here: each loads on first use from the first of
+# _HOMES that has it, so that commands that do not need pydantic or numpy
+# (``lira --help``) start fast.
 if TYPE_CHECKING:
-    from .convert import pose_from_pq, pose_from_transform, transforms_from_poses
-    from .files import (
-        load_model,
-        load_scene_file,
-        save_model,
-        save_plan,
-        validation_lines,
-        write_atomic,
-    )
-    from .task import (
-        SCHEMA_VERSION,
-        Answer,
-        Candidate,
-        Demonstration,
-        DemoRoles,
-        DemoSegment,
-        Event,
-        HistoryEntry,
-        Parameters,
-        Plan,
-        PlanSegment,
-        Pose,
-        Prior,
-        Progress,
-        SceneFile,
-        Segment,
-        TaskModel,
-    )
+    from .convert import pose_from_pq as pose_from_pq
+    from .convert import pose_from_transform as pose_from_transform
+    from .convert import transforms_from_poses as transforms_from_poses
+    from .files import load_model as load_model
+    from .files import load_scene_file as load_scene_file
+    from .files import save_model as save_model
+    from .files import save_plan as save_plan
+    from .files import validation_lines as validation_lines
+    from .files import write_atomic as write_atomic
+    from .task import SCHEMA_VERSION as SCHEMA_VERSION
+    from .task import Answer as Answer
+    from .task import Candidate as Candidate
+    from .task import Demonstration as Demonstration
+    from .task import DemoRoles as DemoRoles
+    from .task import DemoSegment as DemoSegment
+    from .task import Event as Event
+    from .task import HistoryEntry as HistoryEntry
+    from .task import Parameters as Parameters
+    from .task import Plan as Plan
+    from .task import PlanSegment as PlanSegment
+    from .task import Pose as Pose
+    from .task import Prior as Prior
+    from .task import Progress as Progress
+    from .task import SceneFile as SceneFile
+    from .task import Segment as Segment
+    from .task import TaskModel as TaskModel
 
-#: Where each name lives: the pydantic models and numpy conversions load on first use,
-#: so that commands that do not need them (``lira --help``) start fast.
-_HOMES = {
-    "SCHEMA_VERSION": "task",
-    "Answer": "task",
-    "Candidate": "task",
-    "DemoRoles": "task",
-    "DemoSegment": "task",
-    "Demonstration": "task",
-    "Event": "task",
-    "HistoryEntry": "task",
-    "Parameters": "task",
-    "Plan": "task",
-    "PlanSegment": "task",
-    "Pose": "task",
-    "Prior": "task",
-    "Progress": "task",
-    "SceneFile": "task",
-    "Segment": "task",
-    "TaskModel": "task",
-    "load_model": "files",
-    "load_scene_file": "files",
-    "pose_from_pq": "convert",
-    "pose_from_transform": "convert",
-    "save_model": "files",
-    "save_plan": "files",
-    "transforms_from_poses": "convert",
-    "validation_lines": "files",
-    "write_atomic": "files",
-}
+
+#: The modules the names above live in, searched in this order.
+_HOMES = ("task", "files", "convert")
 
 
 def __getattr__(name: str) -> Any:
-    home = _HOMES.get(name)
-    if home is None:
-        msg = f"module {__name__!r} has no attribute {name!r}"
-        raise AttributeError(msg)
-    return getattr(importlib.import_module(f".{home}", __name__), name)
-
-
-__all__ = [
-    "SCHEMA_VERSION",
-    "Action",
-    "Answer",
-    "AnswerKind",
-    "Candidate",
-    "DemoRoles",
-    "DemoSegment",
-    "Demonstration",
-    "Event",
-    "EventKind",
-    "Feedback",
-    "HistoryEntry",
-    "Parameters",
-    "Plan",
-    "PlanSegment",
-    "Pose",
-    "Prior",
-    "Progress",
-    "Reason",
-    "SceneFile",
-    "Segment",
-    "TaskModel",
-    "load_model",
-    "load_scene_file",
-    "pose_from_pq",
-    "pose_from_transform",
-    "save_model",
-    "save_plan",
-    "transforms_from_poses",
-    "validation_lines",
-    "write_atomic",
-]
+    for home in _HOMES:
+        module = importlib.import_module(f".{home}", __name__)
+        if name in vars(module) and not name.startswith("_"):
+            return vars(module)[name]
+    msg = f"module {__name__!r} has no attribute {name!r}"
+    raise AttributeError(msg)

@@ -1,8 +1,8 @@
 """The task model written by ``lira learn``: a public contract, versioned by ``schema_version``.
 
-Positions are metres, orientations unit quaternions ``[x, y, z, w]``, all
-in the task's ``base_frame`` unless a field says otherwise. Times are seconds
-from the start of the demonstration they belong to. Nothing is ever deleted:
+Units, quaternions, frames and times follow the README's "Conventions"
+(every pose in the task's ``base_frame`` unless a field says otherwise).
+Nothing is ever deleted:
 a candidate that is ruled out stays in the model with ``status:
 "eliminated"`` and the ``reason``.
 """

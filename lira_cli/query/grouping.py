@@ -90,7 +90,7 @@ def project_goals(
 def group_goals(
     positions: FloatArray,
     quats: FloatArray,
-    distance: float,
+    radius: float,
     angle: float | None = None,
     order: Sequence[int] | None = None,
 ) -> IntArray:
@@ -99,7 +99,7 @@ def group_goals(
     Args:
         positions: ``(n, 3)`` goals.
         quats: ``(n, 4)`` their orientations.
-        distance: The grouping distance D: members lie within D/2 of their centre.
+        radius: Members lie within this distance of their centre (the group radius, D/2).
         angle: If given, members also turn at most ``angle / 2`` from their centre.
         order: Candidate rows from the best ranked; default ``0 .. n-1``.
 
@@ -116,7 +116,7 @@ def group_goals(
     for centre in order if order is not None else range(n):
         if labels[centre] >= 0:
             continue
-        near = np.asarray(tree.query_ball_point(positions[centre], distance / 2.0), dtype=np.int64)
+        near = np.asarray(tree.query_ball_point(positions[centre], radius), dtype=np.int64)
         near = near[labels[near] < 0]
         if angle is not None:
             near = near[geodesic_angles(quats[near], quats[centre]) <= angle / 2.0 + 1e-12]
@@ -297,7 +297,7 @@ def candidate_groups(
     labels[rows] = group_goals(
         placed.positions[rows],
         placed.quats[rows],
-        settings.grouping_distance,
+        settings.group_radius,
         settings.grouping_angle,
         local[order].tolist(),
     )

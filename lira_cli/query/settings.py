@@ -17,6 +17,11 @@ class QuerySettings:
     move_tolerance: float | None = None
 
     @property
+    def group_radius(self) -> float:
+        """How far (m) a group reaches from the goal executed for it: half the grouping distance."""
+        return self.grouping_distance / 2.0
+
+    @property
     def move_radius(self) -> float:
         """How close a move must end to a group's goal (default twice the grouping distance)."""
         return (

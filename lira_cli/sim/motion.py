@@ -61,8 +61,8 @@ class Timeline:
     objects: dict[str, FloatArray] = field(default_factory=dict)
 
 
-class Teacher:
-    """Builds a timeline move by move.
+class Demonstrator:
+    """A simulated person demonstrating a task: builds its timeline move by move.
 
     Args:
         start: Epoch seconds of the first sample.

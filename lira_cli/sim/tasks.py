@@ -17,7 +17,7 @@ import numpy as np
 from ..geometry.transforms import FloatArray, pair_frames, pq_from_transforms
 from . import Container
 from .conventions import CAMERA_IN_BASE, OPTICAL_IN_CAMERA, Msg, franka_ros1, ros2_tf
-from .motion import Teacher, Timeline, pose, translate
+from .motion import Demonstrator, Timeline, pose, translate
 
 Layout = dict[str, FloatArray]
 
@@ -58,13 +58,13 @@ class Task:
     demos: list[Layout]
     scenes: dict[str, Layout]
     answer: list[list[str]]
-    perform: Callable[[Teacher, Layout], None]
+    perform: Callable[[Demonstrator, Layout], None]
     record: Callable[[Timeline], list[Msg]]
     fixed: Layout = field(default_factory=dict)
 
     def timeline(self, layout: Layout, seed: int, start: float) -> Timeline:
         """Simulate one demonstration."""
-        teacher = Teacher(start, HOME, layout, np.random.default_rng(seed))
+        teacher = Demonstrator(start, HOME, layout, np.random.default_rng(seed))
         teacher.hold(0.5)
         self.perform(teacher, layout)
         teacher.hold(0.5)
@@ -72,7 +72,7 @@ class Task:
 
     def still(self, layout: Layout, seed: int, start: float, duration: float = 1.0) -> Timeline:
         """A short recording of a scene with the robot at rest (a scene for ``lira query``)."""
-        teacher = Teacher(start, HOME, layout, np.random.default_rng(seed))
+        teacher = Demonstrator(start, HOME, layout, np.random.default_rng(seed))
         teacher.hold(duration)
         return teacher.timeline()
 
@@ -108,7 +108,7 @@ def _cup_layout(
     return layout
 
 
-def _cup_script(teacher: Teacher, layout: Layout) -> None:
+def _cup_script(teacher: Demonstrator, layout: Layout) -> None:
     teacher.pick("cup", grasp_in(0.03), 0.065)
     teacher.place(layout["tray"] @ translate((0.0, 0.0, CUP_HEIGHT)) @ grasp_in(0.03))
 
@@ -148,7 +148,7 @@ def _fruit_layout(
 CRATES = [(0.30, 0.35), (0.45, 0.35), (0.60, 0.35), (0.75, 0.35)]
 
 
-def _fruit_script(teacher: Teacher, layout: Layout) -> None:
+def _fruit_script(teacher: Demonstrator, layout: Layout) -> None:
     teacher.pick("cucumber", grasp_in(0.02), 0.04)
     teacher.place(layout["crate_4"] @ translate((0.0, 0.0, 0.06)) @ grasp_in(0.0))
     teacher.pick("apple", grasp_in(0.035), 0.065)
@@ -202,7 +202,7 @@ def _box_layout(
     return layout
 
 
-def _box_script(teacher: Teacher, layout: Layout) -> None:
+def _box_script(teacher: Demonstrator, layout: Layout) -> None:
     teacher.pick("box_black", grasp_in(0.02), BOX)
     teacher.place(layout["box_orange"] @ translate((0.0, 0.0, BOX)) @ grasp_in(0.02))
 
@@ -247,7 +247,7 @@ def _edges_layout(
     }
 
 
-def _between_script(teacher: Teacher, layout: Layout) -> None:
+def _between_script(teacher: Demonstrator, layout: Layout) -> None:
     teacher.pick("cucumber", grasp_in(0.015), 0.035)
     left, right = layout["box_left"][:3, 3], layout["box_right"][:3, 3]
     pair2base, _ = pair_frames(left[np.newaxis], right[np.newaxis])
@@ -291,7 +291,7 @@ def _six_boxes(order: tuple[int, ...], yaw: float = 0.0) -> Layout:
     }
 
 
-def _stacking_script(teacher: Teacher, layout: Layout) -> None:
+def _stacking_script(teacher: Demonstrator, layout: Layout) -> None:
     for top, bottom in (("box_1", "box_2"), ("box_3", "box_4"), ("box_5", "box_6")):
         teacher.pick(top, grasp_in(0.02), BOX)
         teacher.place(layout[bottom] @ translate((0.0, 0.0, BOX)) @ grasp_in(0.02))

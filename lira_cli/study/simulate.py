@@ -151,7 +151,7 @@ def _run_scene(
                     placed, session.world.free_poses(), session.model.base_frame
                 )
                 gaps = np.linalg.norm(positions[available] - meant, axis=1)
-                if (gaps > settings.grouping_distance / 2.0).any():
+                if (gaps > settings.group_radius).any():
                     floor.add(ask.segment)
             session.answer(teacher.answer(session, ask))
     except LiraError as err:
@@ -216,7 +216,7 @@ def simulate(
     reports = []
     for mode in modes:
         mode_settings = replace(settings, feedback=mode)
-        teacher = TruthfulTeacher(meant, mode, settings.grouping_distance / 2.0)
+        teacher = TruthfulTeacher(meant, mode, settings.group_radius)
         current = model
         report = ModeReport(mode)
         for g in generated:

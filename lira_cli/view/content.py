@@ -271,5 +271,5 @@ def view_content(
             view = _demo_from_task(model, demo)
         drawn.append(view)
     return ViewContent(
-        base, segments, drawn, settings.grouping_distance / 2, scene.source if scene else None
+        base, segments, drawn, settings.group_radius, scene.source if scene else None
     )

@@ -33,13 +33,13 @@ def test_goals_group_in_balls_of_half_the_grouping_distance() -> None:
     positions = np.array([[0.0, 0, 0], [0.04, 0, 0], [0.08, 0, 0], [1.0, 0, 0]])
     quats = np.tile([0.0, 0.0, 0.0, 1.0], (4, 1))
 
-    assert group_goals(positions, quats, 0.05).tolist() == [0, 1, 2, 3]
+    assert group_goals(positions, quats, 0.025).tolist() == [0, 1, 2, 3]
     # Centred on the best ranked goal (the middle one), a ball of 5 cm takes both neighbours.
-    assert group_goals(positions, quats, 0.10, order=[1, 0, 2, 3]).tolist() == [0, 0, 0, 1]
-    assert group_goals(positions, quats, 0.10).tolist() == [0, 0, 1, 2]
+    assert group_goals(positions, quats, 0.05, order=[1, 0, 2, 3]).tolist() == [0, 0, 0, 1]
+    assert group_goals(positions, quats, 0.05).tolist() == [0, 0, 1, 2]
     turned = quats.copy()
     turned[1] = (0.0, 0.0, np.sin(0.5), np.cos(0.5))  # 1 rad about z
-    assert group_goals(positions, turned, 0.10, angle=0.2, order=[1, 0, 2, 3]).tolist() == [
+    assert group_goals(positions, turned, 0.05, angle=0.2, order=[1, 0, 2, 3]).tolist() == [
         1,
         0,
         2,
@@ -58,7 +58,7 @@ def test_every_member_lies_within_half_the_distance_of_its_centre(
 ) -> None:
     quats = np.tile([0.0, 0.0, 0.0, 1.0], (30, 1))
 
-    labels = group_goals(positions, quats, distance, order=order)
+    labels = group_goals(positions, quats, distance / 2, order=order)
 
     assert (labels >= 0).all()
     centres: dict[int, int] = {}

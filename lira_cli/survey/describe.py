@@ -7,8 +7,8 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from .demo.inventory import Inventory, ProgressCallback, take_inventory
-from .demo.roles import (
+from ..demo.inventory import Inventory, ProgressCallback, take_inventory
+from ..demo.roles import (
     RoleSpec,
     Source,
     resolve_base,
@@ -17,10 +17,10 @@ from .demo.roles import (
     resolve_gripper,
     robot_frames,
 )
-from .errors import LiraError, Warn
-from .extract import kind_of
-from .parallel import read_each
-from .recording import TopicStats
+from ..errors import LiraError, Warn
+from ..extract import is_robot_state, kind_of
+from ..parallel import read_each
+from ..recording import TopicStats
 
 
 @dataclass
@@ -206,12 +206,10 @@ def _why_unused(inv: Inventory, stats: TopicStats, kind: str, roles: dict[str, A
         return "no finger joints, or not named like a gripper"
     if stats.topic not in inv.poses:
         return "no usable sample (every pose NaN, infinite or zero)"
-    if any(
-        t in stats.msgtypes for t in ("franka_msgs/FrankaState", "franka_msgs/FrankaRobotState")
-    ):
+    if any(is_robot_state(t) for t in stats.msgtypes):
         return "a robot state, not the end-effector chosen"
     if roles["ee"] is None or roles["base"] is None:
-        return "the end-effector or the base is not found, so no candidate is"
+        return "the end-effector or the base is not found, so no candidate goal can be placed in its frame"
     return "not named with --frame"
 
 
