@@ -20,7 +20,7 @@ from lira_cli.geometry.transforms import FloatArray
 from lira_cli.model import Pose
 from lira_cli.sim import Container, write_recording
 from lira_cli.sim.conventions import Msg, franka_ros1, ros2_tf
-from lira_cli.sim.motion import Teacher, Timeline, pose, translate
+from lira_cli.sim.motion import Demonstrator, Timeline, pose, translate
 from lira_cli.sim.tasks import HOME, grasp_in
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,7 +56,7 @@ def pick_place(
     tail: float = 0.5,
 ) -> Timeline:
     """A teacher picks ``obj`` and puts the end-effector at ``place`` to release it."""
-    teacher = Teacher(start, HOME, layout, np.random.default_rng(seed))
+    teacher = Demonstrator(start, HOME, layout, np.random.default_rng(seed))
     teacher.hold(0.5)
     teacher.pick(obj, grasp_in(0.02), width)
     teacher.place(place)

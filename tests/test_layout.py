@@ -87,3 +87,71 @@ def test_each_module_imports_only_what_its_layer_may(path: Path) -> None:
             assert other == room or other in allowed, (
                 f"{path.relative_to(PACKAGE)} ({room}) imports {name}"
             )
+
+
+#: The command-line room: one module per command (or small family), assembled in ``app``.
+COMMAND_MODULES = {
+    "learn": "learn",
+    "topics": "topics",
+    "inspect": "inspect",
+    "query": "query",
+    "history": "history",
+    "view": "view",
+    "plot": "view",
+    "simulate": "simulate",
+}
+CLI = PACKAGE / "cli"
+
+
+def _body_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    """Lines of a function's body, without its signature, decorators and docstring."""
+    body = node.body
+    if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+        body = body[1:]
+    if not body:
+        return 0
+    return (body[-1].end_lineno or body[-1].lineno) - body[0].lineno + 1
+
+
+def _functions(path: Path) -> list[tuple[str, int]]:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    return [
+        (node.name, _body_lines(node))
+        for node in ast.walk(tree)
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+    ]
+
+
+@pytest.mark.parametrize(("command", "module"), sorted(COMMAND_MODULES.items()))
+def test_each_command_lives_in_its_own_module(command: str, module: str) -> None:
+    from lira_cli.cli.app import app
+
+    registered = {
+        (c.name or (c.callback.__name__ if c.callback else "")): c.callback
+        for c in app.registered_commands
+    }
+    callback = registered[command]
+    assert callback is not None
+    assert callback.__module__ == f"lira_cli.cli.{module}"
+
+
+@pytest.mark.parametrize("path", sorted(CLI.glob("*.py")), ids=lambda p: p.name)
+def test_command_modules_import_no_other_command(path: Path) -> None:
+    """Only ``app`` assembles the commands: no command module imports another (no loop)."""
+    if path.stem == "app":
+        return
+    commands = set(COMMAND_MODULES.values()) - {path.stem}
+    for name, _ in _imports(path):
+        if name.startswith("lira_cli.cli."):
+            assert name.split(".")[2] not in commands, f"cli/{path.name} imports {name}"
+
+
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_modules_and_functions_stay_small(path: Path) -> None:
+    """cli/: modules of at most 300 lines, bodies of at most 60; elsewhere 450 and 80."""
+    in_cli = _room(path) == "cli"
+    most_lines, most_body = (300, 60) if in_cli else (450, 80)
+    lines = len(path.read_text(encoding="utf-8").splitlines())
+    assert lines <= most_lines, f"{path.relative_to(PACKAGE)} has {lines} lines"
+    for name, body in _functions(path):
+        assert body <= most_body, f"{path.relative_to(PACKAGE)}: {name} has a body of {body} lines"

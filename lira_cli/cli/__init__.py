@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .commands import app
+from .app import app
 
 
 def main() -> None:

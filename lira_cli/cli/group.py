@@ -15,6 +15,7 @@ import typer
 from typer.core import TyperGroup
 
 from ..errors import LiraError
+from .options import HELP_VALUES, fill_help
 from .output import error_line, note_line, use_flags
 
 _TRACEBACK_FLAG = "--traceback"
@@ -97,6 +98,26 @@ def word_metavars(group: TyperGroup) -> None:
                 param.metavar = _BY_TYPE.get(bare)
 
 
+def _wants_help(argv: Sequence[str]) -> bool:
+    return (
+        not argv
+        or any(a in ("-h", "--help") for a in argv)
+        or any(k.startswith("_LIRA_COMPLETE") for k in os.environ)
+    )
+
+
+def help_defaults(group: TyperGroup) -> None:
+    """Put the settings' defaults and the registries' names (``{name}``) into every help text."""
+    values = HELP_VALUES()
+    ctx = typer.Context(group, info_name="lira")
+    for name in group.list_commands(ctx):
+        command = group.get_command(ctx, name)
+        for param in command.params if command is not None else []:
+            text = getattr(param, "help", None)
+            if text and "{" in text:
+                param.help = fill_help(text, values)  # type: ignore[attr-defined]
+
+
 class LiraGroup(TyperGroup):
     """Typer's group with lira's error handling around every command.
 
@@ -123,6 +144,8 @@ class LiraGroup(TyperGroup):
             argv = [a for a in argv if a != _TRACEBACK_FLAG]
         use_flags(flag_names(self))
         word_metavars(self)
+        if _wants_help(argv):
+            help_defaults(self)
         if not argv:
             # No command: the overview, as `lira --help` prints it.
             typer.echo(self.get_help(typer.Context(self, info_name=prog_name or "lira")))

@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
 
 from pydantic import BaseModel
 
 from ..errors import LiraError, QuitRequested
-from ..model import Progress
+from ..model import Answer, Progress
 from ..model.files import save_together
-from ..query import Done, Session
+from ..query import Done, Event, Session
+from .answers import Quit
+from .options import plural
+from .output import note_line, warning_line
 
 
 @dataclass
@@ -37,14 +41,64 @@ class Outcome:
     error: str | None = None
 
 
-class Front(Protocol):
-    """A front end: it drives the session and says how it ended."""
+class FrontEnd(ABC):
+    """A front end: it shows the session's events, gets the teacher's answers, and says how
+    the query ended."""
 
-    def run(self, session: Session) -> Done | None:
-        """Ask until the session is done; None when the teacher quit (or the input ended)."""
+    @abstractmethod
+    def show(self, event: Event, session: Session) -> None:
+        """Present one event."""
 
+    @abstractmethod
+    def ask(self, session: Session) -> Answer | Quit:
+        """Get an answer to ``session.pending``."""
+
+    @abstractmethod
     def finish(self, outcome: Outcome) -> None:
         """Report the end of the query, whatever it was."""
+
+    def run(self, session: Session) -> Done | None:
+        """Ask until the session is done; None when the teacher quit (or the input ended).
+
+        The session's warnings and remarks go to stderr as they appear, never into the protocol.
+        """
+        return drive(session, self, warning_line, note_line)
+
+
+def drive(
+    session: Session, front: FrontEnd, warn: Callable[[str], None], note: Callable[[str], None]
+) -> Done | None:
+    """Run a session through a front end; None when the teacher quit (or the input ended).
+
+    The session's warnings and remarks go to ``warn`` and ``note`` as they appear.
+    """
+    said = [0, 0]
+
+    def flush() -> None:
+        for k, (messages, say) in enumerate(((session.notes, warn), (session.remarks, note))):
+            for message in messages[said[k] :]:
+                say(message)
+            said[k] = len(messages)
+
+    def show(events: list[Event]) -> Done | None:
+        flush()
+        for event in events:
+            if isinstance(event, Done):
+                return event
+            front.show(event, session)
+        return None
+
+    try:
+        done = show(session.start())
+        while done is None:
+            answer = front.ask(session)
+            if isinstance(answer, Quit):
+                return None
+            done = show(session.answer(answer))
+    except LiraError:
+        show(session.unsent)
+        raise
+    return done
 
 
 @dataclass(frozen=True)
@@ -87,7 +141,7 @@ class Outputs:
             outcome.written = str(target)
 
 
-def run_query(session: Session, front: Front, outputs: Outputs) -> None:
+def run_query(session: Session, front: FrontEnd, outputs: Outputs) -> None:
     """Run the session, write its outputs, and let the front end report how it ended.
 
     Raises:
@@ -103,7 +157,7 @@ def run_query(session: Session, front: Front, outputs: Outputs) -> None:
         if done is None:
             # What was resolved is kept: the same query resumes after it.
             outputs.write(session, outcome, complete=False)
-            said = f"stopped after {session.questions} question(s)"
+            said = f"stopped after {plural(session.questions, 'question')}"
             if outcome.written:
                 msg = f"{said}; wrote {outcome.written}: the same query resumes after segment {len(session.plan)}"
             else:
@@ -123,7 +177,7 @@ def run_query(session: Session, front: Front, outputs: Outputs) -> None:
 
 def text_summary(outcome: Outcome) -> str:
     """The text prompt's last line: questions, skipped segments, what was written."""
-    summary = f"{outcome.questions} question{'s' if outcome.questions != 1 else ''}"
+    summary = plural(outcome.questions, "question")
     unresolved = outcome.unresolved
     if unresolved:
         summary += f", segment{'s' if len(unresolved) > 1 else ''} {', '.join(map(str, unresolved))} left unresolved"
@@ -137,4 +191,4 @@ def text_summary(outcome: Outcome) -> str:
     return summary
 
 
-__all__ = ["Front", "Outcome", "Outputs", "run_query", "text_summary"]
+__all__ = ["FrontEnd", "Outcome", "Outputs", "drive", "run_query", "text_summary"]

@@ -1,23 +1,21 @@
-"""Rich tables and JSON summaries of surveys and task models."""
+"""How lira names and formats things in tables: the survey of a recording (``lira topics``)
+and the teacher's answers (``lira history``, ``lira inspect``)."""
 
 from __future__ import annotations
 
-import math
 from datetime import datetime, timezone
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 from rich.tree import Tree
 
-from ..learn.diagnostics import never_separated_warnings
-from ..model import Candidate, HistoryEntry, Segment, TaskModel
-from ..query.grouping import likeliest_as_demonstrated
-from ..study import Report
-from ..survey import FrameRow, Survey, TopicRow
 from .output import in_flags
+
+if TYPE_CHECKING:
+    from ..model import HistoryEntry, TaskModel
+    from ..survey import FrameRow, Survey, TopicRow
 
 
 def candidate_name(frames: list[str]) -> str:
@@ -25,7 +23,7 @@ def candidate_name(frames: list[str]) -> str:
     return "+".join(frames)
 
 
-def _fmt(value: float | None, digits: int = 3) -> str:
+def fmt(value: float | None, digits: int = 3) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
 
@@ -103,8 +101,8 @@ def _topic_table(survey: Survey) -> Table:
             escape(row.topic + conns),
             escape(_types(row)),
             "-" if row.count is None else str(row.count),
-            _fmt(row.rate, 1),
-            _fmt(span, 2),
+            fmt(row.rate, 1),
+            fmt(span, 2),
             escape(_role_text(row)),
         )
     return table
@@ -119,7 +117,7 @@ def _topic_blocks(console: Console, survey: Survey) -> None:
         console.print(f"  {escape(_types(row))}", soft_wrap=True, highlight=False)
         count = "-" if row.count is None else str(row.count)
         console.print(
-            f"  {count} message{'' if count == '1' else 's'}, {_fmt(row.rate, 1)} Hz over {_fmt(span, 2)} s; {escape(_role_text(row))}",
+            f"  {count} message{'' if count == '1' else 's'}, {fmt(row.rate, 1)} Hz over {fmt(span, 2)} s; {escape(_role_text(row))}",
             highlight=False,
         )
 
@@ -170,100 +168,6 @@ def _bytes(size: int) -> str:
     return f"{size} B"
 
 
-def _valid_table(segment: Segment) -> Table:
-    table = Table(show_edge=False, pad_edge=False)
-    columns = (
-        "candidate",
-        "goal in frame x y z (m)",
-        "orientation r p y (°)",
-        "spread (mm)",
-        "rot. spread (°)",
-    )
-    for column in columns:
-        table.add_column(column, justify="left" if column == "candidate" else "right")
-    for c in segment.valid():
-        spread = None if c.variance is None else 1000.0 * math.sqrt(c.variance)
-        rotation = None if c.rotation_spread is None else math.degrees(c.rotation_spread)
-        table.add_row(
-            candidate_name(c.frames), _goal(c), _orientation(c), _fmt(spread, 1), _fmt(rotation, 1)
-        )
-    return table
-
-
-def _goal(c: Candidate) -> str:
-    x, y, z = c.relative_goal.position
-    if len(c.frames) == 2:
-        return f"{x:.2f}·|ab| {y:+.3f} {z:+.3f}"
-    return f"{x:+.3f} {y:+.3f} {z:+.3f}"
-
-
-def _orientation(c: Candidate) -> str:
-    """Roll, pitch and yaw (fixed axes x, y, z) of the goal in its frame, in degrees."""
-    x, y, z, w = c.relative_goal.orientation
-    norm = math.sqrt(x * x + y * y + z * z + w * w) or 1.0
-    x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return " ".join(f"{math.degrees(a):+.0f}" for a in (roll, pitch, yaw))
-
-
-def render_model(console: Console, model: TaskModel, path: Path) -> None:
-    """Per segment: the action, valid candidates with variance, priors, and eliminations with reasons."""
-    console.print(
-        f"[bold]{path}[/bold]  base frame [bold]{model.base_frame}[/bold], "
-        f"{len(model.demonstrations)} demonstration{'s' if len(model.demonstrations) != 1 else ''}, "
-        f"{len(model.segments)} segments"
-    )
-    console.print("frames: " + ", ".join(model.frames))
-    likeliest = likeliest_as_demonstrated(model)
-    for warning in never_separated_warnings(model.demonstrations, model.segments):
-        console.print(f"[yellow]warning[/yellow] {warning}")
-    for demo in model.demonstrations:
-        events = ", ".join(f"{e.kind} at {e.time:.2f} s" for e in demo.events)
-        console.print(
-            f"  demonstration {demo.source} ({demo.format}, duration {demo.duration:.2f} s): {events}"
-        )
-    for segment in model.segments:
-        valid = segment.valid()
-        state = "gripper closed" if segment.gripper_closed else "gripper open"
-        verdict = (
-            "[green]resolved[/green]"
-            if len(valid) == 1
-            else (
-                "[red]no valid candidate[/red]"
-                if not valid
-                else f"[yellow]{len(valid)} candidates[/yellow]"
-            )
-        )
-        console.print()
-        console.print(
-            f"[bold]segment {segment.index}[/bold]: ends with {segment.action_at_end} ({state}, "
-            f"mean duration {segment.duration:.2f} s), {verdict}"
-        )
-        for prior in segment.priors:
-            console.print(f"  prior {prior.name}: {prior.detail}")
-        if len(valid) > 1 and segment.index in likeliest:
-            frames, distance = likeliest[segment.index]
-            console.print(
-                f"  proposed first where the frames are as demonstrated: {candidate_name(frames)} "
-                f"(its goal is {100 * distance:.0f} cm from its frame's origin; goals near their "
-                "frame's origin are asked about first)"
-            )
-        if valid:
-            console.print(_valid_table(segment))
-        eliminated = [c for c in segment.candidates if c.status == "eliminated"]
-        if eliminated:
-            by_reason: dict[str, list[str]] = {}
-            for c in eliminated:
-                by_reason.setdefault(c.reason or "?", []).append(candidate_name(c.frames))
-            for reason, names in by_reason.items():
-                console.print(f"  eliminated ({reason}): {', '.join(names)}")
-    if model.history:
-        console.print()
-        console.print(history_table(model))
-
-
 def _answer_text(entry: HistoryEntry) -> str:
     answer: str = entry.answer.kind
     if entry.answer.direction is not None:
@@ -292,102 +196,3 @@ def history_table(model: TaskModel) -> Table:
             eliminated,
         )
     return table
-
-
-def model_summary(model: TaskModel, path: Path) -> dict[str, Any]:
-    """Machine-readable summary for ``lira inspect --json``."""
-    likeliest = likeliest_as_demonstrated(model)
-    return {
-        "warnings": never_separated_warnings(model.demonstrations, model.segments),
-        "task": str(path),
-        "schema_version": model.schema_version,
-        "base_frame": model.base_frame,
-        "frames": model.frames,
-        "parameters": model.parameters.model_dump(),
-        "demonstrations": [
-            {
-                "source": d.source,
-                "format": d.format,
-                "duration": d.duration,
-                "events": [e.model_dump() for e in d.events],
-            }
-            for d in model.demonstrations
-        ],
-        "segments": [
-            {
-                "index": s.index,
-                "action_at_end": s.action_at_end,
-                "gripper_closed": s.gripper_closed,
-                "resolved": len(s.valid()) == 1,
-                "proposed_first": (
-                    {
-                        "frames": likeliest[s.index][0],
-                        "origin_distance": likeliest[s.index][1],
-                    }
-                    if len(s.valid()) > 1 and s.index in likeliest
-                    else None
-                ),
-                "priors": [p.model_dump() for p in s.priors],
-                "valid": [
-                    {
-                        "frames": c.frames,
-                        "name": candidate_name(c.frames),
-                        "relative_goal": c.relative_goal.model_dump(),
-                        "variance": c.variance,
-                        "rotation_spread": c.rotation_spread,
-                    }
-                    for c in s.valid()
-                ],
-                "eliminated": [
-                    {"frames": c.frames, "name": candidate_name(c.frames), "reason": c.reason}
-                    for c in s.candidates
-                    if c.status == "eliminated"
-                ],
-            }
-            for s in model.segments
-        ],
-        "history": [h.model_dump() for h in model.history],
-    }
-
-
-def render_simulation(console: Console, report: Report) -> None:
-    """Per feedback mode: questions against the floor, the safety columns, the baseline."""
-    modes = report.modes
-    scenes = len(modes[0].scenes) if modes else 0
-    console.print(f"[bold]{report.task}[/bold]  {scenes} random scenes, seed {report.seed}")
-    console.print(
-        "intended: "
-        + ", ".join(f"segment {k} {candidate_name(v)}" for k, v in sorted(report.intended.items()))
-    )
-    table = Table(show_edge=False, pad_edge=False)
-    columns = (
-        "feedback",
-        "questions mean",
-        "median",
-        "max",
-        "floor",
-        "mean/floor",
-        "goals > 2 cm off",
-        "true frames lost",
-        "kinesthetic demos",
-    )
-    for column in columns:
-        table.add_column(column, justify="left" if column == "feedback" else "right")
-    for mode in modes:
-        s = mode.summary()
-        ratio = s["questions_mean"] / s["floor_mean"] if s["floor_mean"] else None
-        table.add_row(
-            s["feedback"],
-            f"{s['questions_mean']:.2f}",
-            f"{s['questions_median']:g}",
-            str(s["questions_max"]),
-            f"{s['floor_mean']:.2f}",
-            _fmt(ratio, 2),
-            str(s["wrong_goals"]),
-            str(s["true_frames_eliminated"]),
-            f"{s['kinesthetic_mean']:.2f}",
-        )
-    console.print(table)
-    failed = sum(m.summary()["failed"] for m in modes)
-    if failed:
-        console.print(f"[yellow]{failed} scene queries ended early (no candidate left)[/yellow]")

@@ -18,6 +18,7 @@ from ..errors import SceneError
 from ..geometry.transforms import FloatArray
 from ..learn.ranking import doubtful
 from ..model import Answer, Plan, PlanSegment, Progress, TaskModel, transforms_from_poses
+from ..model.answers import ANSWERS
 from .events import Ask, Done, Event, Invalid, Resolved
 from .feedback import Keep, Refuse, Skip
 from .grouping import Group, place_candidates
@@ -129,10 +130,17 @@ class Session:
         return self.model.model_copy(update={"progress": progress})
 
     def answer(self, answer: Answer) -> list[Event]:
-        """Apply the teacher's answer to the pending question; events up to the next question."""
+        """Apply the teacher's answer to the pending question; events up to the next question.
+
+        The feedback mode says which answers are offered; which it accepts is
+        :meth:`~lira_cli.model.answers.Vocabulary.accepts` (every kind, today).
+        """
         q = self._question
         if self.pending is None or q is None or q.proposed is None:
             return [Invalid("there is no question to answer")]
+        if not ANSWERS.accepts(self.settings.feedback, answer.kind):
+            offered = ", ".join(ANSWERS.offered(self.settings.feedback))
+            return [Invalid(f"--feedback {self.settings.feedback} takes {offered}"), self.pending]
         proposed = q.groups[q.proposed].frames
         decision, eliminated = q.apply(answer)
         if isinstance(decision, Refuse):

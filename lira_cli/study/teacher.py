@@ -9,6 +9,7 @@ import numpy as np
 
 from ..geometry.transforms import FloatArray
 from ..model import Answer, Feedback, TaskModel
+from ..model.answers import ANSWERS
 from ..query import Ask, Session, project_goals
 
 
@@ -30,7 +31,8 @@ class TruthfulTeacher:
 
     Attributes:
         intended: Segment index to the frames of the candidate meant.
-        feedback: How it answers: yes/no, a push towards the goal meant, or a move to it.
+        feedback: How it answers: yes, or the mode's correction (no, a push towards the goal
+            meant, or a move to it; see :data:`~lira_cli.model.answers.ANSWERS`).
         tolerance: A goal executed within this distance (m) of the one meant is right.
     """
 
@@ -52,12 +54,13 @@ class TruthfulTeacher:
             return Answer(kind="skip")
         if float(np.linalg.norm(meant - executed)) <= self.tolerance:
             return Answer(kind="yes")
-        if self.feedback == "label":
-            return Answer(kind="no")
-        if self.feedback == "push":
+        correction = ANSWERS.correction(self.feedback)
+        if correction == "push":
             direction = meant - executed
             return Answer(
                 kind="push",
                 direction=(float(direction[0]), float(direction[1]), float(direction[2])),
             )
-        return Answer(kind="move", position=(float(meant[0]), float(meant[1]), float(meant[2])))
+        if correction == "move":
+            return Answer(kind="move", position=(float(meant[0]), float(meant[1]), float(meant[2])))
+        return Answer(kind=correction)

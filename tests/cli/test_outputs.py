@@ -132,7 +132,7 @@ def test_learn_json_is_a_summary_for_programs(lira: Lira, tmp_path: Path) -> Non
 
 
 def test_the_summary_line_lists_at_most_ten_frames() -> None:
-    from lira_cli.cli.commands import listing
+    from lira_cli.cli.options import listing
 
     names = [f"obj{i:03d}" for i in range(200)]
 

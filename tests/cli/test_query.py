@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from lira_cli.cli.frontends import render_map
+from lira_cli.cli.prompt import render_map
 from lira_cli.model import Answer, Feedback
 from tests.query import teacher
 from tests.support import SAMPLES, Lira, copy_task, goal_position, load, query_jsonl
@@ -85,7 +85,7 @@ def test_a_dry_run_that_stops_writes_nothing(
     result = lira("query", task, "--scene", scene, "--dry-run", stdin="quit\n")
 
     assert result.exit_code == 130
-    assert "stopped after 1 question(s); nothing written" in result.stderr
+    assert "stopped after 1 question; nothing written" in result.stderr
     assert task.read_bytes() == before
 
 

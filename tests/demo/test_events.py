@@ -13,7 +13,7 @@ from lira_cli.demo.events import Thresholds, auto_thresholds, detect_events
 from lira_cli.errors import DataError, UsageError
 from lira_cli.geometry.tracks import GripperTrack
 from lira_cli.sim.conventions import franka_ros1
-from lira_cli.sim.motion import Teacher
+from lira_cli.sim.motion import Demonstrator
 from lira_cli.sim.tasks import HOME
 from tests.support import (
     SAMPLES,
@@ -153,7 +153,7 @@ def test_thresholds_go_together() -> None:
 
 def test_a_recording_whose_gripper_never_closes_is_refused(lira: Lira, tmp_path: Path) -> None:
     layout = box_layout(box=(0.45, -0.15, 0.3))
-    teacher = Teacher(START, HOME, layout, np.random.default_rng(0))
+    teacher = Demonstrator(START, HOME, layout, np.random.default_rng(0))
     teacher.move(layout["box"] @ np.diag([1.0, -1.0, -1.0, 1.0]))
     teacher.hold(1.0)
     demo = write(tmp_path / "still.bag", franka_ros1(teacher.timeline()), "bag")

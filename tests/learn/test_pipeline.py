@@ -9,7 +9,7 @@ import pytest
 
 from lira_cli.sim import Container
 from lira_cli.sim.conventions import franka_ros1
-from lira_cli.sim.motion import Teacher
+from lira_cli.sim.motion import Demonstrator
 from lira_cli.sim.tasks import HOME, grasp_in
 from tests.support import (
     SAMPLES,
@@ -154,7 +154,7 @@ def test_into_refuses_a_named_setting_that_differs_even_if_it_is_the_default(
 def test_demonstrations_that_disagree_show_their_events(lira: Lira, tmp_path: Path) -> None:
     layout = one_box_layout()
     good = one_box_demo(tmp_path / "good.bag")
-    teacher = Teacher(START, HOME, layout, np.random.default_rng(4))
+    teacher = Demonstrator(START, HOME, layout, np.random.default_rng(4))
     teacher.pick("box", grasp_in(0.02), 0.05)
     teacher.hold(1.0)
     partial = write(tmp_path / "partial.bag", franka_ros1(teacher.timeline()), "bag")

@@ -1,0 +1,213 @@
+"""``lira learn``: demonstrations in, a task file out."""
+
+from __future__ import annotations
+
+import json
+import shlex
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from ..parallel import default_workers
+from .options import (
+    LEARNING,
+    STDOUT,
+    BaseOption,
+    EeOption,
+    FrameOption,
+    GripperOption,
+    WorkersOption,
+    check_numbers,
+    check_output,
+    given,
+    listing,
+    refuse_to_replace,
+    role_spec,
+)
+from .output import note_line, read_progress, warning_line
+
+if TYPE_CHECKING:
+    from ..model import TaskModel
+
+
+def _threshold(help_text: str) -> Any:
+    """A learning threshold: None unless given, the default read from the settings."""
+    return typer.Option(help=help_text, rich_help_panel=LEARNING, show_default=False)
+
+
+def learn(
+    demos: Annotated[
+        list[Path],
+        typer.Argument(
+            help="Demonstrations: MCAP files, ROS1 .bag files, rosbag2 directories or .db3 files.",
+            show_default=False,
+        ),
+    ],
+    output: Annotated[
+        Path | None,
+        typer.Option(
+            "--output",
+            "-o",
+            help="Task file to write. Default: task.json, or the --into file.",
+            show_default=False,
+        ),
+    ] = None,
+    into: Annotated[
+        Path | None,
+        typer.Option(
+            "--into",
+            help="Add the demonstrations to this task file (feedback is kept).",
+            show_default=False,
+        ),
+    ] = None,
+    ee: EeOption = None,
+    gripper: GripperOption = None,
+    frame: FrameOption = None,
+    base: BaseOption = None,
+    closed_below: Annotated[
+        float | None,
+        _threshold(
+            "Absolute width (m) below which the gripper is closed; give with --open-above. Default: automatic (a fall of 15% of the observed width range below the widest since the last event)."
+        ),
+    ] = None,
+    open_above: Annotated[
+        float | None,
+        _threshold("Absolute width (m) above which the gripper is open; give with --closed-below."),
+    ] = None,
+    min_dwell: Annotated[
+        float | None,
+        _threshold(
+            "Seconds a gripper state must last to count as an event. \\[default: {min_dwell}, or the --into task's]"
+        ),
+    ] = None,
+    min_displacement: Annotated[
+        float | None,
+        _threshold(
+            "A trailing segment whose end-effector moves less (m) is dropped. \\[default: {min_displacement}, or the --into task's]"
+        ),
+    ] = None,
+    manipulation_distance: Annotated[
+        float | None,
+        _threshold(
+            "A frame within this distance (m) of its start pose relative to the closed gripper is being carried. \\[default: {manipulation_distance}, or the --into task's]"
+        ),
+    ] = None,
+    variance_tolerance: Annotated[
+        float | None,
+        _threshold(
+            "Keep candidates within this much (m²) of the segment's lowest variance. \\[default: {variance_tolerance}, or the --into task's]"
+        ),
+    ] = None,
+    max_gap: Annotated[
+        float | None,
+        _threshold(
+            "Longest stretch without samples (s) that interpolation may bridge. \\[default: {max_gap}, or the --into task's]"
+        ),
+    ] = None,
+    pairs: Annotated[
+        bool,
+        typer.Option(
+            "--pairs",
+            help="Also consider goals relative to every pair of frames (Appendix A).",
+            rich_help_panel=LEARNING,
+        ),
+    ] = False,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force",
+            help="Replace an output file that holds the teacher's feedback; learn demonstrations that agree on no frame.",
+        ),
+    ] = False,
+    workers: WorkersOption = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print a JSON summary of what was learned on stdout.")
+    ] = False,
+) -> None:
+    """Learn a task model from demonstrations and write it as JSON."""
+    from ..fingerprint import Fingerprints
+
+    # Hashing every file takes as long as the imports below: do both at once.
+    fingerprints = Fingerprints([d for d in demos if d.exists()])
+    from ..demo.settings import Settings
+    from ..learn.pipeline import learn as learn_task
+    from ..model import load_model, save_model
+    from ..recording.registry import check_recording_path
+
+    thresholds = given(
+        closed_below=closed_below,
+        open_above=open_above,
+        min_dwell=min_dwell,
+        min_displacement=min_displacement,
+        manipulation_distance=manipulation_distance,
+        variance_tolerance=variance_tolerance,
+        max_gap=max_gap,
+    )
+    check_numbers(
+        positive={"--manipulation-distance": manipulation_distance, "--max-gap": max_gap},
+        non_negative={
+            "--min-dwell": min_dwell,
+            "--min-displacement": min_displacement,
+            "--variance-tolerance": variance_tolerance,
+            "--closed-below": closed_below,
+            "--open-above": open_above,
+        },
+    )
+    for demo in demos:
+        check_recording_path(demo)
+    target = output or into or Path("task.json")
+    check_output(target, "-o" if output else "--into" if into else "the task file", demos)
+    model_in = load_model(into) if into is not None else None
+    if model_in is None and not force and target != STDOUT and target.exists():
+        refuse_to_replace(target)
+    settings = Settings(**thresholds, pairs=pairs)
+    count = workers if workers is not None else default_workers(len(demos))
+    with read_progress(show=count == 1 or len(demos) == 1) as progress:
+        model = learn_task(
+            demos,
+            role_spec(ee, gripper, frame, base),
+            settings,
+            into=model_in,
+            given=frozenset(thresholds),
+            force=force,
+            workers=count,
+            warn=warning_line,
+            progress=progress,
+            fingerprints=fingerprints,
+        )
+    save_model(model, target)
+    if as_json:
+        typer.echo(json.dumps(summary(model, target), indent=2))
+        return
+    note_line(
+        f"wrote {'the task to standard output' if target == STDOUT else target}: "
+        f"{len(model.segments)} segments from {len(model.demonstrations)} "
+        f"demonstration{'s' if len(model.demonstrations) != 1 else ''}, {resolved(model)} resolved, "
+        f"frames {listing(model.frames)}; see 'lira inspect {shlex.quote(str(target))}'"
+    )
+
+
+def resolved(model: TaskModel) -> int:
+    """Segments with one valid candidate left."""
+    return sum(1 for s in model.segments if len(s.valid()) == 1)
+
+
+def summary(model: TaskModel, target: Path) -> dict[str, Any]:
+    """What ``lira learn --json`` prints."""
+    return {
+        "written": str(target),
+        "demonstrations": [d.source for d in model.demonstrations],
+        "base_frame": model.base_frame,
+        "frames": model.frames,
+        "segments": [
+            {
+                "index": s.index,
+                "action": s.action_at_end,
+                "candidates": len(s.candidates),
+                "valid": len(s.valid()),
+            }
+            for s in model.segments
+        ],
+        "resolved": resolved(model),
+    }

@@ -1,0 +1,261 @@
+"""``lira query``: resolve a task's goals in a new scene, asking the teacher where they are ambiguous."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from ..errors import LiraError, UsageError
+from ..model.kinds import Feedback
+from .frontends import Protocol
+from .options import (
+    QUERY,
+    STDOUT,
+    TASK_FILE,
+    VIEW,
+    BaseOption,
+    EeOption,
+    FrameOption,
+    TaskArgument,
+    check_numbers,
+    check_output,
+    given,
+    grouping_option,
+    refuse_a_foreign_plan,
+    refuse_to_replace,
+    role_spec,
+)
+from .output import note_line, warning_line
+
+if TYPE_CHECKING:
+    from ..demo.roles import RoleSpec
+    from ..query import QuerySettings
+
+
+@dataclass(frozen=True)
+class QueryRun:
+    """What a query reads, where it writes and how it asks: every flag but the settings."""
+
+    task: Path
+    scene: Path
+    at: float | None
+    spec: RoleSpec
+    protocol: Protocol
+    show_map: bool
+    out: Path | None
+    dry_run: bool
+    plan: Path | None
+    view: bool
+    view_port: int
+    force: bool
+
+    def check(self) -> None:
+        """Refuse outputs over inputs, foreign files and channels taken, before anything is read."""
+        if not self.dry_run:
+            check_output(
+                self.out or self.task, "--out" if self.out else "the task file", [self.scene]
+            )
+        if self.plan is not None:
+            check_output(
+                self.plan, "--plan", [self.scene, self.task, *([self.out] if self.out else [])]
+            )
+        if STDOUT in (self.task, self.scene):
+            msg = "lira query reads the teacher's answers on standard input: give the task and the scene as files, not -"
+            raise UsageError(msg)
+        if self.protocol == "jsonl" and STDOUT in (self.out, self.plan):
+            msg = "--protocol jsonl writes its events on standard output: give --out and --plan a file, not -"
+            raise UsageError(msg)
+        if not self.force:
+            out = self.out
+            if (
+                out is not None
+                and out != STDOUT
+                and out.exists()
+                and out.resolve() != self.task.resolve()
+            ):
+                refuse_to_replace(out, "--out")
+            if self.plan is not None and self.plan != STDOUT and self.plan.exists():
+                refuse_a_foreign_plan(self.plan)
+
+
+def query(
+    task: TaskArgument = TASK_FILE,
+    scene: Annotated[
+        Path,
+        typer.Option(
+            "--scene",
+            help="The new scene: a JSON scene file (schemas/scene.schema.json) or a recording.",
+            show_default=False,
+        ),
+    ] = ...,  # type: ignore[assignment]  # required: typer's spelling of no default
+    feedback: Annotated[
+        Feedback | None,
+        typer.Option(
+            help="How the teacher answers: {feedback_modes}. \\[default: {feedback}]",
+            rich_help_panel=QUERY,
+            show_default=False,
+        ),
+    ] = None,
+    protocol: Annotated[
+        Protocol,
+        typer.Option(
+            help="text: a prompt for people; jsonl: one JSON object per line for programs.",
+            rich_help_panel=QUERY,
+        ),
+    ] = "text",
+    grouping_distance: Annotated[
+        float | None,
+        grouping_option(
+            "A group holds the goals within half this distance (m) of the goal executed for it.",
+            QUERY,
+        ),
+    ] = None,
+    grouping_angle: Annotated[
+        float | None,
+        typer.Option(
+            help="Also require orientations within this angle (rad) to group goals.",
+            rich_help_panel=QUERY,
+            show_default=False,
+        ),
+    ] = None,
+    move_tolerance: Annotated[
+        float | None,
+        typer.Option(
+            help="A move must end this close (m) to a group's goal. Default: twice the grouping distance.",
+            rich_help_panel=QUERY,
+            show_default=False,
+        ),
+    ] = None,
+    at: Annotated[
+        float | None,
+        typer.Option(
+            "--at",
+            help="Scene recording: the frames' poses this many seconds in. Default: each frame's last pose.",
+            show_default=False,
+        ),
+    ] = None,
+    ee: EeOption = None,
+    frame: FrameOption = None,
+    base: BaseOption = None,
+    no_map: Annotated[
+        bool, typer.Option("--no-map", help="Do not draw the top-down map in the text prompt.")
+    ] = False,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", help="Write the updated task here instead of over TASK.", show_default=False
+        ),
+    ] = None,
+    dry_run: Annotated[
+        bool, typer.Option("--dry-run", help="Ask, but write no task file.")
+    ] = False,
+    plan: Annotated[
+        Path | None,
+        typer.Option(
+            "--plan",
+            help="Write the resolved plan (goal, action, frames per segment) as JSON.",
+            show_default=False,
+        ),
+    ] = None,
+    view: Annotated[
+        bool,
+        typer.Option(
+            "--view",
+            help='Serve the scene, the groups and the proposed goal to Foxglove over WebSocket while asking (needs pip install "lira-cli\\[view]").',
+            rich_help_panel=VIEW,
+        ),
+    ] = False,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force",
+            help="Replace an --out file that holds the teacher's answers or is not a task, and a --plan file that is not a plan.",
+        ),
+    ] = False,
+    view_port: Annotated[
+        int,
+        typer.Option(
+            "--view-port", help="Port of the --view server.", rich_help_panel=VIEW, min=1, max=65535
+        ),
+    ] = 8765,
+) -> None:
+    """Resolve the task's goals in a new scene, asking the teacher where they are ambiguous."""
+    run = QueryRun(
+        task, scene, at, role_spec(ee, None, frame, base), protocol, not no_map,
+        out, dry_run, plan, view, view_port, force,
+    )  # fmt: skip
+    try:
+        from ..query import QuerySettings
+
+        check_numbers(
+            positive={
+                "--grouping-distance": grouping_distance,
+                "--grouping-angle": grouping_angle,
+                "--move-tolerance": move_tolerance,
+            },
+            non_negative={"--at": at},
+        )
+        settings = QuerySettings(
+            **given(
+                grouping_distance=grouping_distance,
+                grouping_angle=grouping_angle,
+                feedback=feedback,
+                move_tolerance=move_tolerance,
+            )
+        )
+        run.check()
+        _run(run, settings)
+    except LiraError as err:
+        if protocol == "jsonl" and err.is_failure and not err.reported:
+            # Before the session could start: a program still sees the error and the end.
+            for event in (
+                {"event": "error", "message": err.message},
+                {"event": "done", "questions": 0, "written": None},
+            ):
+                typer.echo(json.dumps(event))
+        raise
+
+
+def _run(run: QueryRun, settings: QuerySettings) -> None:
+    """Lock the task, load it and the scene, and run the session through its front end."""
+    from ..model import load_model
+    from ..model.files import locked
+    from ..query import Session, load_scene
+    from .frontends import Viewing, asking_front, stdin_stdout
+    from .querying import FrontEnd, Outputs, run_query
+
+    with locked(run.task) if not run.dry_run else contextlib.nullcontext():
+        model = load_model(run.task)
+        the_scene = load_scene(run.scene, run.spec, run.at, model.parameters.max_gap)
+        for note in the_scene.notes:
+            warning_line(note)
+        session = Session(model, the_scene, settings)
+        stdin, stdout = stdin_stdout()
+        if STDOUT in (run.out, run.plan):
+            stdout = (
+                sys.stderr
+            )  # standard output carries the task or the plan: the prompt moves aside
+        front: FrontEnd = asking_front(run.protocol, stdin, stdout, run.show_map)
+        outputs = Outputs(
+            run.task, run.out, run.dry_run, run.plan, len(model.history),
+            progress_before=list(model.progress),
+        )  # fmt: skip
+        if run.view:
+            from ..view.foxglove import LiveView
+
+            live = LiveView(run.view_port, model.base_frame)
+            note_line(
+                f"view: open {live.address} in Foxglove (Open connection, Foxglove WebSocket)"
+            )
+            front = Viewing(front, live, settings.group_radius)
+        try:
+            run_query(session, front, outputs)
+        except LiraError as err:
+            err.reported = True  # the front end has said it
+            raise
