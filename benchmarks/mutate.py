@@ -108,6 +108,14 @@ MUTATIONS = [
         tests=("tests/query/test_priors.py",),
     ),
     Mutation(
+        name="no-origin-prior",
+        path="lira_cli/query/priors.py",
+        old="    w = np.exp(-np.where(np.isfinite(distances), distances, 1e3) / ORIGIN_SCALE)\n",
+        new="    w = np.ones(len(candidates))\n",
+        promise="a goal near its frame's origin is more likely (the distance-to-origin prior)",
+        tests=("tests/query/test_priors.py",),
+    ),
+    Mutation(
         name="mcap-chunk-crc",
         path="lira_cli/recording/mcap.py",
         old="    if crc and zlib.crc32(data) != crc:\n",
