@@ -5,12 +5,24 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
+from scipy.special import fdtri
 
 from lira_cli.model import Answer, load_model
 from lira_cli.query import Resolved, Scene, Session
 from lira_cli.sim.motion import pose, translate
 from lira_cli.sim.tasks import grasp_in
-from tests.support import BOX, CONVENTIONS, START, Lira, box_layout, pick_place, write
+from tests.query.synthetic import candidate, scene_file, task, task_file
+from tests.support import (
+    BOX,
+    CONVENTIONS,
+    START,
+    Lira,
+    box_layout,
+    pick_place,
+    query_jsonl,
+    write,
+)
 
 
 def tray_demos(folder: Path) -> list[Path]:
@@ -71,3 +83,45 @@ def test_a_candidate_ruled_out_by_noise_is_confirmed_before_the_other_goal_runs(
     tray = next(c for c in s.model.segments[1].candidates if c.frames == ["tray"])
     assert (tray.status, tray.reason) == ("valid", None)
     assert s.model.history[-1].restored == [["tray"]]
+
+
+@pytest.mark.parametrize(("beyond", "asked"), [(1 - 1e-6, True), (1 + 1e-6, False)])
+def test_a_candidate_is_doubtful_up_to_the_9999th_percentile_ratio_and_no_further(
+    tmp_path: Path, lira: Lira, beyond: float, asked: bool
+) -> None:
+    # Two demonstrations: the 99.99th percentile of F(3, 3) is 659 (from scipy, not lira).
+    lowest = 1e-6
+    ratio = fdtri(3, 3, 1 - 1e-4)
+    model = task(
+        [
+            (
+                "release",
+                [
+                    candidate("tray", (0.0, 0.0, 0.01), variance=lowest),
+                    candidate(
+                        "plate",
+                        (0.0, 0.0, 0.01),
+                        variance=lowest * ratio * beyond,
+                        reason="variance",
+                    ),
+                ],
+            )
+        ],
+        n_demos=2,
+    )
+    scene = scene_file(tmp_path, tray=(0.5, 0.0), plate=(0.3, 0.3))  # their goals part
+
+    result, events = query_jsonl(
+        lira, [task_file(tmp_path, model), "--scene", scene, "--dry-run"], [{"answer": "yes"}]
+    )
+
+    assert result.exit_code == 0, result.stderr
+    if asked:
+        assert [e["event"] for e in events] == ["ask", "resolved", "done"]
+        assert events[0]["group"] == [["tray"]]
+        assert events[0]["reason"] == "the demonstrations prefer tray; confirm"
+        assert events[0]["groups_left"] == 2
+    else:
+        assert [e["event"] for e in events] == ["resolved", "done"]
+        assert events[0]["asked"] is False
+    assert events[-2]["group"] == [["tray"]]
