@@ -64,7 +64,7 @@ def _pushed(timeline: Timeline, grasp: int, release: int) -> FloatArray:
     # Pushed along the table by the carried box: it covers 80 % of the gripper's way across
     # the table and none of its lift, so it moves 25 cm and drifts up to 19 cm from its
     # place relative to the gripper.
-    poses = timeline.objects["neighbour"].copy()
+    poses: FloatArray = timeline.objects["neighbour"].copy()
     way = timeline.ee2base[:, :2, 3] - timeline.ee2base[grasp, :2, 3]
     poses[grasp:release, :2, 3] += 0.8 * way[grasp:release]
     poses[release:, :2, 3] = poses[release - 1, :2, 3]
@@ -73,7 +73,7 @@ def _pushed(timeline: Timeline, grasp: int, release: int) -> FloatArray:
 
 def _by_hand(timeline: Timeline, grasp: int, release: int) -> FloatArray:
     # Someone's hand carries it along beside the gripper, lagging by up to 6 cm.
-    poses = timeline.objects["neighbour"].copy()
+    poses: FloatArray = timeline.objects["neighbour"].copy()
     start = np.linalg.inv(timeline.ee2base[grasp]) @ poses[grasp]
     lag = np.linspace(0.0, 0.06, release - grasp)
     beside = timeline.ee2base[grasp:release] @ start
