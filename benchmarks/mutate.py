@@ -121,7 +121,10 @@ MUTATIONS = [
         old="    if crc and zlib.crc32(data) != crc:\n",
         new="    if False:\n",
         promise="an MCAP chunk whose CRC does not match is damage",
-        tests=("tests/recording/test_damage.py",),
+        tests=(
+            "tests/recording/test_damage.py::test_a_corrupt_chunk_is_damage_not_garbage",
+            "tests/recording/test_damage.py::test_a_flipped_byte_in_an_uncompressed_mcap_chunk_is_damage_found_by_its_crc",
+        ),
     ),
 ]
 

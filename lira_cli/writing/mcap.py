@@ -23,6 +23,7 @@ def write_mcap(
     profile: Profile,
     registry: TypeRegistry | None = None,
     chunk_size: int = 256 * 1024,
+    compression: Literal["zstd", "lz4", "none"] = "zstd",
 ) -> None:
     """Write an MCAP file with the ``mcap`` writer.
 
@@ -33,10 +34,13 @@ def write_mcap(
         profile: ``"ros2"`` (cdr + ros2msg), ``"ros1"`` (ros1 + ros1msg) or
             ``"json"`` (json + jsonschema, schema named after the ROS type).
         registry: Message types for the ROS profiles.
-        chunk_size: Chunk size in bytes (zstd compressed).
+        chunk_size: Chunk size in bytes.
+        compression: How chunks are compressed (``none``: stored as they are).
     """
     with path.open("wb") as stream:
-        writer = Writer(stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        writer = Writer(
+            stream, chunk_size=chunk_size, compression=CompressionType[compression.upper()]
+        )
         writer.start(profile="" if profile == "json" else profile, library="lira simulator")
 
         def write(channel: int, log_time: int, msgtype: str, fields: dict[str, Any]) -> None:

@@ -236,3 +236,79 @@ def test_a_summary_asking_for_terabytes_of_message_index_reads_what_the_file_hol
     tracemalloc.stop()
 
     assert peak < 50_000_000
+
+
+def _chunk_damage(tmp_path: Path, lira: Lira, damaged: Path) -> str:
+    """Learn ``damaged`` (whose last chunk is damaged): the stderr of a run that must succeed."""
+    result = lira("learn", damaged, "-o", tmp_path / "task.json")
+    assert result.exit_code == 0, result.stderr
+    assert "Traceback" not in result.stderr
+    assert [s["action_at_end"] for s in load(tmp_path / "task.json")["segments"]] == [
+        "grasp",
+        "release",
+    ]
+    return result.stderr
+
+
+def test_a_flipped_byte_in_an_uncompressed_mcap_chunk_is_damage_found_by_its_crc(
+    tmp_path: Path, lira: Lira
+) -> None:
+    # No codec to fail first: only the chunk's CRC can tell the byte changed.
+    full = tmp_path / "full.mcap"
+    write_mcap(
+        full,
+        CONVENTIONS["ros2_tf"](one_box_timeline(tail=6.0)),
+        profile="ros2",
+        registry=registry(2),
+        chunk_size=32_000,
+        compression="none",
+    )
+    data = bytearray(full.read_bytes())
+    offset, _, length = [r for r in _mcap_records(bytes(data)) if r[1] == 0x06][-1]
+    data[offset + 9 + length // 2] ^= 0x01  # one bit of one byte inside the last chunk's records
+    flipped = tmp_path / "flipped.mcap"
+    flipped.write_bytes(bytes(data))
+
+    stderr = _chunk_damage(tmp_path, lira, flipped)
+
+    assert f"the chunk at byte {offset} is corrupt (its CRC does not match)" in stderr
+    assert "damaged" in stderr
+
+
+def _rosbag1_chunks(data: bytes) -> list[tuple[int, int]]:
+    """``(offset, length)`` of the data of every chunk record (op 0x05) of a ROS1 bag."""
+    import struct
+
+    chunks, pos = [], data.index(b"\n") + 1
+    while pos + 8 <= len(data):
+        (header_length,) = struct.unpack_from("<I", data, pos)
+        header = data[pos + 4 : pos + 4 + header_length]
+        (data_length,) = struct.unpack_from("<I", data, pos + 4 + header_length)
+        if b"op=\x05" in header:
+            chunks.append((pos + 8 + header_length, data_length))
+        pos += 8 + header_length + data_length
+    return chunks
+
+
+def test_a_flipped_byte_that_breaks_an_lz4_chunk_of_a_ros1_bag_is_damage(
+    tmp_path: Path, lira: Lira
+) -> None:
+    # A ROS1 bag has no checksum, and rosbags writes lz4 frames without one: a byte flipped
+    # in a message's literal bytes cannot be seen by any reader. A byte of the frame's
+    # descriptor is guarded by its header checksum: that one must be reported.
+    full = write(
+        tmp_path / "full.bag", CONVENTIONS["franka_ros1"](one_box_timeline(tail=6.0)), "bag-lz4"
+    )
+    data = bytearray(full.read_bytes())
+    chunks = _rosbag1_chunks(bytes(data))
+    assert len(chunks) >= 2
+    offset, _ = chunks[-1]
+    assert data[offset : offset + 4] == b"\x04\x22\x4d\x18"  # the lz4 frame's magic number
+    data[offset + 6] ^= 0x01  # the content size, inside the frame descriptor
+    flipped = tmp_path / "flipped.bag"
+    flipped.write_bytes(bytes(data))
+
+    stderr = _chunk_damage(tmp_path, lira, flipped)
+
+    assert "damaged" in stderr
+    assert "recovered" in stderr
