@@ -7,9 +7,11 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
+from rich.cells import cell_len
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
+from rich.text import Text
 from rich.tree import Tree
 
 from ..learn.diagnostics import never_separated_warnings
@@ -38,19 +40,16 @@ def _utc(seconds: float | None) -> str:
 def render_survey(console: Console, survey: Survey) -> None:
     """Topics, TF frames (as a tree) and roles of one recording; no name is ever cut."""
     duration = (
-        f"{survey.end - survey.start:.2f} s, {_utc(survey.start)} to {_utc(survey.end)}"
+        [f"{survey.end - survey.start:.2f} s", f"{_utc(survey.start)} to {_utc(survey.end)}"]
         if survey.start is not None and survey.end is not None
-        else "unknown span"
+        else ["unknown span"]
     )
-    facts = "".join(
-        f", {escape(value)} {key}"
-        if key in ("chunks", "storage files")
-        else f", {key} {escape(value)}"
+    facts = [
+        f"{value} {key}" if key in ("chunks", "storage files") else f"{key} {value}"
         for key, value in survey.container.items()
-    )
-    console.print(
-        f"[bold]{escape(str(survey.path))}[/bold]  {survey.format_name}, {_bytes(survey.size)}{facts}, {duration}",
-        highlight=False,
+    ]
+    _fields_line(
+        console, str(survey.path), [survey.format_name, _bytes(survey.size), *facts, *duration]
     )
     names = max((len(r.topic) + len(_types(r)) for r in survey.topics), default=0)
     if names + 40 > console.width:
@@ -73,6 +72,23 @@ def render_survey(console: Console, survey: Survey) -> None:
     for warning in survey.warnings:
         console.print(f"[yellow]note[/yellow] {escape(in_flags(warning))}")
     console.print()
+
+
+def _fields_line(console: Console, head: str, fields: list[str]) -> None:
+    """``head  field, field, ...`` (the head in bold) on one line when it fits the console,
+    else broken between fields (the next line indented), never inside one: a time stays whole."""
+    lines = [Text(head, style="bold")]
+    for k, field in enumerate(fields):
+        piece = ("  " if k == 0 else ", ") + field
+        comma = 1 if k + 1 < len(fields) else 0  # room for the comma if the line breaks after it
+        if lines[-1].cell_len + cell_len(piece) + comma > console.width:
+            if k > 0:
+                lines[-1].append(",")
+            lines.append(Text("  " + field))
+        else:
+            lines[-1].append(piece)
+    for line in lines:
+        console.print(line, soft_wrap=True, highlight=False)
 
 
 def _types(row: TopicRow) -> str:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -26,6 +27,53 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
     ]
     folder = tmp_path_factory.mktemp("topics")
     return write(folder / "long.bag", renamed, "bag")
+
+
+def header_fields(out: str, path: Path) -> list[str]:
+    """The fields of the header of ``lira topics PATH`` (the line that starts with the path
+    and its indented continuations), wherever it was broken."""
+    lines = out.splitlines()
+    assert lines[0].startswith(str(path)), lines[0]
+    header = [lines[0][len(str(path)) :]]
+    for line in lines[1:]:
+        if not line.startswith("  "):
+            break
+        header.append(line)
+    return [field.strip() for field in ",".join(header).split(",") if field.strip()]
+
+
+STACKING_HEADER = [
+    "MCAP",
+    "443.9 kB",
+    "7 chunks",
+    "compression zstd",
+    "profile ros2",
+    "library lira simulator",
+    "25.70 s",
+    "2026-01-01 00:10:00 UTC to 2026-01-01 00:10:25 UTC",
+]
+
+
+@pytest.mark.parametrize("width", [80, 200])
+@pytest.mark.parametrize("folder", [1, 60, 150])
+def test_the_header_breaks_between_its_fields_never_inside_one_whatever_the_paths_length(
+    tmp_path: Path, width: int, folder: int
+) -> None:
+    path = tmp_path / ("d" * folder) / "demo1.mcap"
+    path.parent.mkdir()
+    shutil.copyfile(SAMPLES / "stacking" / "demo1.mcap", path)
+    buffer = io.StringIO()
+
+    render_survey(Console(file=buffer, width=width, color_system=None), survey(path, RoleSpec()))
+
+    out = buffer.getvalue()
+    assert header_fields(out, path) == STACKING_HEADER
+    lines = out.splitlines()
+    header = lines[: 1 + next(i for i, line in enumerate(lines[1:]) if not line.startswith("  "))]
+    for field in [str(path), *STACKING_HEADER]:
+        assert any(field in line for line in header), (field, header)
+    for line in header:  # wider than the console only when one field is
+        assert len(line) <= width or line.strip().rstrip(",") in [str(path), *STACKING_HEADER]
 
 
 @pytest.mark.parametrize("width", [80, 200])
@@ -52,8 +100,7 @@ def test_topics_describes_the_container_and_draws_tf_as_a_tree(lira: Lira) -> No
 
     out = lira("topics", path).stdout
 
-    assert "MCAP, 443.9 kB" in out
-    assert "2026-01-01 00:10:00 UTC to 2026-01-01 00:10:25 UTC" in out
+    assert header_fields(out, path) == STACKING_HEADER
     assert "TF frames" in out
     assert "└── panda_link0  static  base (a candidate)" in out
     assert "panda_link1  30.0 Hz  robot" in out
@@ -83,9 +130,14 @@ def test_topics_names_the_container_and_each_topics_encoding(lira: Lira) -> None
     mcap = lira("topics", SAMPLES / "stacking" / "demo1.mcap").stdout
     rosbag2 = json.loads(lira("topics", SAMPLES / "fruit" / "demo1", "--json").stdout)
 
-    assert "ROS1 bag, 252.7 kB, 2 chunks, compression lz4" in bag
+    assert header_fields(bag, SAMPLES / "boxes" / "demo1.bag")[:4] == [
+        "ROS1 bag",
+        "252.7 kB",
+        "2 chunks",
+        "compression lz4",
+    ]
     assert "sensor_msgs/JointState (ros1)" in bag
-    assert "7 chunks, compression zstd, profile ros2" in mcap
+    assert header_fields(mcap, SAMPLES / "stacking" / "demo1.mcap") == STACKING_HEADER
     assert "tf2_msgs/TFMessage (cdr)" in mcap
     described = rosbag2["recordings"][0]
     assert described["container"] == {"storage": "sqlite3", "compression": "zstd per message"}
