@@ -149,7 +149,15 @@ def test_a_pipe_is_read_as_a_json_scene_or_task_and_refused_as_a_recording(
     refused = lira("learn", recording, "-o", tmp_path / "t.json")
 
     assert scene.exit_code == 0, scene.stderr
+    # The scene read from the pipe is the broken stack: box_orange is proposed, and answered.
+    assert "segment 2 (ends with release): is this the goal?" in scene.stdout
+    assert "it depends on: box_orange" in scene.stdout
+    assert "segment 2: resolved after asking" in scene.stdout
     assert shown.exit_code == 0, shown.stderr
+    # The task read from the pipe is the task itself.
+    assert shown.stdout.startswith(f"{tmp_path / 'task'}  base frame panda_link0")
+    assert shown.stdout.splitlines()[1:] == lira("inspect", task).stdout.splitlines()[1:]
+    assert "segment 2: ends with release" in shown.stdout
     assert_clean_failure(refused, 1, "a pipe, not a file", "save the stream to a file first")
 
 

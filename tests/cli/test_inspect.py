@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.support import Lira, copy_task
+from tests.support import Lira, assert_clean_failure, copy_task
 
 
 def test_inspect_shows_actions_candidates_priors_and_reasons(
@@ -50,7 +50,15 @@ def test_inspect_defaults_to_task_json(
     copy_task(learned["boxes"], tmp_path)
     monkeypatch.chdir(tmp_path)
 
-    assert lira("inspect").exit_code == 0
+    result = lira("inspect")
+
+    assert result.exit_code == 0, result.stderr
+    assert result.stdout.startswith("task.json  base frame panda_link0, 2 demonstrations")
+    assert "segment 2: ends with release" in result.stdout
+    assert "eliminated (manipulated): box_black" in result.stdout
+    assert result.stdout == lira("inspect", "task.json").stdout
+    (tmp_path / "task.json").unlink()
+    assert_clean_failure(lira("inspect"), 2, "task.json: no such task file", "lira learn")
 
 
 def test_inspect_shows_units_orientations_and_spreads_in_mm(

@@ -50,7 +50,14 @@ def test_learning_anew_over_feedback_needs_force(lira: Lira, tmp_path: Path) -> 
     assert_clean_failure(
         lira("learn", demo, "-o", task), 2, "1 answers of the teacher", "--into", "--force"
     )
-    assert lira("learn", demo, "-o", task, "--force").exit_code == 0
+    assert len(load(task)["history"]) == 1  # refused: the answer is still there
+
+    forced = lira("learn", demo, "-o", task, "--force")
+
+    assert forced.exit_code == 0, forced.stderr
+    anew = load(task)
+    assert anew["history"] == []  # learned anew: the teacher's answer is gone
+    assert all(c["reason"] != "feedback" for s in anew["segments"] for c in s["candidates"])
 
 
 def test_an_output_never_overwrites_an_input_or_a_foreign_file(lira: Lira, tmp_path: Path) -> None:
