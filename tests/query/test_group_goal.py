@@ -3,38 +3,20 @@ protocol proposes it and the plan records it, never the members' average."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
-from lira_cli.model import save_model
-from tests.query.test_answers_bound_the_error import _task
+from tests.query.synthetic import candidate, scene_file, task, task_file
 from tests.support import Lira, load, query_jsonl
 
 #: Each candidate's goal, 1 cm above its frame's origin.
 ABOVE = (0.0, 0.0, 0.01)
 
 
-def _scene_file(folder: Path, **xy: tuple[float, float]) -> Path:
-    frames = {
-        name: {"position": [x, y, 0.0], "orientation": [0.0, 0.0, 0.0, 1.0]}
-        for name, (x, y) in xy.items()
-    }
-    path = folder / "scene.json"
-    path.write_text(json.dumps({"base_frame": "base", "frames": frames}))
-    return path
-
-
-def _task_file(folder: Path, frames: str, *, without_base: bool = False) -> Path:
-    model = _task(dict.fromkeys(frames, ABOVE))
-    if without_base:  # the base's goal would be a group of its own
-        base = model.segments[0].candidates[0]
-        assert base.frames == ["base"]
-        base.status, base.reason = "eliminated", "feedback"
-    path = folder / "task.json"
-    save_model(model, path)
-    return path
+def _task_file(folder: Path, frames: str) -> Path:
+    """A one-segment task with a valid candidate 1 cm above each of ``frames``."""
+    return task_file(folder, task([("release", [candidate(f, ABOVE) for f in frames])]))
 
 
 def test_a_proposed_group_of_two_asks_about_its_centres_goal_not_their_mean(
@@ -43,7 +25,7 @@ def test_a_proposed_group_of_two_asks_about_its_centres_goal_not_their_mean(
     # a and b 1.5 cm apart: one group (D/2 = 2 cm), centred on a (first in model order);
     # their mean would be 7.5 mm from a's goal. d is far away: a second group, so a question.
     task = _task_file(tmp_path, "abd")
-    scene = _scene_file(tmp_path, a=(0.5, 0.0), b=(0.515, 0.0), d=(0.5, 0.4))
+    scene = scene_file(tmp_path, a=(0.5, 0.0), b=(0.515, 0.0), d=(0.5, 0.4))
     plan = tmp_path / "plan.json"
 
     result, events = query_jsonl(
@@ -66,8 +48,8 @@ def test_a_group_settled_without_a_question_executes_its_centres_goal(
     tmp_path: Path, lira: Lira
 ) -> None:
     # Only a and b are left, 1.5 cm apart: one group, no question, a's goal executed.
-    task = _task_file(tmp_path, "ab", without_base=True)
-    scene = _scene_file(tmp_path, a=(0.5, 0.0), b=(0.515, 0.0))
+    task = _task_file(tmp_path, "ab")
+    scene = scene_file(tmp_path, a=(0.5, 0.0), b=(0.515, 0.0))
     plan = tmp_path / "plan.json"
 
     result, events = query_jsonl(lira, [task, "--scene", scene, "--plan", plan], [])
