@@ -119,7 +119,7 @@ def _ranked(variances: dict[str, float], n: int, tolerance: float) -> dict[str, 
     return {name: (c.status, c.reason) for name, c in found.items()}
 
 
-@pytest.mark.parametrize("n", [2, 3])
+@pytest.mark.parametrize("n", [2, 3], ids=["2-demos", "3-demos"])
 def test_with_no_tolerance_a_variance_up_to_the_99th_percentile_ratio_is_kept(n: int) -> None:
     # The keep ratio is 29.5 with two demonstrations, 8.5 with three; the 90th percentile
     # (5.4, 3.1) lies below "between": only the 99th percentile keeps it.

@@ -85,7 +85,9 @@ def test_a_candidate_ruled_out_by_noise_is_confirmed_before_the_other_goal_runs(
     assert s.model.history[-1].restored == [["tray"]]
 
 
-@pytest.mark.parametrize(("beyond", "asked"), [(1 - 1e-6, True), (1 + 1e-6, False)])
+@pytest.mark.parametrize(
+    ("beyond", "asked"), [(1 - 1e-6, True), (1 + 1e-6, False)], ids=["just-within", "just-past"]
+)
 def test_a_candidate_is_doubtful_up_to_the_9999th_percentile_ratio_and_no_further(
     tmp_path: Path, lira: Lira, beyond: float, asked: bool
 ) -> None:
