@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 from tests.support import SAMPLES, Lira, copy_task, load
@@ -12,7 +13,10 @@ def test_undo_restores_the_task_as_it_was_before_the_answer(
 ) -> None:
     task = copy_task(learned["fruit"], tmp_path)
     before = load(task)
-    scene = SAMPLES / "fruit" / "scenes" / "crates_shuffled.json"
+    # A copy beside the task: the listing shows the scene's path, which must not depend on
+    # where the repository is checked out (a long one is cut to fit the table).
+    scene = tmp_path / "crates_shuffled.json"
+    shutil.copyfile(SAMPLES / "fruit" / "scenes" / "crates_shuffled.json", scene)
     assert lira("query", task, "--scene", scene, stdin="n\ny\ny\n").exit_code == 0
     answered = load(task)
     assert len(answered["history"]) == 3
