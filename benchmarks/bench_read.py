@@ -33,7 +33,10 @@ from lira_cli.sim.conventions import ros2_tf
 from lira_cli.sim.motion import Demonstrator, pose, translate
 from lira_cli.sim.tasks import HOME, grasp_in
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "real-recordings"
+#: The real recordings of other projects' tools: ../shared/real-recordings beside the checkout
+#: (as in the project's own workplace), or wherever --real says.
+REAL = Path(__file__).resolve().parents[1].parent / "shared" / "real-recordings"
+REAL_BAGS = ("ROS_example.bag", "example.bag")
 
 
 def best_of(runs: int, call: Callable[[], object]) -> float:
@@ -121,9 +124,17 @@ def main() -> None:
         "--images", type=int, default=150, help="camera frames in the image recording"
     )
     parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument(
+        "--real", type=Path, default=REAL, help="folder of ROS1 bags made by other tools"
+    )
     args = parser.parse_args()
 
-    bags = [REAL / name for name in ("ROS_example.bag", "example.bag") if (REAL / name).exists()]
+    bags = [args.real / name for name in REAL_BAGS if (args.real / name).exists()]
+    if not bags:
+        print(
+            f"ROS1 half skipped: none of {', '.join(REAL_BAGS)} in {args.real} "
+            "(give the folder with --real DIR)"
+        )
     for bag in bags:
         assert lira_all(bag) == rosbags_all(bag)
         base = best_of(args.runs, lambda b=bag: rosbags_all(b))

@@ -20,9 +20,27 @@ from .errors import Warn
 T = TypeVar("T")
 
 
-def default_workers(count: int) -> int:
-    """As many workers as files, at most one per core."""
-    return max(1, min(count, os.cpu_count() or 1))
+#: Below this many bytes of recordings in all, worker processes cost more than they save:
+#: each one starts Python and imports numpy, scipy and the readers again (about 0.3 s),
+#: while lira reads well over 100 MB/s in one process.
+WORKER_BYTES = 64 * 1024 * 1024
+
+
+def _size(path: Path) -> int:
+    try:
+        if path.is_dir():
+            return sum(p.stat().st_size for p in path.iterdir() if p.is_file())
+        return path.stat().st_size
+    except OSError:
+        return 0
+
+
+def default_workers(paths: Sequence[Path]) -> int:
+    """One worker per file, at most one per core, and none (1) where the files are too small
+    for worker processes to pay off (:data:`WORKER_BYTES`)."""
+    if len(paths) < 2 or sum(_size(p) for p in paths) < WORKER_BYTES:
+        return 1
+    return max(1, min(len(paths), os.cpu_count() or 1))
 
 
 def _collecting(read: Callable[[Path, Warn], T], path: Path) -> tuple[T, list[str]]:

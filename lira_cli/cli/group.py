@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import os
 import signal
 import sys
@@ -168,6 +169,17 @@ class LiraGroup(TyperGroup):
         return code
 
 
+#: How alike a flag must be to the one typed to be suggested (difflib's ratio; --bogus is
+#: 0.62 like --base, --forse is 0.86 like --force).
+SUGGEST_RATIO = 0.75
+
+
+def close_matches(typed: str, flags: Sequence[str]) -> list[str]:
+    """The flags close enough to ``typed`` to be what was meant, most alike first."""
+    scored = [(difflib.SequenceMatcher(None, typed, f).ratio(), f) for f in flags]
+    return [f for ratio, f in sorted(scored, reverse=True) if ratio >= SUGGEST_RATIO]
+
+
 def _on_sigterm(handler: Any) -> Any:
     """Set the SIGTERM handler (in the main thread only); the previous one."""
     if threading.current_thread() is not threading.main_thread() or handler is None:
@@ -212,6 +224,9 @@ def _report(err: Exception) -> int:
         return err.exit_code
     if isinstance(err, typer.TyperException):
         # The parser's usage errors (unknown option, bad value).
+        possible = getattr(err, "possibilities", None)  # click's NoSuchOption (typer's own copy)
+        if possible:
+            err.possibilities = close_matches(str(getattr(err, "option_name", "")), possible)  # type: ignore[attr-defined]
         ctx = getattr(err, "ctx", None)
         where = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
         error_line(f"{err.format_message()}{where}")

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from ..errors import UsageError
 from ..parallel import default_workers
 from .options import (
     LEARNING,
@@ -157,12 +158,15 @@ def learn(
     for demo in demos:
         check_recording_path(demo)
     target = output or into or Path("task.json")
+    if as_json and target == STDOUT:
+        msg = "-o - writes the task on standard output, and --json its summary: give -o a file, or leave out --json"
+        raise UsageError(msg)
     check_output(target, "-o" if output else "--into" if into else "the task file", demos)
     model_in = load_model(into) if into is not None else None
     if model_in is None and not force and target != STDOUT and target.exists():
         refuse_to_replace(target)
     settings = Settings(**thresholds, pairs=pairs)
-    count = workers if workers is not None else default_workers(len(demos))
+    count = workers if workers is not None else default_workers(demos)
     with read_progress(show=count == 1 or len(demos) == 1) as progress:
         model = learn_task(
             demos,

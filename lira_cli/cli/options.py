@@ -69,7 +69,7 @@ WorkersOption = Annotated[
     int | None,
     typer.Option(
         "--workers",
-        help="Read this many recordings at once, in worker processes (the result is the same). Default: one per file, at most one per core.",
+        help="Read this many recordings at once, in worker processes (the result is the same). Default: one per file, at most one per core, and none for recordings of under {worker_mib} MiB in all.",
         min=1,
         show_default=False,
     ),
@@ -205,12 +205,14 @@ def _help_values() -> dict[str, str]:
     from ..extract.poses import POSE_READERS
     from ..model.answers import ANSWERS
     from ..model.kinds import Feedback
+    from ..parallel import WORKER_BYTES
     from ..query.settings import QuerySettings
 
     short = [t.split("/")[-1] for t in POSE_READERS]
     return {
         **_defaults(Settings),
         **_defaults(QuerySettings),
+        "worker_mib": str(WORKER_BYTES // 2**20),
         "pose_types": ", ".join(short[:-1]) + " or " + short[-1],
         "feedback_modes": ", ".join(
             f"{mode} ({ANSWERS.offered_text(mode)})" for mode in get_args(Feedback)

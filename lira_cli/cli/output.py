@@ -6,7 +6,7 @@ import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TextIO, cast
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -36,10 +36,30 @@ def in_flags(text: str) -> str:
 PIPE_WIDTH = 200
 
 
+class _Plain:
+    """A stream that says it takes ASCII: rich then draws tables and trees with ``-``, ``|``
+    and ``+`` instead of box-drawing characters (the text itself is written as it is)."""
+
+    encoding = "ascii"
+
+    def __init__(self, stream: TextIO) -> None:
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        return self._stream.write(text)
+
+    def flush(self) -> None:
+        self._stream.flush()
+
+    def isatty(self) -> bool:
+        return False
+
+
 def stdout_console() -> Console:
-    """A console on the current stdout (tests swap it); wide when it is not a terminal."""
-    terminal = sys.stdout.isatty()
-    return Console(file=sys.stdout, highlight=False, width=None if terminal else PIPE_WIDTH)
+    """A console on the current stdout (tests swap it); wide and plain when it is not a terminal."""
+    if sys.stdout.isatty():
+        return Console(file=sys.stdout, highlight=False)
+    return Console(file=cast("TextIO", _Plain(sys.stdout)), highlight=False, width=PIPE_WIDTH)
 
 
 def stderr_console() -> Console:

@@ -13,6 +13,7 @@ from rich.table import Table
 from rich.text import Text
 from rich.tree import Tree
 
+from .options import plural
 from .output import in_flags
 
 if TYPE_CHECKING:
@@ -43,9 +44,13 @@ def render_survey(console: Console, survey: Survey) -> None:
         else ["unknown span"]
     )
     facts = [
-        f"{value} {key}" if key in ("chunks", "storage files") else f"{key} {value}"
+        f"{value} {key.removesuffix('s') if value == 1 else key}"
+        if isinstance(value, int)
+        else f"{key} {value}"
         for key, value in survey.container.items()
     ]
+    if survey.messages is not None:
+        facts.append(plural(survey.messages, "message"))
     _fields_line(
         console, str(survey.path), [survey.format_name, _bytes(survey.size), *facts, *duration]
     )

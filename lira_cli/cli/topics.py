@@ -37,7 +37,7 @@ def topics(
     from .render import render_survey
 
     spec = role_spec(ee, gripper, frame, base)
-    count = workers if workers is not None else default_workers(len(recordings))
+    count = workers if workers is not None else default_workers(recordings)
     if count > 1 and len(recordings) > 1:
         surveys = survey_each(recordings, spec, count)
     else:

@@ -107,6 +107,7 @@ def segment_demonstration(
     return Demonstration(
         source=source,
         sha256=streams.sha256,
+        recorded=streams.recorded,
         format=streams.format_name,
         start_time=streams.start,
         duration=streams.end - streams.start,

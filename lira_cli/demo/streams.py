@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -93,6 +95,10 @@ class FrameTrack:
         return np.asarray(parent2base @ self.series.track.transforms_at(times), dtype=np.float64)
 
 
+#: End-effector samples whose positions go into :attr:`DemoStreams.recorded`.
+FINGERPRINT_SAMPLES = 64
+
+
 @dataclass
 class DemoStreams:
     """Everything of one recording that a demonstration needs, as arrays."""
@@ -107,6 +113,27 @@ class DemoStreams:
     end: float
     #: SHA-256 of the recording's files, filled in by whoever hashed them.
     sha256: str = ""
+
+    @property
+    def recorded(self) -> str:
+        """SHA-256 of what was recorded, whatever the container: the end-effector's and the
+        gripper's sample times (to the microsecond), the gripper's values and the
+        end-effector's positions at :data:`FINGERPRINT_SAMPLES` of its samples (to the
+        micrometre). A bag and its ``rosbags-convert`` copy have the same."""
+        digest = hashlib.sha256()
+        ee_times = np.asarray(self.ee.sample_times, dtype=np.float64)
+        picked = ee_times[np.linspace(0, len(ee_times) - 1, FINGERPRINT_SAMPLES).astype(np.int64)]
+        positions = self.ee.transforms(picked, math.inf)[:, :3, 3]
+        for values, scale in (
+            (ee_times, 1e6),
+            (self.gripper.times, 1e6),
+            (self.gripper.values, 1e7),
+            (positions, 1e6),
+        ):
+            digest.update(
+                np.round(np.asarray(values, dtype=np.float64) * scale).astype(np.int64).tobytes()
+            )
+        return digest.hexdigest()
 
 
 def _selection(spec: RoleSpec) -> Callable[[TopicStats], bool] | None:

@@ -228,18 +228,24 @@ def learn(
 
 
 def _refuse_duplicates(streams: Sequence[DemoStreams], into: TaskModel | None) -> None:
-    """The same recording twice would count one demonstration as two (every variance too small)."""
-    seen = (
-        {d.sha256: f"{d.source} (already in the task)" for d in into.demonstrations} if into else {}
-    )
+    """The same demonstration twice would count as two (every variance too small): the same
+    file, or the same samples in another container (a converted copy)."""
+    before = into.demonstrations if into else []
+    files = {d.sha256: f"{d.source} (already in the task)" for d in before}
+    samples = {d.recorded: f"{d.source} (already in the task)" for d in before if d.recorded}
+    twice = "a demonstration counted twice makes every variance smaller than it is; give each demonstration once"
     for s in streams:
-        if s.sha256 in seen:
+        recorded = s.recorded
+        if s.sha256 in files:
+            msg = f"{s.path} is the same recording as {files[s.sha256]}: {twice}"
+            raise UsageError(msg)
+        if recorded in samples:
             msg = (
-                f"{s.path} is the same recording as {seen[s.sha256]}: a demonstration counted twice "
-                "makes every variance smaller than it is; give each demonstration once"
+                f"{s.path} records the same demonstration as {samples[recorded]} (the same "
+                f"end-effector and gripper samples at the same times, in another container): {twice}"
             )
             raise UsageError(msg)
-        seen[s.sha256] = str(s.path)
+        files[s.sha256] = samples[recorded] = str(s.path)
 
 
 def _read_streams(path: Path, warn: Warn, *, spec: RoleSpec, max_gap: float) -> DemoStreams:

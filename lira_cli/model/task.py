@@ -85,6 +85,10 @@ class Demonstration(_Model):
 
     source: str = Field(description="Path of the recording, as given on the command line.")
     sha256: str
+    recorded: str = Field(
+        default="",
+        description="SHA-256 of the end-effector and gripper samples as recorded, whatever the container: the same demonstration in another container (a rosbags-convert copy) has the same.",
+    )
     format: str = Field(description="Container format of the recording.")
     start_time: float = Field(
         description="Start of the demonstration, seconds since the Unix epoch."

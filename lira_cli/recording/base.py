@@ -49,11 +49,18 @@ class TopicStats:
 
     @property
     def rate(self) -> float | None:
-        """Mean message rate in Hz, None when fewer than two messages or times unknown."""
-        if self.count is None or self.count < 2 or self.first is None or self.last is None:
+        """Mean message rate in Hz; None where a rate would mean nothing: times unknown, fewer
+        than :data:`RATE_MESSAGES` messages, or a span shorter than :data:`RATE_SPAN`."""
+        if self.count is None or self.count < RATE_MESSAGES or self.first is None:
             return None
-        span = self.last - self.first
-        return (self.count - 1) / span if span > 0 else None
+        span = (self.last or self.first) - self.first
+        return (self.count - 1) / span if span >= RATE_SPAN else None
+
+
+#: A rate is given from this many messages over at least this many seconds (7 messages
+#: in 10 ms are a burst, not 600 Hz).
+RATE_MESSAGES = 3
+RATE_SPAN = 0.5
 
 
 @dataclass(frozen=True)

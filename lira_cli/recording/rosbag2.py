@@ -292,6 +292,8 @@ def open_bag_directory(path: Path) -> Recording:
         McapRecording(f) if f.suffix == ".mcap" else RosbagsRecording(f) for f in files
     ]
     kinds = sorted({"sqlite3" if f.suffix == ".db3" else "mcap" for f in files})
+    if len(parts) == 1 and isinstance(parts[0], McapRecording):
+        parts[0].format_name = "rosbag2 (mcap)"  # a bag, whose storage happens to be MCAP
     recording = (
         parts[0]
         if len(parts) == 1

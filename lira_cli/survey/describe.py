@@ -69,7 +69,9 @@ class Survey:
     frames: list[FrameRow]
     roles: dict[str, Any]
     size: int = 0
-    container: dict[str, str] = field(default_factory=dict)
+    container: dict[str, str | int] = field(default_factory=dict)
+    #: Messages of every topic, where the container counts them.
+    messages: int | None = None
     problems: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
 
@@ -80,6 +82,7 @@ class Survey:
             "format": self.format_name,
             "size": self.size,
             "container": self.container,
+            "messages": self.messages,
             "start": self.start,
             "duration": None if self.start is None or self.end is None else self.end - self.start,
             "topics": [vars(t) for t in self.topics],
@@ -150,7 +153,8 @@ def survey(path: Path, spec: RoleSpec, progress: ProgressCallback | None = None)
                 frame_roles.setdefault(ancestor, "above the base")
     return Survey(
         size=_size(path),
-        container=inv.container,
+        container={k: _count(v) if k in COUNTED else v for k, v in inv.container.items()},
+        messages=_total(inv.topics),
         path=path,
         format_name=inv.format_name,
         start=inv.span[0] if inv.span else None,
@@ -161,6 +165,19 @@ def survey(path: Path, spec: RoleSpec, progress: ProgressCallback | None = None)
         problems=problems,
         warnings=inv.reading_warnings(),
     )
+
+
+#: Container facts that are counts (numbers in ``--json``, plurals in text).
+COUNTED = frozenset({"chunks", "storage files"})
+
+
+def _count(value: str) -> str | int:
+    return int(value) if value.isdigit() else value
+
+
+def _total(topics: list[TopicStats]) -> int | None:
+    counts = [t.count for t in topics]
+    return None if not counts or None in counts else sum(c for c in counts if c is not None)
 
 
 def _mark(

@@ -49,6 +49,7 @@ STACKING_HEADER = [
     "compression zstd",
     "profile ros2",
     "library lira simulator",
+    "6171 messages",
     "25.70 s",
     "2026-01-01 00:10:00 UTC to 2026-01-01 00:10:25 UTC",
 ]
@@ -102,7 +103,7 @@ def test_topics_describes_the_container_and_draws_tf_as_a_tree(lira: Lira) -> No
 
     assert header_fields(out, path) == STACKING_HEADER
     assert "TF frames" in out
-    assert "└── panda_link0  static  base (a candidate)" in out
+    assert "`-- panda_link0  static  base (a candidate)" in out
     assert "panda_link1  30.0 Hz  robot" in out
 
 
