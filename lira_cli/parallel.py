@@ -26,7 +26,8 @@ T = TypeVar("T")
 WORKER_BYTES = 64 * 1024 * 1024
 
 
-def _size(path: Path) -> int:
+def size_on_disk(path: Path) -> int:
+    """Bytes of a recording: its file, or the files of a bag directory (0 if unreadable)."""
     try:
         if path.is_dir():
             return sum(p.stat().st_size for p in path.iterdir() if p.is_file())
@@ -38,7 +39,7 @@ def _size(path: Path) -> int:
 def default_workers(paths: Sequence[Path]) -> int:
     """One worker per file, at most one per core, and none (1) where the files are too small
     for worker processes to pay off (:data:`WORKER_BYTES`)."""
-    if len(paths) < 2 or sum(_size(p) for p in paths) < WORKER_BYTES:
+    if len(paths) < 2 or sum(size_on_disk(p) for p in paths) < WORKER_BYTES:
         return 1
     return max(1, min(len(paths), os.cpu_count() or 1))
 

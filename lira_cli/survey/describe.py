@@ -19,7 +19,7 @@ from ..demo.roles import (
 )
 from ..errors import LiraError, Warn
 from ..extract import is_robot_state, kind_of
-from ..parallel import read_each
+from ..parallel import read_each, size_on_disk
 from ..recording import TopicStats
 
 
@@ -152,7 +152,7 @@ def survey(path: Path, spec: RoleSpec, progress: ProgressCallback | None = None)
             for ancestor in inv.tf.ancestors(base):
                 frame_roles.setdefault(ancestor, "above the base")
     return Survey(
-        size=_size(path),
+        size=size_on_disk(path),
         container={k: _count(v) if k in COUNTED else v for k, v in inv.container.items()},
         messages=_total(inv.topics),
         path=path,
@@ -242,16 +242,6 @@ def _use(role: str, problem: str | None) -> dict[str, str]:
     if role.startswith("gripper"):
         return {"role": "gripper", "detail": role.removeprefix("gripper").strip(" ()")}
     return {"role": role.lower()}
-
-
-def _size(path: Path) -> int:
-    """Bytes of the recording: its file, or the files of a bag directory."""
-    try:
-        if path.is_dir():
-            return sum(p.stat().st_size for p in path.iterdir() if p.is_file())
-        return path.stat().st_size
-    except OSError:
-        return 0
 
 
 def _frame_row(inv: Inventory, frame: str, frame_roles: dict[str, str]) -> FrameRow:
