@@ -155,3 +155,19 @@ def test_modules_and_functions_stay_small(path: Path) -> None:
     assert lines <= most_lines, f"{path.relative_to(PACKAGE)} has {lines} lines"
     for name, body in _functions(path):
         assert body <= most_body, f"{path.relative_to(PACKAGE)}: {name} has a body of {body} lines"
+
+
+def test_the_command_line_loads_none_of_the_core_before_a_command_runs() -> None:
+    """``lira --help`` and parser errors answer before numpy, scipy or pydantic load."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from lira_cli.cli import app; "
+        "print(sorted(m for m in ('numpy', 'scipy', 'pydantic', 'mcap', 'rosbags') if m in sys.modules))"
+    )
+    loaded = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.strip()
+
+    assert loaded == "[]"

@@ -10,19 +10,18 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import TYPE_CHECKING, Literal, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from ..model import Answer
 from ..query import Ask, Event, Resolved, Session
 from .answers import Quit
 from .jsonl import JsonLines
+from .options import Protocol
 from .prompt import TextPrompt
 from .querying import FrontEnd, Outcome
 
 if TYPE_CHECKING:
     from ..view.foxglove import LiveView
-
-Protocol = Literal["text", "jsonl"]
 
 
 class Viewing(FrontEnd):

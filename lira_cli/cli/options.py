@@ -12,7 +12,7 @@ import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import typer
 
@@ -20,6 +20,9 @@ from ..errors import LiraError, UsageError
 
 if TYPE_CHECKING:
     from ..demo.roles import RoleSpec
+
+#: How a query talks to the teacher: a prompt for people, or JSON lines for programs.
+Protocol = Literal["text", "jsonl"]
 
 #: ``-``: standard output for -o, --out and --plan, standard input for a task to read.
 STDOUT = Path("-")

@@ -13,7 +13,6 @@ import typer
 
 from ..errors import LiraError, UsageError
 from ..model.kinds import Feedback
-from .frontends import Protocol
 from .options import (
     QUERY,
     STDOUT,
@@ -22,6 +21,7 @@ from .options import (
     BaseOption,
     EeOption,
     FrameOption,
+    Protocol,
     TaskArgument,
     check_numbers,
     check_output,
