@@ -23,6 +23,7 @@ from ..demo.settings import Settings
 from ..demo.streams import DemoStreams, load_streams
 from ..errors import DataError, RoleError, UsageError, Warn
 from ..fingerprint import Fingerprints
+from ..model.files import path_text
 from ..model import Candidate, Demonstration, Parameters, Prior, Segment, TaskModel
 from ..parallel import read_each
 from .candidates import Draft, draft_candidates
@@ -194,7 +195,7 @@ def learn(
         )
     demos = list(into.demonstrations) if into else []
     for path, s in zip(paths, streams, strict=True):
-        demo = segment_demonstration(s, str(path), thresholds, settings)
+        demo = segment_demonstration(s, path_text(path), thresholds, settings)
         demos.append(_only_frames(demo, frames))
     check_agreement(demos)
     parameters = _parameters(settings, thresholds)

@@ -30,6 +30,12 @@ except ImportError:  # pragma: no cover - Windows
 M = TypeVar("M", bound=BaseModel)
 
 
+def path_text(path: Path | str) -> str:
+    """A path as text a task file can hold: bytes that are not UTF-8 (a file name made
+    elsewhere) are written as ``\\xff`` escapes instead of failing the JSON encoder."""
+    return str(path).encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
+
+
 def _field_path(loc: tuple[int | str, ...]) -> str:
     out = ""
     for part in loc:

@@ -13,7 +13,7 @@ from ..demo.streams import frame_track
 from ..errors import LiraError, RoleError, SceneError, UsageError, missing
 from ..geometry.transforms import FloatArray, normalize_quaternions, transforms_from_pq
 from ..model import TaskModel, load_scene_file
-from ..model.files import is_pipe
+from ..model.files import is_pipe, path_text
 
 
 @dataclass
@@ -74,7 +74,7 @@ def scene_from_json(path: Path) -> Scene:
         if abs(norms[0] - 1.0) > 1e-3:
             notes.append(f"{path}: frame {name!r}: normalised its quaternion (norm {norms[0]:.4g})")
         frames[name] = transforms_from_pq(np.array(pose.position, dtype=np.float64), unit)[0]
-    return Scene(str(path), scene.base_frame, frames, notes)
+    return Scene(path_text(path), scene.base_frame, frames, notes)
 
 
 def scene_from_recording(path: Path, spec: RoleSpec, at: float | None, max_gap: float) -> Scene:
@@ -113,7 +113,7 @@ def scene_from_recording(path: Path, spec: RoleSpec, at: float | None, max_gap: 
             if spec.frames:
                 raise
             notes.append(f"{err.message}; it is not in the scene")
-    return Scene(str(path), base, frames, notes)
+    return Scene(path_text(path), base, frames, notes)
 
 
 #: No frame of a scene lies farther from the base than this (m): beyond it a value is absurd.

@@ -127,6 +127,21 @@ def test_a_non_utf8_file_name_is_one_line(lira: Lira, tmp_path: Path) -> None:
     assert_one_line(result.stderr)
 
 
+def test_a_recording_with_a_non_utf8_file_name_is_learned_with_its_name_escaped(
+    lira: Lira, tmp_path: Path
+) -> None:
+    name = os.fsdecode(os.path.join(os.fsencode(tmp_path), b"\xff\xfe.bag"))
+    Path(name).write_bytes((SAMPLES / "boxes" / "demo1.bag").read_bytes())
+    out = tmp_path / "task.json"
+
+    result = lira("learn", name, SAMPLES / "boxes" / "demo2.bag", "-o", out)
+
+    assert result.exit_code == 0, result.stderr
+    assert "internal error" not in result.stderr
+    sources = [d["source"] for d in json.loads(out.read_text())["demonstrations"]]
+    assert sources[0].endswith("\\xff\\xfe.bag")
+
+
 def test_a_pipe_is_read_as_a_json_scene_or_task_and_refused_as_a_recording(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
