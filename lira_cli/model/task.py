@@ -28,6 +28,26 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
+#: No pose lira stores or meets lies farther than this (m) from the base: no robot reaches it,
+#: and farther coordinates overflow the arithmetic of grouping (a damaged or hand-made file).
+FARTHEST = 10_000.0
+
+
+#: A pair's x is a proportion of the distance between its frames, at least 0.1 mm apart.
+_FARTHEST_PROPORTION = FARTHEST / 1e-4
+
+
+def _within_reach(pose: Pose, what: str, *, pair: bool = False) -> None:
+    x, y, z = (abs(v) for v in pose.position)
+    far = max(x, y, z)
+    if (max(y, z) if pair else far) > FARTHEST or x > (_FARTHEST_PROPORTION if pair else FARTHEST):
+        msg = (
+            f"{what} {far:.3g} m from its frame's origin, beyond the {FARTHEST:.0f} m any robot "
+            "reaches; learn the task again"
+        )
+        raise ValueError(msg)
+
+
 class Pose(_Model):
     """A pose: position (m) and orientation (unit quaternion x y z w)."""
 
@@ -79,6 +99,13 @@ class DemoSegment(_Model):
         description="Frames that moved rigidly with the closed gripper throughout the segment.",
     )
 
+    @model_validator(mode="after")
+    def _reachable(self) -> DemoSegment:
+        _within_reach(self.ee_goal, "the end-effector goal lies")
+        for name, pose in self.frame_poses.items():
+            _within_reach(pose, f"the pose of {name} lies")
+        return self
+
 
 class Demonstration(_Model):
     """A recording used as a demonstration."""
@@ -93,6 +120,17 @@ class Demonstration(_Model):
     roles: DemoRoles
     events: list[Event]
     segments: list[DemoSegment]
+
+    @model_validator(mode="after")
+    def _in_order(self) -> Demonstration:
+        for position, segment in enumerate(self.segments, start=1):
+            if segment.index != position:
+                msg = (
+                    f"segments[{position - 1}].index is {segment.index}, but it is segment "
+                    f"{position} (each index once, from 1)"
+                )
+                raise ValueError(msg)
+        return self
 
 
 class Candidate(_Model):
@@ -127,6 +165,7 @@ class Candidate(_Model):
 
     @model_validator(mode="after")
     def _consistent(self) -> Candidate:
+        _within_reach(self.relative_goal, "the relative goal lies", pair=len(self.frames) == 2)
         if len(set(self.frames)) != len(self.frames):
             msg = f"a pair needs two different frames, got {self.frames}"
             raise ValueError(msg)

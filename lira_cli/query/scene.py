@@ -13,6 +13,7 @@ from ..demo.streams import frame_track
 from ..errors import LiraError, RoleError, SceneError, UsageError, missing
 from ..geometry.transforms import FloatArray, normalize_quaternions, transforms_from_pq
 from ..model import TaskModel, load_scene_file
+from ..model.task import FARTHEST
 from ..model.files import is_pipe, path_text
 
 
@@ -115,9 +116,6 @@ def scene_from_recording(path: Path, spec: RoleSpec, at: float | None, max_gap: 
             notes.append(f"{err.message}; it is not in the scene")
     return Scene(path_text(path), base, frames, notes)
 
-
-#: No frame of a scene lies farther from the base than this (m): beyond it a value is absurd.
-FARTHEST = 10_000.0
 
 
 def check_scene(

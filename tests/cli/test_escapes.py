@@ -65,6 +65,22 @@ def test_scene_poses_at_1e308_are_refused_without_a_numpy_warning(
     assert [e["event"] for e in events] == ["error", "done"]
 
 
+def test_a_task_whose_relative_goal_is_1e308_is_refused_on_loading(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    data = json.loads(task.read_text())
+    data["segments"][1]["candidates"][0]["relative_goal"]["position"] = [1e308, 1e308, 1e308]
+    task.write_text(json.dumps(data))
+
+    result = lira("query", task, "--scene", BROKEN, "--dry-run", stdin="")
+
+    assert result.exit_code == 1
+    assert "segments[1].candidates[0]" in result.stderr
+    assert "beyond the 10000 m" in result.stderr
+    assert_one_line(result.stderr)
+
+
 def test_a_push_of_1e400_is_an_invalid_answer(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:

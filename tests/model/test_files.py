@@ -77,6 +77,16 @@ def test_a_task_file_that_is_not_json(lira: Lira, tmp_path: Path) -> None:
         (lambda t: t["segments"][1].update(index=1), "segments[1].index is 1"),
         (lambda t: t.update(segments=[]), "segments: List should have at least 1 item"),
         (
+            lambda t: t["demonstrations"][0]["segments"][1].update(index=1),
+            "demonstrations[0]: Value error, segments[1].index is 1, but it is segment 2",
+        ),
+        (
+            lambda t: t["segments"][1]["candidates"][0]["relative_goal"].update(
+                position=[1e308, 0, 0]
+            ),
+            "segments[1].candidates[0]: Value error, the relative goal lies 1e+308 m",
+        ),
+        (
             lambda t: t.update(history=[one_answer(segment=99, eliminated=[])]),
             "history[0] answers segment 99, but the task has 2",
         ),
