@@ -13,13 +13,13 @@ import time
 from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any, Protocol, TextIO
 
-from pydantic import ValidationError
 from rich.console import Console
 
 from ..errors import LiraError
 from ..geometry.transforms import FloatArray
 from ..model import Answer, Pose
 from ..query import Ask, Done, Event, Invalid, Resolved, Session
+from ..query.answers import parse_answer_line
 from .output import note_line, warning_line
 from .querying import Outcome, text_summary
 from .render import candidate_name
@@ -101,45 +101,12 @@ def parse_text_answer(line: str) -> Parsed:  # noqa: PLR0911 - one return per ki
     return f"unknown answer {line.strip()!r}; type help for the list"
 
 
-def parse_json_answer(line: str) -> Parsed:  # noqa: PLR0911 - one return per kind of mistake
+def parse_json_answer(line: str) -> Parsed:
     """One line of the JSON-lines protocol: an :class:`Answer`, :data:`QUIT`, or an error message."""
-    try:
-        data = json.loads(line)
-    except json.JSONDecodeError as err:
-        return f"not valid JSON: {err.msg} at column {err.colno}"
-    if not isinstance(data, dict) or "answer" not in data:
-        return 'expected an object with an "answer" field, e.g. {"answer": "yes"}'
-    kind = data["answer"]
-    if kind == "quit":
+    answer = parse_answer_line(line)
+    if answer is None:
         return QUIT
-    extra = set(data) - {"answer", "direction", "position"}
-    if extra:
-        return f"unknown field(s) {', '.join(sorted(extra))}"
-    if kind == "push" and not _finite_triple(data.get("direction")):
-        return 'a push needs "direction": [dx, dy, dz] with three finite numbers'
-    if kind == "push" and math.hypot(*data["direction"]) == 0.0:
-        return "a push needs a direction of non-zero length"
-    if kind == "move" and not _finite_triple(data.get("position")):
-        return 'a move needs "position": [x, y, z] with three finite numbers'
-    try:
-        return Answer(kind=kind, direction=data.get("direction"), position=data.get("position"))
-    except ValidationError as err:
-        problem = err.errors()[0]
-        where = ".".join(str(p) for p in problem["loc"])
-        return f"{where}: {problem['msg']} (answers: yes, no, push, move, skip, quit)".replace(
-            "kind", "answer"
-        )
-
-
-def _finite_triple(value: Any) -> bool:
-    return (
-        isinstance(value, list)
-        and len(value) == 3
-        and all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-            for v in value
-        )
-    )
+    return answer.message if isinstance(answer, Invalid) else answer
 
 
 def _pose_json(pose: Pose | None) -> dict[str, list[float]] | None:

@@ -23,8 +23,8 @@ from ..demo.settings import Settings
 from ..demo.streams import DemoStreams, load_streams
 from ..errors import DataError, RoleError, UsageError, Warn
 from ..fingerprint import Fingerprints
-from ..model.files import path_text
 from ..model import Candidate, Demonstration, Parameters, Prior, Segment, TaskModel
+from ..model.files import path_text
 from ..parallel import read_each
 from .candidates import Draft, draft_candidates
 from .diagnostics import disagreements, never_separated_warnings

@@ -13,8 +13,8 @@ from ..demo.streams import frame_track
 from ..errors import LiraError, RoleError, SceneError, UsageError, missing
 from ..geometry.transforms import FloatArray, normalize_quaternions, transforms_from_pq
 from ..model import TaskModel, load_scene_file
-from ..model.task import FARTHEST
 from ..model.files import is_pipe, path_text
+from ..model.task import FARTHEST
 
 
 @dataclass

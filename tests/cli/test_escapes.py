@@ -97,6 +97,43 @@ def test_a_push_of_1e400_is_an_invalid_answer(
     assert events[-1]["event"] == "done"
 
 
+@pytest.mark.parametrize(
+    "line",
+    [
+        '{"answer": "push", "direction": [1' + "0" * 400 + ", 0, 0]}",
+        "[" * 100_000 + "]" * 100_000,
+        "[" * 40 + "]" * 40,
+        '{"answer": "push", "direction": [1' + "0" * 5000 + ", 0, 0]}",
+        '{"answer": "move", "position": [1e308, 1e308, 1e308]}',
+        '{"answer": "yes", "x": "' + "a" * 100_000 + '"}',
+    ],
+    ids=[
+        "400-digit integer",
+        "100k nested brackets",
+        "40 nested brackets",
+        "5000-digit number",
+        "move to 1e308",
+        "100 kB line",
+    ],
+)
+def test_an_absurd_answer_line_is_an_invalid_event_and_the_question_is_asked_again(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path, line: str
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+
+    result, events = query_jsonl(
+        lira, [task, "--scene", BROKEN, "--dry-run"], [line, {"answer": "yes"}]
+    )
+
+    assert result.exit_code == 0, result.stderr
+    kinds = [e["event"] for e in events]
+    invalid = kinds.index("invalid")
+    assert kinds[invalid - 1] == kinds[invalid + 1] == "ask"
+    assert events[invalid - 1] == events[invalid + 1]
+    assert kinds[-1] == "done"
+    assert "internal error" not in result.stderr
+
+
 def test_symbolic_link_loops_are_named_as_such(lira: Lira, tmp_path: Path) -> None:
     one, two = tmp_path / "one.bag", tmp_path / "two.bag"
     one.symlink_to(two)
