@@ -188,7 +188,10 @@ class McapRecording:
         # The header record, read here: the mcap library would allocate whatever its
         # length field says, and a damaged one says gigabytes.
         self._file.seek(len(MAGIC))
-        record = _read_record(self._file)
+        try:
+            record = _read_record(self._file)
+        except _DamageError:  # a file cut inside its header: the read says how it is damaged
+            return facts
         if record is None or record[1] != Opcode.HEADER or not record[3]:
             return facts
         body, pos = record[2], 0

@@ -236,3 +236,18 @@ def test_a_summary_asking_for_terabytes_of_message_index_reads_what_the_file_hol
     tracemalloc.stop()
 
     assert peak < 50_000_000
+
+
+@pytest.mark.parametrize("cut", [9, 16, 17])
+def test_an_mcap_cut_inside_its_header_record_is_one_error_line_for_topics_and_learn(
+    tmp_path: Path, lira: Lira, cut: int
+) -> None:
+    full = write(tmp_path / "full.mcap", CONVENTIONS["ros2_tf"](one_box_timeline()), "mcap")
+    short = tmp_path / "short.mcap"
+    short.write_bytes(full.read_bytes()[:cut])
+
+    for result in (lira("topics", short), lira("learn", short, "-o", tmp_path / "t.json")):
+        assert result.exit_code == 1
+        assert "internal error" not in result.stderr
+        assert f"{short}: the recording is damaged and nothing usable could be read" in result.stderr
+    assert not (tmp_path / "t.json").exists()
