@@ -72,6 +72,8 @@ class Survey:
     container: dict[str, str] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    #: How the recording is damaged, None when it read whole (its warning is in ``warnings``).
+    damage: str | None = None
 
     def as_json(self) -> dict[str, Any]:
         """A plain-JSON form, for ``--json``."""
@@ -87,6 +89,7 @@ class Survey:
             "roles": self.roles,
             "problems": self.problems,
             "warnings": self.warnings,
+            "damage": self.damage,
         }
 
 
@@ -160,6 +163,7 @@ def survey(path: Path, spec: RoleSpec, progress: ProgressCallback | None = None)
         roles=roles,
         problems=problems,
         warnings=inv.reading_warnings(),
+        damage=inv.report.damage,
     )
 
 

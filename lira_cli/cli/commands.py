@@ -418,6 +418,8 @@ def topics(
     else:
         with read_progress() as progress:
             surveys = [survey(path, spec, progress(path)) for path in recordings]
+    for warning in (w for s in surveys for w in s.warnings):
+        warning_line(warning)
     if as_json:
         listing = [s.as_json() for s in surveys]
         for entry in listing:

@@ -70,8 +70,6 @@ def render_survey(console: Console, survey: Survey) -> None:
         console.print(
             f"[yellow]not found[/yellow] {escape(in_flags(problem))}", markup=True, highlight=False
         )
-    for warning in survey.warnings:
-        console.print(f"[yellow]note[/yellow] {escape(in_flags(warning))}")
     console.print()
 
 

@@ -117,7 +117,6 @@ def scene_from_recording(path: Path, spec: RoleSpec, at: float | None, max_gap: 
     return Scene(path_text(path), base, frames, notes)
 
 
-
 def check_scene(
     scene: Scene, model: TaskModel
 ) -> tuple[dict[str, FloatArray], list[str], list[str]]:

@@ -8,6 +8,7 @@ codec's own error on damaged data; adapters turn that into damage.
 from __future__ import annotations
 
 import bz2
+from typing import Any
 
 import lz4.frame
 import zstandard
@@ -114,4 +115,24 @@ def decompress_prefix(data: bytes, compression: str) -> bytes:
             if len(out) > MAX_INFLATE:
                 break
         return bytes(out[:MAX_INFLATE])
-    return _bounded(data, compression, MAX_INFLATE)[:MAX_INFLATE]
+    if compression not in ("lz4", "bz2"):
+        raise _unknown(compression)
+    # Fed a piece at a time: what inflated before a damaged byte is kept.
+    inflater: Any = (
+        lz4.frame.LZ4FrameDecompressor() if compression == "lz4" else bz2.BZ2Decompressor()
+    )
+    out = bytearray()
+    try:
+        for start in range(0, len(data), _PIECE):
+            out += inflater.decompress(
+                data[start : start + _PIECE], max_length=MAX_INFLATE + 1 - len(out)
+            )
+            if len(out) > MAX_INFLATE or inflater.eof:
+                break
+    except Exception:  # noqa: BLE001 - lz4 and bz2 raise their own on damage; keep what came before
+        pass
+    return bytes(out[:MAX_INFLATE])
+
+
+#: Compressed bytes fed at once to an inflater that must keep what came before damage.
+_PIECE = 64 * 1024

@@ -157,11 +157,17 @@ class Rosbag1Recording:
             records = _scan_records(self.path, self.report)
             raw = (p for kind, p in records if kind == "msg" and p[0] in wanted)
             yield from gathered(raw, lambda key: wanted[key].info)
-            found = f", and {self.report.damage}" if self.report.damage else ""
-            self.report.damage = f"{self._open_problem}: read record by record{found}"
+            self.report.damage = self._scan_damage(self.report.damage)
             return
         blocks = _indexed_blocks(self.path, self._reader, wanted)
         yield from until_damage(blocks, self.report)
+
+    def _scan_damage(self, found: str | None) -> str:
+        """What the walk over the records met: no index, and the damage that ended it."""
+        read = sum(c.count for c in self._connections.values())
+        return f"{self._open_problem}: read record by record, {read} messages" + (
+            f", until {found}" if found else ""
+        )
 
     def _scan_connections(self) -> None:
         for kind, payload in _scan_records(self.path, self.report):
@@ -174,8 +180,13 @@ class Rosbag1Recording:
                 conn_id, timestamp, _ = payload
                 if conn_id in self._connections:
                     self._connections[conn_id].saw(timestamp / 1e9)
-        # The scan's damage is reported again when messages are read.
-        self.report.damage = None
+        # Said at once, whether or not any topic is read later (lira topics may read none),
+        # with the span the walk covered; reading the messages says it again.
+        self.report.damage = self._scan_damage(self.report.damage)
+        for conn in self._connections.values():
+            if conn.first is not None and conn.last is not None:
+                self.report.saw(conn.first)
+                self.report.saw(conn.last)
 
 
 def _check_index(path: Path) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import struct
 from pathlib import Path
 from typing import Any
 
@@ -249,5 +251,109 @@ def test_an_mcap_cut_inside_its_header_record_is_one_error_line_for_topics_and_l
     for result in (lira("topics", short), lira("learn", short, "-o", tmp_path / "t.json")):
         assert result.exit_code == 1
         assert "internal error" not in result.stderr
-        assert f"{short}: the recording is damaged and nothing usable could be read" in result.stderr
+        assert (
+            f"{short}: the recording is damaged and nothing usable could be read" in result.stderr
+        )
     assert not (tmp_path / "t.json").exists()
+
+
+def _ros1_chunks(data: bytes) -> list[tuple[int, int]]:
+    """``(start, end)`` of every chunk record of a ROS1 bag, walked from its records."""
+    pos, chunks = data.index(b"\n") + 1, []
+    while pos + 4 <= len(data):
+        (header_length,) = struct.unpack_from("<I", data, pos)
+        header = data[pos + 4 : pos + 4 + header_length]
+        (data_length,) = struct.unpack_from("<I", data, pos + 4 + header_length)
+        end = pos + 8 + header_length + data_length
+        if b"op=\x05" in header:
+            chunks.append((pos, end))
+        pos = end
+    return chunks
+
+
+def _same_task(one: dict[str, Any], other: dict[str, Any]) -> None:
+    assert one["segments"] == other["segments"]
+    for demo, again in zip(one["demonstrations"], other["demonstrations"], strict=True):
+        for key in ("start_time", "duration", "events", "segments", "roles"):
+            assert demo[key] == again[key], key
+
+
+@pytest.mark.parametrize("compression", ["lz4", "bz2"])
+def test_a_ros1_bag_cut_inside_its_last_chunk_reads_as_the_recording_stopped_there(
+    tmp_path: Path, lira: Lira, compression: str
+) -> None:
+    messages = CONVENTIONS["franka_ros1"](one_box_timeline(tail=5.0))
+    full = write(tmp_path / "full.bag", messages, f"bag-{compression}")  # type: ignore[arg-type]
+    data = full.read_bytes()
+    start, end = _ros1_chunks(data)[-1]
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[: start + (end - start) * 3 // 4])
+
+    topics = lira("topics", cut, "--json")
+    assert topics.exit_code == 0, topics.stderr
+    listing = json.loads(topics.stdout)["recordings"][0]
+    last = max(t["last"] for t in listing["topics"])
+    stopped = write(
+        tmp_path / "stopped.bag",
+        [m for m in messages if m[2] <= round(last * 1e9)],
+        f"bag-{compression}",  # type: ignore[arg-type]
+    )
+    expected = json.loads(lira("topics", stopped, "--json").stdout)["recordings"][0]
+
+    assert "lira: warning: " in topics.stderr
+    assert "read record by record" in listing["damage"]
+    counts = {t["topic"]: t["count"] for t in listing["topics"]}
+    # Messages stamped with the last time read may lie after the cut in the file.
+    same_time = sum(m[2] == round(last * 1e9) for m in messages)
+    missing = {t["topic"]: t["count"] - counts[t["topic"]] for t in expected["topics"]}
+    assert all(n >= 0 for n in missing.values())
+    assert sum(missing.values()) < same_time
+    if compression == "lz4":  # lz4 frames inflate block by block: part of the cut chunk is read
+        before = {
+            t["topic"]: t["count"] for t in lira.json("topics", full)["recordings"][0]["topics"]
+        }
+        assert sum(counts.values()) > 0.5 * sum(before.values())
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    learned, stderr = learn_task(lira, cut, tmp_path / "a")
+    again, _ = learn_task(lira, stopped, tmp_path / "b")
+    assert "read record by record" in stderr
+    _same_task(learned, again)
+
+
+def test_a_ros1_bag_cut_inside_its_only_readable_chunk_is_an_error_not_an_empty_table(
+    tmp_path: Path, lira: Lira
+) -> None:
+    full = write(tmp_path / "full.bag", CONVENTIONS["franka_ros1"](one_box_timeline()), "bag-bz2")
+    data = full.read_bytes()
+    start, end = _ros1_chunks(data)[0]
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[: (start + end) // 2])  # a bz2 block inflates whole or not at all
+
+    for result in (lira("topics", cut), lira("topics", cut, "--json"), lira("learn", cut)):
+        assert result.exit_code == 1
+        assert result.stdout == ""
+        assert f"{cut}: the recording is damaged and nothing usable could be read" in result.stderr
+        assert "Traceback" not in result.stderr
+
+
+def test_lira_topics_warns_on_stderr_of_a_ros1_bag_whose_index_is_gone(
+    tmp_path: Path, lira: Lira
+) -> None:
+    full = write(tmp_path / "full.bag", CONVENTIONS["franka_ros1"](one_box_timeline()), "bag-lz4")
+    data = full.read_bytes()
+    _, end = _ros1_chunks(data)[-1]
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[: end + 10])  # every chunk, and the index cut
+
+    result = lira("topics", cut)
+    listing = lira.json("topics", cut)["recordings"][0]
+    whole = lira.json("topics", full)["recordings"][0]
+
+    assert result.exit_code == 0
+    assert result.stderr.startswith(f"lira: warning: {cut}: the recording is damaged")
+    assert "read record by record" in listing["damage"]
+    assert [(t["topic"], t["count"]) for t in listing["topics"]] == [
+        (t["topic"], t["count"]) for t in whole["topics"]
+    ]
+    assert whole["damage"] is None
