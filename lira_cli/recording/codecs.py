@@ -118,16 +118,16 @@ def decompress_prefix(data: bytes, compression: str) -> bytes:
     if compression not in ("lz4", "bz2"):
         raise _unknown(compression)
     # Fed a piece at a time: what inflated before a damaged byte is kept.
-    inflater: Any = (
+    piecewise: Any = (
         lz4.frame.LZ4FrameDecompressor() if compression == "lz4" else bz2.BZ2Decompressor()
     )
     out = bytearray()
     try:
         for start in range(0, len(data), _PIECE):
-            out += inflater.decompress(
+            out += piecewise.decompress(
                 data[start : start + _PIECE], max_length=MAX_INFLATE + 1 - len(out)
             )
-            if len(out) > MAX_INFLATE or inflater.eof:
+            if len(out) > MAX_INFLATE or piecewise.eof:
                 break
     except Exception:  # noqa: BLE001 - lz4 and bz2 raise their own on damage; keep what came before
         pass

@@ -217,6 +217,10 @@ def read_columns(
     return Columns(parts, invalid)
 
 
+#: The most steps a sequence of structures is unrolled into (30 TF transforms take 600).
+_MOST_OPS = 100_000
+
+
 @dataclass
 class _State:
     """The messages walked together: their rows, positions, bounds and columns so far."""
@@ -274,6 +278,11 @@ class _Walk:
                         self._walk(list(todo), index, sub)
                     return
                 count = int(distinct[0]) if len(distinct) else 0
+                if op.base is None and count * len(op.element) > _MOST_OPS:
+                    # A damaged count (or an absurd message): decoded one by one instead,
+                    # rather than unrolled into millions of steps.
+                    state.ok[:] = False
+                    count = 0
                 if op.base is not None:
                     self._value(_Value(op.path, op.base, count), state, empty=count == 0)
                 else:

@@ -155,7 +155,7 @@ class McapRecording:
     def _channel_infos(self) -> dict[int, _ChannelInfo]:
         if self._channels is None:
             self._channels = (
-                _summary_channels(self._summary, self._file)
+                _summary_channels(self._summary, self._file, self.report.remarks)
                 if self._summary is not None
                 else _scanned_channels(until_damage(_walk(self._file), self.report))
             )
@@ -257,7 +257,9 @@ def _summary_crc_problem(stream: BinaryIO) -> str | None:
     return None
 
 
-def _summary_channels(summary: Any, stream: BinaryIO) -> dict[int, _ChannelInfo]:
+def _summary_channels(
+    summary: Any, stream: BinaryIO, remarks: list[str]
+) -> dict[int, _ChannelInfo]:
     """Channels with counts from the summary and time spans from the message indexes."""
     counts = summary.statistics.channel_message_counts if summary.statistics else {}
     infos = {
@@ -268,7 +270,7 @@ def _summary_channels(summary: Any, stream: BinaryIO) -> dict[int, _ChannelInfo]
         )
         for cid, channel in summary.channels.items()
     }
-    for cid, (first, last) in _index_spans(summary, stream).items():
+    for cid, (first, last) in _index_spans(summary, stream, remarks).items():
         if cid in infos:
             infos[cid].first, infos[cid].last = first, last
     return infos
@@ -297,13 +299,27 @@ def _message_indexes(stream: BinaryIO, chunk_index: Any) -> dict[int, np.ndarray
     return indexes
 
 
-def _index_spans(summary: Any, stream: BinaryIO) -> dict[int, tuple[float, float]]:
-    """First and last log time per channel, from the message indexes (no decompression)."""
+def _index_spans(
+    summary: Any, stream: BinaryIO, remarks: list[str]
+) -> dict[int, tuple[float, float]]:
+    """First and last log time per channel, from the message indexes (no decompression).
+
+    The message indexes lie outside the summary's CRC: a time outside its chunk's
+    span (which the summary gives) is damage, said in ``remarks``, and the span is
+    kept within the chunk's.
+    """
     spans: dict[int, list[int]] = {}
     for chunk_index in summary.chunk_indexes:
+        start, end = chunk_index.message_start_time, chunk_index.message_end_time
         for channel_id, entries in _message_indexes(stream, chunk_index).items():
             if len(entries):
                 lo, hi = int(entries[:, 0].min()), int(entries[:, 0].max())
+                if lo < start or hi > end:
+                    remarks.append(
+                        f"the message index of the chunk at byte {chunk_index.chunk_start_offset} "
+                        "is damaged (times outside its chunk); time spans are from the chunk index"
+                    )
+                    lo, hi = sorted(min(max(t, start), end) for t in (lo, hi))
                 span = spans.setdefault(channel_id, [lo, hi])
                 span[0], span[1] = min(span[0], lo), max(span[1], hi)
     return {cid: (lo / 1e9, hi / 1e9) for cid, (lo, hi) in spans.items()}

@@ -103,6 +103,11 @@ class Rosbag1Recording:
             _check_index(path)
             reader = Reader(path)
             reader.open()
+            try:
+                _check_entries(reader)
+            except ValueError:
+                reader.close()
+                raise
         except Exception as err:  # noqa: BLE001 - rosbags raises its own, struct.error, and asserts on a damaged index
             # No or damaged index: read the records themselves.
             not_indexed = "not indexed" in str(err)
@@ -227,6 +232,29 @@ def _check_index(path: Path) -> None:
                 if len(entries) != 4 or struct.unpack("<I", entries)[0] * 12 != len(index[1]):
                     msg = "an index record does not match its count"
                     raise ValueError(msg)
+
+
+def _check_entries(reader: Any) -> None:
+    """Raise unless every index entry lies in its chunk's time span and the counts agree.
+
+    Nothing checksums a bag's index: a damaged time in it would show a topic
+    spanning decades, a damaged count a topic with messages it does not have.
+    """
+    spans = {info.pos: (info.start_time, info.end_time) for info in reader.chunk_infos}
+    counts: dict[tuple[int, int], int] = {}
+    for conn_id, entries in reader.indexes.items():
+        for entry in entries:
+            span = spans.get(entry.chunk_pos)
+            if span is None or not span[0] <= entry.time <= span[1]:
+                msg = "an index entry lies outside its chunk's time span"
+                raise ValueError(msg)
+            key = (entry.chunk_pos, conn_id)
+            counts[key] = counts.get(key, 0) + 1
+    for info in reader.chunk_infos:
+        for conn_id, count in info.connection_counts.items():
+            if counts.get((info.pos, conn_id), 0) != count:
+                msg = "a chunk's message count does not match its index"
+                raise ValueError(msg)
 
 
 def _indexed_connections(reader: Any) -> dict[Any, _Connection]:

@@ -357,3 +357,54 @@ def test_lira_topics_warns_on_stderr_of_a_ros1_bag_whose_index_is_gone(
         (t["topic"], t["count"]) for t in whole["topics"]
     ]
     assert whole["damage"] is None
+
+
+def _ros1_records(data: bytes) -> list[tuple[int, bytes, int]]:
+    """``(start, header, data offset)`` of every top-level record of a ROS1 bag."""
+    pos, records = data.index(b"\n") + 1, []
+    while pos + 4 <= len(data):
+        (header_length,) = struct.unpack_from("<I", data, pos)
+        header = data[pos + 4 : pos + 4 + header_length]
+        (data_length,) = struct.unpack_from("<I", data, pos + 4 + header_length)
+        records.append((pos, header, pos + 8 + header_length))
+        pos += 8 + header_length + data_length
+    return records
+
+
+def test_a_damaged_time_in_a_ros1_index_is_a_warning_not_a_topic_spanning_decades(
+    tmp_path: Path, lira: Lira
+) -> None:
+    full = write(tmp_path / "full.bag", CONVENTIONS["franka_ros1"](one_box_timeline()), "bag-bz2")
+    data = bytearray(full.read_bytes())
+    _, _, at = next(r for r in _ros1_records(bytes(data)) if b"op=\x04" in r[1])
+    data[at + 3] ^= 0x40  # the high byte of the first entry's seconds
+    damaged = tmp_path / "damaged.bag"
+    damaged.write_bytes(bytes(data))
+
+    result = lira("topics", damaged, "--json")
+    whole = lira.json("topics", full)["recordings"][0]["topics"]
+
+    assert result.exit_code == 0
+    assert f"lira: warning: {damaged}: the recording is damaged (its index is cut or damaged" in (
+        result.stderr
+    )
+    topics = json.loads(result.stdout)["recordings"][0]["topics"]
+    assert [(t["topic"], t["count"], t["first"], t["last"]) for t in topics] == [
+        (t["topic"], t["count"], t["first"], t["last"]) for t in whole
+    ]
+
+
+def test_a_damaged_time_in_an_mcap_message_index_is_a_warning(tmp_path: Path, lira: Lira) -> None:
+    full = write(tmp_path / "full.mcap", CONVENTIONS["ros2_tf"](one_box_timeline()), "mcap")
+    data = bytearray(full.read_bytes())
+    index = next(offset for offset, opcode, _ in _mcap_records(bytes(data)) if opcode == 0x07)
+    data[index + 9 + 6 + 7] ^= 0x40  # the high byte of the first entry's log time
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(data))
+
+    result = lira("topics", damaged, "--json")
+
+    assert result.exit_code == 0
+    assert "message index of the chunk at byte" in result.stderr
+    assert "lira: warning: " in result.stderr
+    assert all(t["last"] < 2e9 for t in json.loads(result.stdout)["recordings"][0]["topics"])
