@@ -76,13 +76,52 @@ class SceneError(LiraError):
 
 
 class QuitRequested(LiraError):  # noqa: N818 - the teacher's request, not a failure
-    """The teacher stopped a query session; nothing is written (exit 130).
+    """The teacher stopped a query session; nothing is written (exit 130, or 143 after SIGTERM).
 
     Not a failure: the CLI says it as a note, not as an error.
     """
 
-    exit_code = 130
     is_failure = False
+
+    @property
+    def exit_code(self) -> int:  # type: ignore[override]
+        """130 for a quit or Ctrl-C, 143 when SIGTERM stopped it."""
+        return stop_exit_code()
+
+
+class _Stop:
+    """Whether SIGTERM (rather than Ctrl-C) stopped this run of a command."""
+
+    terminated = False
+
+
+_STOP = _Stop()
+
+
+def sigterm_handler() -> Callable[[int, object], None]:
+    """A SIGTERM handler for one run of a command: it stops lira as Ctrl-C does (the same
+    clean-up: temporary files removed, a query keeps what it resolved, the lock released),
+    and :func:`stop_exit_code` then says 143 (128 + 15), which a supervisor reads as SIGTERM.
+    """
+    _STOP.terminated = False
+
+    def handler(signum: int, frame: object) -> None:
+        _STOP.terminated = True
+        raise KeyboardInterrupt
+
+    return handler
+
+
+def stop_exit_code(code: int | None = None) -> int:
+    """The exit code of a stopped run: 143 after SIGTERM, else 130 (Ctrl-C, quit).
+
+    Args:
+        code: The code the stop was given (typer says 130 for any interrupt); another
+            code is kept.
+    """
+    if code is not None and code != 130:
+        return code
+    return 143 if _STOP.terminated else 130
 
 
 def missing(path: object, what: str, fix: str) -> str:

@@ -14,7 +14,7 @@ from typing import Any
 import typer
 from typer.core import TyperGroup
 
-from ..errors import LiraError
+from ..errors import LiraError, sigterm_handler, stop_exit_code
 from .output import error_line, note_line, use_flags
 
 _TRACEBACK_FLAG = "--traceback"
@@ -130,7 +130,7 @@ class LiraGroup(TyperGroup):
         else:
             # SIGTERM stops lira as Ctrl-C does: temporary files are removed, a query keeps
             # what it resolved, and the lock on the task is released.
-            previous = _on_sigterm(signal.default_int_handler)
+            previous = _on_sigterm(sigterm_handler())
             try:
                 # Overflow in absurd input is caught where it matters; never a raw numpy warning.
                 with warnings.catch_warnings():
@@ -171,12 +171,12 @@ def _run(
         )
     except (typer.Exit, typer.Abort, KeyboardInterrupt, EOFError) as err:
         exit_code = getattr(err, "exit_code", None)
-        return int(exit_code) if exit_code is not None else 130
+        return stop_exit_code(None if exit_code is None else int(exit_code))
     except Exception as err:  # noqa: BLE001 - every failure becomes one line, not a traceback
         if show_traceback:
             traceback.print_exc()
         return _report(err)
-    return int(result) if isinstance(result, int) else 0
+    return stop_exit_code(int(result)) if isinstance(result, int) else 0  # typer says 130
 
 
 def _report(err: Exception) -> int:
