@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import shlex
@@ -257,7 +256,7 @@ def learn(
     target = output or into or Path("task.json")
     check_output(target, "-o" if output else "--into" if into else "the task file", demos)
     model_in = load_model(into) if into is not None else None
-    if model_in is None and not force and target != STDOUT and target.exists():
+    if model_in is None and not force and target != STDOUT and target.is_file():
         _refuse_to_replace(target)
     given = {
         name: value
@@ -591,7 +590,7 @@ def _query(
     force: bool,
     view_port: int,
 ) -> None:
-    from ..model.files import locked
+    from ..model.files import query_lock
     from ..query import QuerySettings
 
     check_numbers(
@@ -613,11 +612,11 @@ def _query(
         msg = "--protocol jsonl writes its events on standard output: give --out and --plan a file, not -"
         raise UsageError(msg)
     if not force:
-        if out is not None and out != STDOUT and out.exists() and out.resolve() != task.resolve():
+        if out is not None and out != STDOUT and out.is_file() and out.resolve() != task.resolve():
             _refuse_to_replace(out, "--out")
-        if plan is not None and plan != STDOUT and plan.exists():
+        if plan is not None and plan != STDOUT and plan.is_file():
             _refuse_a_foreign_plan(plan)
-    with locked(task) if not dry_run else contextlib.nullcontext():
+    with query_lock(task, out, dry_run=dry_run):
         _run_locked(
             task,
             scene,

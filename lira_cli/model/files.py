@@ -6,13 +6,14 @@ naming the file, with one detail line per invalid field.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import stat
 import sys
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -188,7 +189,12 @@ def replace_together(outputs: Sequence[tuple[Path, Callable[[Path], None]]]) -> 
         ModelError: Writing failed; nothing was changed.
     """
     to_stdout = [write for path, write in outputs if Path(path) == STREAM]
-    outputs = [(path, write) for path, write in outputs if Path(path) != STREAM]
+    through = [(Path(path), write) for path, write in outputs if is_special(Path(path))]
+    outputs = [
+        (path, write)
+        for path, write in outputs
+        if Path(path) != STREAM and not is_special(Path(path))
+    ]
     targets = [_target(Path(path)) for path, _ in outputs]
     temporaries: list[Path] = []
     try:
@@ -204,10 +210,66 @@ def replace_together(outputs: Sequence[tuple[Path, Callable[[Path], None]]]) -> 
             msg = f"{where}: cannot be written ({err.strerror or err}); nothing was changed"
             raise ModelError(msg) from err
         raise
-    for tmp, target in zip(temporaries, targets, strict=True):
-        os.replace(tmp, target)
+    _rename_all(temporaries, targets)
+    for path, write in through:
+        _write_through(path, write)
     for write in to_stdout:
         _to_stdout(write)
+
+
+def is_special(path: Path) -> bool:
+    """``path`` is there but is no regular file (a named pipe, a device such as /dev/null).
+
+    Such an output is written through, like standard output: never read first (a pipe
+    would wait for a writer that never comes), never replaced by a rename.
+    """
+    if path == STREAM:
+        return False
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        return False
+    return not stat.S_ISREG(mode) and not stat.S_ISDIR(mode)
+
+
+def _rename_all(temporaries: Sequence[Path], targets: Sequence[Path]) -> None:
+    """Rename each temporary over its target; a failure removes every temporary left."""
+    done: list[Path] = []
+    for tmp, target in zip(temporaries, targets, strict=True):
+        try:
+            os.replace(tmp, target)
+        except BaseException as err:
+            for left in temporaries[len(done) :]:
+                left.unlink(missing_ok=True)
+            if not isinstance(err, OSError):
+                raise
+            why = err.strerror or str(err)
+            if err.errno == errno.EXDEV:
+                why += ": it is on another file system than its folder (a mount)"
+            elif err.errno in (errno.EPERM, errno.EACCES):
+                why += " (an immutable or protected file?)"
+            changed = (
+                f"{', '.join(str(p) for p in done)} {'was' if len(done) == 1 else 'were'} written"
+                if done
+                else "nothing was changed"
+            )
+            msg = f"{target}: cannot be replaced ({why}); {changed}"
+            raise ModelError(msg) from err
+        done.append(target)
+
+
+def _write_through(path: Path, write: Callable[[Path], None]) -> None:
+    """What ``write`` would put in a file, written into ``path`` as it is (a pipe, a device)."""
+    with tempfile.TemporaryDirectory() as folder:
+        tmp = Path(folder) / "out"
+        write(tmp)
+        data = tmp.read_bytes()
+    try:
+        with path.open("wb") as stream:
+            stream.write(data)
+    except OSError as err:
+        msg = f"{path}: cannot be written ({err.strerror or err})"
+        raise ModelError(msg) from err
 
 
 def _to_stdout(write: Callable[[Path], None]) -> None:
@@ -223,17 +285,42 @@ def _to_stdout(write: Callable[[Path], None]) -> None:
     sys.stdout.flush()
 
 
+def query_lock(task: Path, out: Path | None, *, dry_run: bool) -> AbstractContextManager[None]:
+    """The lock a query holds while it runs: on the file it will write.
+
+    That is the task, or the ``--out`` file instead (so that queries of one task,
+    each with its own ``--out``, run side by side); nothing with ``--dry-run``,
+    ``--out -`` or an output that is no regular file.
+    """
+    if dry_run or out == STREAM:
+        return nullcontext()
+    if out is None:
+        return locked(
+            task, fix="finish that one first, or give this one --out elsewhere or --dry-run"
+        )
+    if is_special(out):
+        return nullcontext()
+    return locked(
+        out,
+        doing="written",
+        fix="finish that one first, or give this one another --out",
+    )
+
+
 @contextmanager
-def locked(path: Path, doing: str = "queried") -> Iterator[None]:
+def locked(
+    path: Path, doing: str = "queried", fix: str = "finish that one first"
+) -> Iterator[None]:
     """Hold an advisory lock on ``path`` (a ``.NAME.lock`` file beside it) while the block runs.
 
     Raises:
-        UsageError: Another lira holds it; the message names its process.
+        UsageError: Another lira holds it; the message names its process and ``fix``.
     """
     if fcntl is None:  # no advisory locks on Windows
         yield  # type: ignore[unreachable]
         return
-    lock = path.with_name(f".{path.name}.lock")
+    real = _target(path)
+    lock = real.with_name(f".{real.name}.lock")
     while True:
         try:
             fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
@@ -245,10 +332,7 @@ def locked(path: Path, doing: str = "queried") -> Iterator[None]:
         except BlockingIOError:
             other = os.read(fd, 64).decode(errors="replace").strip() or "unknown"
             os.close(fd)
-            msg = (
-                f"{path} is being {doing} by another lira (process {other}); "
-                "finish that one first, or give this one --dry-run or --out"
-            )
+            msg = f"{path} is being {doing} by another lira (process {other}); {fix}"
             raise UsageError(msg) from None
         try:
             same = os.stat(lock).st_ino == os.fstat(fd).st_ino

@@ -203,20 +203,141 @@ def test_a_second_query_of_a_task_in_use_is_refused_naming_the_other_process(
     assert not (tmp_path / f".{task.name}.lock").exists()
 
 
-def test_sigterm_while_writing_leaves_no_temporary_file(
-    lira: Lira, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+@pytest.mark.parametrize(("signum", "code"), [("SIGTERM", 143), ("SIGINT", 130)])
+def test_a_signal_while_writing_leaves_no_temporary_file_and_exits_128_plus_its_number(
+    lira: Lira, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, signum: str, code: int
 ) -> None:
     import os
     import signal
 
     demo = one_box_demo(tmp_path / "d.bag")
     out = tmp_path / "task.json"
-    monkeypatch.setattr(os, "fsync", lambda fd: os.kill(os.getpid(), signal.SIGTERM))
+    monkeypatch.setattr(os, "fsync", lambda fd: os.kill(os.getpid(), getattr(signal, signum)))
 
     result = lira("learn", demo, "-o", out)
 
-    assert result.exit_code == 130
+    assert result.exit_code == code
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.bag"]
+
+
+def test_sigterm_stops_a_query_with_143_keeping_what_was_resolved_and_releasing_the_lock(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    import signal
+    import subprocess
+    import sys
+
+    task = copy_task(learned["boxes"], tmp_path)
+    command = [sys.executable, "-m", "lira_cli", "query", str(task), "--scene", str(BROKEN)]
+    with subprocess.Popen(
+        [*command, "--protocol", "jsonl"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    ) as proc:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            if json.loads(line)["event"] == "ask":
+                proc.send_signal(signal.SIGTERM)
+                break
+        _, stderr = proc.communicate(timeout=60)
+
+    assert proc.returncode == 143, stderr
+    assert "Traceback" not in stderr
+    assert load(task)["progress"][0]["segments"][0]["index"] == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["task.json"]
+
+
+def test_a_failed_rename_leaves_no_temporary_file(
+    lira: Lira, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import errno
+    import os
+
+    demo = one_box_demo(tmp_path / "d.bag")
+    out = tmp_path / "task.json"
+
+    def other_file_system(src: object, dst: object) -> None:
+        raise OSError(errno.EXDEV, "Invalid cross-device link")
+
+    monkeypatch.setattr(os, "replace", other_file_system)
+    result = lira("learn", demo, "-o", out, "--force")
+
+    assert_clean_failure(result, 1, f"{out}: cannot be replaced", "another file system")
+    assert "nothing was changed" in result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.bag"]
+
+
+def test_an_immutable_task_is_not_replaced_and_no_temporary_file_is_left(
+    lira: Lira, tmp_path: Path
+) -> None:
+    import shutil
+    import subprocess
+
+    demo = one_box_demo(tmp_path / "d.bag")
+    out = tmp_path / "task.json"
+    assert lira("learn", demo, "-o", out).exit_code == 0
+    before = out.read_bytes()
+    if (
+        shutil.which("chattr") is None
+        or subprocess.run(["chattr", "+i", str(out)], capture_output=True, check=False).returncode
+    ):
+        pytest.skip("chattr +i is not available here (needs root and a file system that has it)")
+    try:
+        result = lira("learn", demo, "-o", out, "--force")
+    finally:
+        subprocess.run(["chattr", "-i", str(out)], check=True)
+
+    assert_clean_failure(result, 1, f"{out}: cannot be replaced", "nothing was changed")
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.bag", "task.json"]
+
+
+def test_an_output_that_is_a_named_pipe_is_written_through_without_being_read(
+    lira: Lira, tmp_path: Path
+) -> None:
+    import os
+    import threading
+
+    demo = one_box_demo(tmp_path / "d.bag")
+    fifo = tmp_path / "out.fifo"
+    os.mkfifo(fifo)
+    received: list[bytes] = []
+    reader = threading.Thread(target=lambda: received.append(fifo.read_bytes()), daemon=True)
+    reader.start()
+
+    result = lira("learn", demo, "-o", fifo)
+    reader.join(timeout=60)
+
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(received[0])["segments"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.bag", "out.fifo"]
+    assert lira("learn", demo, "-o", "/dev/null").exit_code == 0
+
+
+def test_queries_of_one_task_with_different_out_files_run_side_by_side(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    import os
+
+    from lira_cli.model.files import query_lock
+
+    task = copy_task(learned["boxes"], tmp_path)
+    one, two = tmp_path / "one.json", tmp_path / "two.json"
+    with query_lock(task, one, dry_run=False):  # another lira writing one.json
+        beside = lira("query", task, "--scene", BROKEN, "--out", two, stdin="y\n")
+        same = lira("query", task, "--scene", BROKEN, "--out", one, stdin="y\n")
+        over = lira("query", task, "--scene", BROKEN, stdin="y\n")
+
+    assert beside.exit_code == 0, beside.stderr
+    assert load(two)["history"]
+    assert_clean_failure(
+        same, 2, f"{one} is being written by another lira (process {os.getpid()})", "another --out"
+    )
+    assert "--dry-run or --out" not in same.stderr
+    assert over.exit_code == 0, over.stderr
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".lock")]
 
 
 def test_a_plan_that_cannot_be_written_changes_no_file(
