@@ -152,8 +152,8 @@ class Lira:
     def __init__(self) -> None:
         self.runner = CliRunner()
 
-    def __call__(self, *args: str | Path, stdin: str | None = None) -> Result:
-        """Run ``lira ARGS``, with ``stdin`` as its standard input."""
+    def __call__(self, *args: str | Path, stdin: str | bytes | None = None) -> Result:
+        """Run ``lira ARGS``, with ``stdin`` (text, or raw bytes) as its standard input."""
         return self.runner.invoke(app, [str(a) for a in args], input=stdin)
 
     def json(self, *args: str | Path) -> Any:

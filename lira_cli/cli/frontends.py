@@ -19,7 +19,7 @@ from ..errors import LiraError
 from ..geometry.transforms import FloatArray
 from ..model import Answer, Pose
 from ..query import Ask, Done, Event, Invalid, Resolved, Session
-from ..query.answers import parse_answer_line
+from ..query.answers import answer_lines, parse_answer_line
 from .output import note_line, warning_line
 from .querying import Outcome, text_summary
 from .render import candidate_name
@@ -142,8 +142,7 @@ def event_json(event: Event, written: str | None = None) -> dict[str, Any]:
 
 
 def _lines(stream: TextIO) -> Iterator[str]:
-    for line in stream:
-        yield line.rstrip("\n")
+    return answer_lines(stream)
 
 
 class FrontEnd(Protocol):

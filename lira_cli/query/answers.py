@@ -10,10 +10,12 @@ finite), and what the JSON parser still raises on absurd input is caught.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import re
-from typing import Any
+from collections.abc import Iterator
+from typing import Any, TextIO
 
 from pydantic import ValidationError
 
@@ -29,6 +31,21 @@ MAX_DEPTH = 32
 _INT_DIGITS = 18
 
 _STRINGS = re.compile(r'"(?:[^"\\]|\\.)*"')
+
+
+def answer_lines(stream: TextIO) -> Iterator[str]:
+    """The lines of the teacher's (or a program's) stream, without their newline.
+
+    Bytes that are not UTF-8 become U+FFFD, so that such a line is a malformed
+    answer like any other instead of ending the query with a decoding error.
+    """
+    reconfigure = getattr(stream, "reconfigure", None)
+    if reconfigure is not None:
+        # A stream that cannot change its decoding is read as it is.
+        with contextlib.suppress(ValueError, OSError):
+            reconfigure(errors="replace")
+    for line in stream:
+        yield line.rstrip("\n")
 
 
 def _depth(line: str) -> int:

@@ -134,6 +134,30 @@ def test_an_absurd_answer_line_is_an_invalid_event_and_the_question_is_asked_aga
     assert "internal error" not in result.stderr
 
 
+@pytest.mark.parametrize("protocol", ["text", "jsonl"])
+def test_answer_bytes_that_are_not_utf8_are_a_malformed_answer(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path, protocol: str
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    yes = b'{"answer": "yes"}' if protocol == "jsonl" else b"y"
+
+    result = lira(
+        "query",
+        task,
+        "--scene",
+        BROKEN,
+        "--dry-run",
+        "--protocol",
+        protocol,
+        stdin=b"\xff\xfe\x80\n" + yes + b"\n",
+    )
+
+    assert result.exit_code == 0, result.stderr
+    assert "internal error" not in result.stderr
+    if protocol == "jsonl":
+        assert "invalid" in [json.loads(line)["event"] for line in result.stdout.splitlines()]
+
+
 def test_symbolic_link_loops_are_named_as_such(lira: Lira, tmp_path: Path) -> None:
     one, two = tmp_path / "one.bag", tmp_path / "two.bag"
     one.symlink_to(two)
