@@ -216,27 +216,34 @@ _JSON = st.recursive(
 def answer_lines(draw: Any) -> str:  # noqa: PLR0911 - one return per kind of line
     """A line a program might send: any JSON, an answer with odd fields, or an attack on the parser."""
     field = st.sampled_from(["answer", "direction", "position", "extra"])
-    kind = st.sampled_from(["yes", "no", "skip", "push", "move", "maybe", 7, None, []])
+    kind: st.SearchStrategy[object] = st.sampled_from(
+        ["yes", "no", "skip", "push", "move", "maybe", 7, None, []]
+    )
     answer = st.fixed_dictionaries(
         {"answer": kind}, optional={"direction": _JSON, "position": _JSON}
     )
-    depth = draw(st.integers(1, 200_000))
-    digits = draw(st.integers(1, 20_000))
+    depth: int = draw(st.integers(1, 200_000))
+    digits: int = draw(st.integers(1, 20_000))
+    length: int = draw(st.integers(0, 300_000))
     choice = draw(st.integers(0, 6))
     if choice == 0:
         return json.dumps(draw(_JSON))
     if choice == 1:
         return json.dumps(draw(answer | st.dictionaries(field, _JSON, max_size=3)))
     if choice == 2:
-        return draw(st.sampled_from("[{")) * depth + draw(st.sampled_from(["", "]" * depth, "}"]))
+        opening: str = draw(st.sampled_from("[{"))
+        closing: str = draw(st.sampled_from(["", "]" * depth, "}"]))
+        return opening * depth + closing
     if choice == 3:
-        number = draw(st.sampled_from(["1", "-1", "0.", "1e"])) + "9" * digits
+        number = str(draw(st.sampled_from(["1", "-1", "0.", "1e"]))) + "9" * digits
         return '{"answer": "push", "direction": [' + number + ", 0, 0]}"
     if choice == 4:
-        return '{"answer": "move", "x": "' + "a" * draw(st.integers(0, 300_000)) + '"}'
+        return '{"answer": "move", "x": "' + "a" * length + '"}'
     if choice == 5:
-        return draw(st.binary(max_size=64)).decode("utf-8", "surrogateescape")
-    return draw(st.text(max_size=64)).replace("\n", " ")
+        raw: bytes = draw(st.binary(max_size=64))
+        return raw.decode("utf-8", "surrogateescape")
+    text: str = draw(st.text(max_size=64))
+    return text.replace("\n", " ")
 
 
 @settings(FUZZ, max_examples=500)
