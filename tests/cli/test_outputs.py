@@ -400,3 +400,39 @@ def test_dash_cannot_be_the_task_scene_or_a_jsonl_output_of_a_query(
     result, events = query_jsonl(lira, [task, "--scene", BROKEN, "--plan", "-"], [])
     assert_clean_failure(result, 2, "--protocol jsonl writes its events on standard output")
     assert [e["event"] for e in events] == ["error", "done"]
+
+
+def test_two_query_processes_of_one_task_with_their_own_out_both_finish(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    import subprocess
+    import sys
+
+    task = copy_task(learned["boxes"], tmp_path)
+    before = task.read_bytes()
+
+    def start(out: Path) -> subprocess.Popen[str]:
+        command = [sys.executable, "-m", "lira_cli", "query", str(task), "--scene", str(BROKEN)]
+        proc = subprocess.Popen(
+            [*command, "--out", str(out), "--protocol", "jsonl"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        assert proc.stdout is not None
+        for line in proc.stdout:  # holding its lock, waiting for the answer
+            if json.loads(line)["event"] == "ask":
+                break
+        return proc
+
+    one, two = tmp_path / "one.json", tmp_path / "two.json"
+    first, second = start(one), start(two)
+    same = lira("query", task, "--scene", BROKEN, "--out", one, stdin="y\n")
+    results = [proc.communicate('{"answer": "yes"}\n', timeout=60) for proc in (first, second)]
+
+    assert [first.returncode, second.returncode] == [0, 0], results
+    assert load(one)["history"]
+    assert load(two)["history"]
+    assert task.read_bytes() == before
+    assert_clean_failure(same, 2, f"{one} is being written by another lira (process {first.pid})")
