@@ -162,9 +162,19 @@ def survey(path: Path, spec: RoleSpec, progress: ProgressCallback | None = None)
         frames=[_frame_row(inv, frame, frame_roles) for frame in inv.tf.frames],
         roles=roles,
         problems=problems,
-        warnings=inv.reading_warnings(),
+        warnings=inv.reading_warnings() + _unreadable_topics(inv),
         damage=inv.report.damage,
     )
+
+
+def _unreadable_topics(inv: Inventory) -> list[str]:
+    """A warning for each topic whose messages cannot be decoded (a definition that does not
+    parse), which reading did not already give: its row says why, stderr says it too."""
+    return [
+        f"{inv.path}: topic {t.topic} cannot be read: {t.problem}"
+        for t in inv.topics
+        if t.problem and t.topic not in inv.report.skipped
+    ]
 
 
 def _mark(

@@ -87,7 +87,7 @@ def test_a_static_tf_message_with_many_edges(lira: Lira) -> None:
 
 
 @needs_real
-def test_unparseable_service_schemas_are_reported_and_skipped(lira: Lira) -> None:
+def test_unparseable_service_schemas_are_reported_skipped_and_warned_about(lira: Lira) -> None:
     report = lira.json("topics", REAL / "topics_and_services_mcap")["recordings"][0]
 
     topics = {t["topic"]: t for t in report["topics"]}
@@ -95,6 +95,9 @@ def test_unparseable_service_schemas_are_reported_and_skipped(lira: Lira) -> Non
     assert topics["/add_two_ints/_service_event"]["role"] == "skipped"
     assert topics["/parameter_events"]["problem"] is None
     assert topics["/parameter_events"]["count"] == 7
+    stderr = lira("topics", REAL / "topics_and_services_mcap").stderr
+    assert "lira: warning: " in stderr
+    assert "topic /add_two_ints/_service_event cannot be read" in stderr
 
 
 @needs_real
