@@ -107,3 +107,24 @@ def test_rosbag2_whose_metadata_qos_differs_from_the_database(lira: Lira) -> Non
     topics = {t["topic"]: t for t in report["topics"]}
     assert topics["/topic"]["count"] == 10
     assert topics["/topic"]["types"] == ["std_msgs/String"]
+
+
+@needs_real
+def test_a_damaged_sequence_count_is_decoded_one_by_one_not_unrolled_into_gigabytes(
+    lira: Lira, tmp_path: Path
+) -> None:
+    import resource
+    import time
+
+    data = (REAL / "example.bag").read_bytes()
+    damaged = tmp_path / "damaged.bag"
+    damaged.write_bytes(data[:260676] + data[260681:])  # five bytes cut out of a /tf message
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    start = time.perf_counter()
+
+    result = lira("topics", damaged)
+
+    assert time.perf_counter() - start < 10  # unrolled, it took half a minute and gigabytes
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 1_000_000  # KiB
+    assert result.exit_code == 0, result.stderr
+    assert "lira: warning: " in result.stderr
