@@ -18,6 +18,7 @@ from ..errors import SceneError
 from ..geometry.transforms import FloatArray
 from ..learn.ranking import doubtful
 from ..model import Answer, Plan, PlanSegment, Progress, TaskModel, transforms_from_poses
+from ..model.files import path_text
 from .events import Ask, Done, Event, Invalid, Resolved
 from .feedback import Keep, Refuse, Skip
 from .grouping import Group, place_candidates
@@ -108,7 +109,10 @@ class Session:
     def plan_document(self, task: str) -> Plan:
         """The plan so far."""
         return Plan(
-            task=task, scene=self.scene.source, base_frame=self.model.base_frame, segments=self.plan
+            task=path_text(task),
+            scene=self.scene.source,
+            base_frame=self.model.base_frame,
+            segments=self.plan,
         )
 
     @property

@@ -219,6 +219,24 @@ def test_a_recording_with_a_non_utf8_file_name_is_learned_with_its_name_escaped(
     assert sources[0].endswith("\\xff\\xfe.bag")
 
 
+def test_a_task_and_scene_with_non_utf8_names_are_queried_into_a_plan(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    folder = os.fsencode(tmp_path)
+    task = Path(os.fsdecode(os.path.join(folder, b"\xfe.json")))
+    task.write_text(learned["boxes"].read_text())
+    scene = Path(os.fsdecode(os.path.join(folder, b"\xff.json")))
+    scene.write_text(BROKEN.read_text())
+    plan = tmp_path / "plan.json"
+
+    result = lira("query", task, "--scene", scene, "--plan", plan, stdin="y\ny\n")
+
+    assert result.exit_code == 0, result.stderr
+    written = json.loads(plan.read_text())
+    assert written["task"].endswith("\\xfe.json")
+    assert written["scene"].endswith("\\xff.json")
+
+
 def test_a_pipe_is_read_as_a_json_scene_or_task_and_refused_as_a_recording(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
