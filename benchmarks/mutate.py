@@ -117,7 +117,7 @@ MUTATIONS = [
     ),
     Mutation(
         name="mcap-chunk-crc",
-        path="lira_cli/recording/mcap.py",
+        path="lira_cli/recording/mcap_walk.py",
         old="    if crc and zlib.crc32(data) != crc:\n",
         new="    if False:\n",
         promise="an MCAP chunk whose CRC does not match is damage",

@@ -5,14 +5,12 @@ The words are :data:`~lira_cli.model.answers.ANSWERS`; this module only reads th
 
 from __future__ import annotations
 
-import json
 import math
-from typing import Any
-
-from pydantic import ValidationError
 
 from ..model import Answer
 from ..model.answers import ANSWERS
+from ..query import Invalid
+from ..query.answers import parse_answer_line
 
 
 class Quit:
@@ -81,44 +79,13 @@ def parse_text_answer(line: str) -> Parsed:
     return f"unknown answer {line.strip()!r}; type help for the list"
 
 
-def parse_json_answer(line: str) -> Parsed:  # noqa: PLR0911 - one return per kind of mistake
-    """One line of the JSON-lines protocol: an :class:`Answer`, :data:`QUIT`, or an error message."""
-    try:
-        data = json.loads(line)
-    except json.JSONDecodeError as err:
-        return f"not valid JSON: {err.msg} at column {err.colno}"
-    if not isinstance(data, dict) or "answer" not in data:
-        return 'expected an object with an "answer" field, e.g. {"answer": "yes"}'
-    kind = data["answer"]
-    if kind == "quit":
+def parse_json_answer(line: str) -> Parsed:
+    """One line of the JSON-lines protocol: an :class:`Answer`, :data:`QUIT`, or an error message
+    (read within limits by :func:`~lira_cli.query.answers.parse_answer_line`)."""
+    answer = parse_answer_line(line)
+    if answer is None:
         return QUIT
-    extra = set(data) - {"answer", "direction", "position"}
-    if extra:
-        return f"unknown field(s) {', '.join(sorted(extra))}"
-    if kind == "push" and not _finite_triple(data.get("direction")):
-        return 'a push needs "direction": [dx, dy, dz] with three finite numbers'
-    if kind == "push" and math.hypot(*data["direction"]) == 0.0:
-        return "a push needs a direction of non-zero length"
-    if kind == "move" and not _finite_triple(data.get("position")):
-        return 'a move needs "position": [x, y, z] with three finite numbers'
-    try:
-        return Answer(kind=kind, direction=data.get("direction"), position=data.get("position"))
-    except ValidationError as err:
-        problem = err.errors()[0]
-        where = ".".join(str(p) for p in problem["loc"])
-        answers = ", ".join(ANSWERS.names(protocol=True))
-        return f"{where}: {problem['msg']} (answers: {answers})".replace("kind", "answer")
-
-
-def _finite_triple(value: Any) -> bool:
-    return (
-        isinstance(value, list)
-        and len(value) == 3
-        and all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-            for v in value
-        )
-    )
+    return answer.message if isinstance(answer, Invalid) else answer
 
 
 __all__ = ["QUIT", "TEXT_HELP", "Parsed", "Quit", "parse_json_answer", "parse_text_answer"]

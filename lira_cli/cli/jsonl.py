@@ -8,6 +8,7 @@ from typing import Any, TextIO
 
 from ..model import Answer, Pose
 from ..query import Ask, Event, Invalid, Resolved, Session
+from ..query.answers import answer_lines
 from .answers import QUIT, Quit, parse_json_answer
 from .querying import FrontEnd, Outcome
 
@@ -45,9 +46,8 @@ def event_json(event: Event, written: str | None = None) -> dict[str, Any]:
 
 
 def lines(stream: TextIO) -> Iterator[str]:
-    """The lines of ``stream``, without their newlines."""
-    for line in stream:
-        yield line.rstrip("\n")
+    """The lines of ``stream``, without their newlines (bytes that are not UTF-8 replaced)."""
+    return answer_lines(stream)
 
 
 class JsonLines(FrontEnd):

@@ -23,6 +23,7 @@ from .options import (
     check_output,
     given,
     listing,
+    plural,
     refuse_to_replace,
     role_spec,
 )
@@ -146,14 +147,8 @@ def learn(
         max_gap=max_gap,
     )
     check_numbers(
-        positive={"--manipulation-distance": manipulation_distance, "--max-gap": max_gap},
-        non_negative={
-            "--min-dwell": min_dwell,
-            "--min-displacement": min_displacement,
-            "--variance-tolerance": variance_tolerance,
-            "--closed-below": closed_below,
-            "--open-above": open_above,
-        },
+        positive={_flag(n): v for n, v in thresholds.items() if n in POSITIVE},
+        non_negative={_flag(n): v for n, v in thresholds.items() if n not in POSITIVE},
     )
     for demo in demos:
         check_recording_path(demo)
@@ -163,7 +158,7 @@ def learn(
         raise UsageError(msg)
     check_output(target, "-o" if output else "--into" if into else "the task file", demos)
     model_in = load_model(into) if into is not None else None
-    if model_in is None and not force and target != STDOUT and target.exists():
+    if model_in is None and not force and target != STDOUT and target.is_file():
         refuse_to_replace(target)
     settings = Settings(**thresholds, pairs=pairs)
     count = workers if workers is not None else default_workers(demos)
@@ -186,10 +181,18 @@ def learn(
         return
     note_line(
         f"wrote {'the task to standard output' if target == STDOUT else target}: "
-        f"{len(model.segments)} segments from {len(model.demonstrations)} "
-        f"demonstration{'s' if len(model.demonstrations) != 1 else ''}, {resolved(model)} resolved, "
-        f"frames {listing(model.frames)}; see 'lira inspect {shlex.quote(str(target))}'"
+        f"{len(model.segments)} segments from {plural(len(model.demonstrations), 'demonstration')}, "
+        f"{resolved(model)} resolved, frames {listing(model.frames)}; "
+        f"see 'lira inspect {shlex.quote(str(target))}'"
     )
+
+
+#: Thresholds that must be greater than 0 (the others must not be negative).
+POSITIVE = frozenset({"manipulation_distance", "max_gap"})
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
 
 
 def resolved(model: TaskModel) -> int:

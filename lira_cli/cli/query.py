@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
 import sys
 from dataclasses import dataclass
@@ -76,11 +75,11 @@ class QueryRun:
             if (
                 out is not None
                 and out != STDOUT
-                and out.exists()
+                and out.is_file()
                 and out.resolve() != self.task.resolve()
             ):
                 refuse_to_replace(out, "--out")
-            if self.plan is not None and self.plan != STDOUT and self.plan.exists():
+            if self.plan is not None and self.plan != STDOUT and self.plan.is_file():
                 refuse_a_foreign_plan(self.plan)
 
 
@@ -225,12 +224,12 @@ def query(
 def _run(run: QueryRun, settings: QuerySettings) -> None:
     """Lock the task, load it and the scene, and run the session through its front end."""
     from ..model import load_model
-    from ..model.files import locked
+    from ..model.files import query_lock
     from ..query import Session, load_scene
     from .frontends import Viewing, asking_front, stdin_stdout
     from .querying import FrontEnd, Outputs, run_query
 
-    with locked(run.task) if not run.dry_run else contextlib.nullcontext():
+    with query_lock(run.task, run.out, dry_run=run.dry_run):
         model = load_model(run.task)
         the_scene = load_scene(run.scene, run.spec, run.at, model.parameters.max_gap)
         for note in the_scene.notes:

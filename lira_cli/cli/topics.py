@@ -18,7 +18,7 @@ from .options import (
     WorkersOption,
     role_spec,
 )
-from .output import in_flags, read_progress, stdout_console
+from .output import in_flags, read_progress, stdout_console, warning_line
 
 
 def topics(
@@ -43,6 +43,8 @@ def topics(
     else:
         with read_progress() as progress:
             surveys = [survey(path, spec, progress(path)) for path in recordings]
+    for warning in (w for s in surveys for w in s.warnings):
+        warning_line(warning)
     if as_json:
         described = [s.as_json() for s in surveys]
         for entry in described:

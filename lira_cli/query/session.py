@@ -19,6 +19,7 @@ from ..geometry.transforms import FloatArray
 from ..learn.ranking import doubtful
 from ..model import Answer, Plan, PlanSegment, Progress, TaskModel, transforms_from_poses
 from ..model.answers import ANSWERS
+from ..model.files import path_text
 from .events import Ask, Done, Event, Invalid, Resolved
 from .feedback import Keep, Refuse, Skip
 from .grouping import Group, place_candidates
@@ -109,7 +110,10 @@ class Session:
     def plan_document(self, task: str) -> Plan:
         """The plan so far."""
         return Plan(
-            task=task, scene=self.scene.source, base_frame=self.model.base_frame, segments=self.plan
+            task=path_text(task),
+            scene=self.scene.source,
+            base_frame=self.model.base_frame,
+            segments=self.plan,
         )
 
     @property

@@ -8,7 +8,6 @@ recorder that was killed) or with a damaged chunk is read up to the damage.
 
 from __future__ import annotations
 
-import io
 import struct
 import zlib
 from collections.abc import Collection, Iterable, Iterator
@@ -18,7 +17,6 @@ from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
-from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.reader import SeekingReader
 from mcap.records import Channel, Schema
@@ -42,11 +40,9 @@ from .base import (
     topics_from_connections,
     until_damage,
 )
-from .codecs import decompress, decompress_prefix
 from .columns import gather
+from .mcap_walk import MAGIC, DamageError, chunk_data, inner_records, read_record, walk
 from .typesys import SCHEMA_FORMATS, DefinitionFormat, codec_for
-
-MAGIC = b"\x89MCAP0\r\n"
 
 
 def sniff(path: Path, head: bytes) -> bool:
@@ -134,9 +130,9 @@ class McapRecording:
     def _channel_infos(self) -> dict[int, _ChannelInfo]:
         if self._channels is None:
             self._channels = (
-                _summary_channels(self._summary, self._file)
+                _summary_channels(self._summary, self._file, self.report.remarks)
                 if self._summary is not None
-                else _scanned_channels(until_damage(_walk(self._file), self.report))
+                else _scanned_channels(until_damage(walk(self._file), self.report))
             )
         return self._channels
 
@@ -167,7 +163,10 @@ class McapRecording:
         # The header record, read here: the mcap library would allocate whatever its
         # length field says, and a damaged one says gigabytes.
         self._file.seek(len(MAGIC))
-        record = _read_record(self._file)
+        try:
+            record = read_record(self._file)
+        except DamageError:  # a file cut inside its header: the read says how it is damaged
+            return facts
         if record is None or record[1] != Opcode.HEADER or not record[3]:
             return facts
         body, pos = record[2], 0
@@ -197,7 +196,7 @@ class McapRecording:
             # Without a summary the file is walked record by record; a chunk cut short by
             # the end of the file, as a killed recorder leaves its last one, still gives
             # the messages of its complete compression blocks.
-            records = until_damage(_walk(self._file), self.report)
+            records = until_damage(walk(self._file), self.report)
             yield from gathered(_messages_of(records, wanted), lambda cid: wanted[cid].info)
             return
         blocks = _indexed_blocks(self._file, self._summary, wanted)
@@ -233,7 +232,9 @@ def _summary_crc_problem(stream: BinaryIO) -> str | None:
     return None
 
 
-def _summary_channels(summary: Any, stream: BinaryIO) -> dict[int, _ChannelInfo]:
+def _summary_channels(
+    summary: Any, stream: BinaryIO, remarks: list[str]
+) -> dict[int, _ChannelInfo]:
     """Channels with counts from the summary and time spans from the message indexes."""
     counts = summary.statistics.channel_message_counts if summary.statistics else {}
     infos = {
@@ -244,7 +245,7 @@ def _summary_channels(summary: Any, stream: BinaryIO) -> dict[int, _ChannelInfo]
         )
         for cid, channel in summary.channels.items()
     }
-    for cid, (first, last) in _index_spans(summary, stream).items():
+    for cid, (first, last) in _index_spans(summary, stream, remarks).items():
         if cid in infos:
             infos[cid].first, infos[cid].last = first, last
     return infos
@@ -273,13 +274,27 @@ def _message_indexes(stream: BinaryIO, chunk_index: Any) -> dict[int, np.ndarray
     return indexes
 
 
-def _index_spans(summary: Any, stream: BinaryIO) -> dict[int, tuple[float, float]]:
-    """First and last log time per channel, from the message indexes (no decompression)."""
+def _index_spans(
+    summary: Any, stream: BinaryIO, remarks: list[str]
+) -> dict[int, tuple[float, float]]:
+    """First and last log time per channel, from the message indexes (no decompression).
+
+    The message indexes lie outside the summary's CRC: a time outside its chunk's
+    span (which the summary gives) is damage, said in ``remarks``, and the span is
+    kept within the chunk's.
+    """
     spans: dict[int, list[int]] = {}
     for chunk_index in summary.chunk_indexes:
+        start, end = chunk_index.message_start_time, chunk_index.message_end_time
         for channel_id, entries in _message_indexes(stream, chunk_index).items():
             if len(entries):
                 lo, hi = int(entries[:, 0].min()), int(entries[:, 0].max())
+                if lo < start or hi > end:
+                    remarks.append(
+                        f"the message index of the chunk at byte {chunk_index.chunk_start_offset} "
+                        "is damaged (times outside its chunk); time spans are from the chunk index"
+                    )
+                    lo, hi = sorted(min(max(t, start), end) for t in (lo, hi))
                 span = spans.setdefault(channel_id, [lo, hi])
                 span[0], span[1] = min(span[0], lo), max(span[1], hi)
     return {cid: (lo / 1e9, hi / 1e9) for cid, (lo, hi) in spans.items()}
@@ -304,103 +319,6 @@ def _scanned_channels(records: Iterator[Any]) -> dict[int, _ChannelInfo]:
     return infos
 
 
-class _DamageError(Exception):
-    """Where and how a file stops making sense."""
-
-
-_LINEAR_RECORDS = frozenset({Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE})
-
-
-def _parse(opcode: int, body: bytes) -> Any:
-    stream = ReadDataStream(io.BytesIO(body))
-    if opcode == Opcode.SCHEMA:
-        return Schema.read(stream)
-    if opcode == Opcode.CHANNEL:
-        return Channel.read(stream)
-    return McapMessage.read(stream, len(body))
-
-
-def _inner_records(data: bytes) -> Iterator[Any]:
-    """Records packed in (the decompressed part of) a chunk; a cut last record is dropped."""
-    pos = 0
-    while pos + 9 <= len(data):
-        opcode, length = struct.unpack_from("<BQ", data, pos)
-        end = pos + 9 + length
-        if end > len(data):
-            return
-        if opcode in _LINEAR_RECORDS:
-            yield _parse(opcode, data[pos + 9 : end])
-        pos = end
-
-
-def _read_record(stream: BinaryIO) -> tuple[int, int, bytes, bool] | None:
-    """``(offset, opcode, body, complete)`` of the next record; None at the end of the file."""
-    offset = stream.tell()
-    head = stream.read(9)
-    if not head:
-        return None
-    if len(head) < 9:
-        msg = f"the file ends in the middle of a record at byte {offset}"
-        raise _DamageError(msg)
-    opcode, length = struct.unpack("<BQ", head)
-    # A damaged length: read what the file holds, never allocate what it cannot.
-    body = stream.read(min(length, bytes_left(stream)))
-    return offset, opcode, body, len(body) == length
-
-
-def _chunk_data(offset: int, body: bytes, complete: bool) -> bytes:
-    """The records of a chunk, decompressed and checked against its CRC.
-
-    A chunk cut by the end of the file gives its complete compression blocks.
-    """
-    # start, end, uncompressed size and CRC, then the compression name and the records.
-    (name_length,) = struct.unpack_from("<I", body, 28) if len(body) >= 32 else (None,)
-    if name_length is None or len(body) < 32 + name_length + 8:
-        msg = (
-            f"the chunk at byte {offset} is too short to be one ({len(body)} bytes; damaged)"
-            if complete
-            else f"the file ends in the middle of a chunk at byte {offset}"
-        )
-        raise _DamageError(msg)
-    compression = body[32 : 32 + name_length].decode()
-    records = body[32 + name_length + 8 :]
-    if not complete:
-        return decompress_prefix(records, compression)
-    (uncompressed_size,) = struct.unpack_from("<Q", body, 16)
-    data = decompress(records, compression, uncompressed_size)
-    (crc,) = struct.unpack_from("<I", body, 24)
-    if crc and zlib.crc32(data) != crc:
-        msg = f"the chunk at byte {offset} is corrupt (its CRC does not match)"
-        raise _DamageError(msg)
-    return data
-
-
-def _chunk_records(offset: int, body: bytes, complete: bool) -> Iterator[Any]:
-    """The records of a chunk; a chunk cut by the end of the file gives its complete blocks."""
-    yield from _inner_records(_chunk_data(offset, body, complete))
-    if not complete:
-        msg = f"the file ends in the middle of a chunk at byte {offset}"
-        raise _DamageError(msg)
-
-
-def _walk(stream: BinaryIO) -> Iterator[Any]:
-    """Every schema, channel and message record of an MCAP stream, chunks opened."""
-    stream.seek(len(MAGIC))
-    while (record := _read_record(stream)) is not None:
-        offset, opcode, body, complete = record
-        if opcode == Opcode.FOOTER:
-            return
-        if opcode == Opcode.CHUNK:
-            yield from _chunk_records(offset, body, complete)
-        elif not complete:
-            msg = f"the file ends in the middle of a record at byte {offset}"
-            raise _DamageError(msg)
-        elif opcode in _LINEAR_RECORDS:
-            yield _parse(opcode, body)
-    msg = "the file ends without a footer"
-    raise _DamageError(msg)
-
-
 def _indexed_blocks(
     stream: BinaryIO, summary: Any, wanted: dict[int, _ChannelInfo]
 ) -> Iterator[Block]:
@@ -419,20 +337,20 @@ def _indexed_blocks(
             continue
         indexes = _message_indexes(stream, chunk)
         stream.seek(chunk.chunk_start_offset)
-        record = _read_record(stream)
+        record = read_record(stream)
         if record is None or record[1] != Opcode.CHUNK:
             msg = f"the index points to byte {chunk.chunk_start_offset}, where there is no chunk"
-            raise _DamageError(msg)
+            raise DamageError(msg)
         offset, _, body, complete = record
-        data = _chunk_data(offset, body, complete)
+        data = chunk_data(offset, body, complete)
         channels = [cid for cid in wanted if cid in indexes]
         located = [_locate(data, cid, indexes[cid]) for cid in channels] if complete else [None]
         if not offsets or any(found is None for found in located):
-            raw = _messages_of(_inner_records(data), wanted)
+            raw = _messages_of(inner_records(data), wanted)
             yield from gathered(raw, lambda cid: wanted[cid].info, first=ordinal << 32)
             if not complete:
                 msg = f"the file ends in the middle of a chunk at byte {offset}"
-                raise _DamageError(msg)
+                raise DamageError(msg)
             continue
         for cid, found in zip(channels, located, strict=True):
             if found is not None and len(found[0]):

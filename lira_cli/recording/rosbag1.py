@@ -103,6 +103,11 @@ class Rosbag1Recording:
             _check_index(path)
             reader = Reader(path)
             reader.open()
+            try:
+                _check_entries(reader)
+            except ValueError:
+                reader.close()
+                raise
         except Exception as err:  # noqa: BLE001 - rosbags raises its own, struct.error, and asserts on a damaged index
             # No or damaged index: read the records themselves.
             not_indexed = "not indexed" in str(err)
@@ -157,11 +162,17 @@ class Rosbag1Recording:
             records = _scan_records(self.path, self.report)
             raw = (p for kind, p in records if kind == "msg" and p[0] in wanted)
             yield from gathered(raw, lambda key: wanted[key].info)
-            found = f", and {self.report.damage}" if self.report.damage else ""
-            self.report.damage = f"{self._open_problem}: read record by record{found}"
+            self.report.damage = self._scan_damage(self.report.damage)
             return
         blocks = _indexed_blocks(self.path, self._reader, wanted)
         yield from until_damage(blocks, self.report)
+
+    def _scan_damage(self, found: str | None) -> str:
+        """What the walk over the records met: no index, and the damage that ended it."""
+        read = sum(c.count for c in self._connections.values())
+        return f"{self._open_problem}: read record by record, {read} messages" + (
+            f", until {found}" if found else ""
+        )
 
     def _scan_connections(self) -> None:
         for kind, payload in _scan_records(self.path, self.report):
@@ -174,8 +185,13 @@ class Rosbag1Recording:
                 conn_id, timestamp, _ = payload
                 if conn_id in self._connections:
                     self._connections[conn_id].saw(timestamp / 1e9)
-        # The scan's damage is reported again when messages are read.
-        self.report.damage = None
+        # Said at once, whether or not any topic is read later (lira topics may read none),
+        # with the span the walk covered; reading the messages says it again.
+        self.report.damage = self._scan_damage(self.report.damage)
+        for conn in self._connections.values():
+            if conn.first is not None and conn.last is not None:
+                self.report.saw(conn.first)
+                self.report.saw(conn.last)
 
 
 def _check_index(path: Path) -> None:
@@ -216,6 +232,29 @@ def _check_index(path: Path) -> None:
                 if len(entries) != 4 or struct.unpack("<I", entries)[0] * 12 != len(index[1]):
                     msg = "an index record does not match its count"
                     raise ValueError(msg)
+
+
+def _check_entries(reader: Any) -> None:
+    """Raise unless every index entry lies in its chunk's time span and the counts agree.
+
+    Nothing checksums a bag's index: a damaged time in it would show a topic
+    spanning decades, a damaged count a topic with messages it does not have.
+    """
+    spans = {info.pos: (info.start_time, info.end_time) for info in reader.chunk_infos}
+    counts: dict[tuple[int, int], int] = {}
+    for conn_id, entries in reader.indexes.items():
+        for entry in entries:
+            span = spans.get(entry.chunk_pos)
+            if span is None or not span[0] <= entry.time <= span[1]:
+                msg = "an index entry lies outside its chunk's time span"
+                raise ValueError(msg)
+            key = (entry.chunk_pos, conn_id)
+            counts[key] = counts.get(key, 0) + 1
+    for info in reader.chunk_infos:
+        for conn_id, count in info.connection_counts.items():
+            if counts.get((info.pos, conn_id), 0) != count:
+                msg = "a chunk's message count does not match its index"
+                raise ValueError(msg)
 
 
 def _indexed_connections(reader: Any) -> dict[Any, _Connection]:

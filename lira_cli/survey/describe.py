@@ -74,6 +74,8 @@ class Survey:
     messages: int | None = None
     problems: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    #: How the recording is damaged, None when it read whole (its warning is in ``warnings``).
+    damage: str | None = None
 
     def as_json(self) -> dict[str, Any]:
         """A plain-JSON form, for ``--json``."""
@@ -90,6 +92,7 @@ class Survey:
             "roles": self.roles,
             "problems": self.problems,
             "warnings": self.warnings,
+            "damage": self.damage,
         }
 
 
@@ -163,7 +166,8 @@ def survey(path: Path, spec: RoleSpec, progress: ProgressCallback | None = None)
         frames=[_frame_row(inv, frame, frame_roles) for frame in inv.tf.frames],
         roles=roles,
         problems=problems,
-        warnings=inv.reading_warnings(),
+        warnings=inv.reading_warnings() + _unreadable_topics(inv),
+        damage=inv.report.damage,
     )
 
 
@@ -178,6 +182,16 @@ def _count(value: str) -> str | int:
 def _total(topics: list[TopicStats]) -> int | None:
     counts = [t.count for t in topics]
     return None if not counts or None in counts else sum(c for c in counts if c is not None)
+
+
+def _unreadable_topics(inv: Inventory) -> list[str]:
+    """A warning for each topic whose messages cannot be decoded (a definition that does not
+    parse), which reading did not already give: its row says why, stderr says it too."""
+    return [
+        f"{inv.path}: topic {t.topic} cannot be read: {t.problem}"
+        for t in inv.topics
+        if t.problem and t.topic not in inv.report.skipped
+    ]
 
 
 def _mark(

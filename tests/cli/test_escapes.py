@@ -65,6 +65,22 @@ def test_scene_poses_at_1e308_are_refused_without_a_numpy_warning(
     assert [e["event"] for e in events] == ["error", "done"]
 
 
+def test_a_task_whose_relative_goal_is_1e308_is_refused_on_loading(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    data = json.loads(task.read_text())
+    data["segments"][1]["candidates"][0]["relative_goal"]["position"] = [1e308, 1e308, 1e308]
+    task.write_text(json.dumps(data))
+
+    result = lira("query", task, "--scene", BROKEN, "--dry-run", stdin="")
+
+    assert result.exit_code == 1
+    assert "segments[1].candidates[0]" in result.stderr
+    assert "beyond the 10000 m" in result.stderr
+    assert_one_line(result.stderr)
+
+
 def test_a_push_of_1e400_is_an_invalid_answer(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
@@ -79,6 +95,67 @@ def test_a_push_of_1e400_is_an_invalid_answer(
     assert result.exit_code == 0, result.stderr
     assert "invalid" in [e["event"] for e in events]
     assert events[-1]["event"] == "done"
+
+
+@pytest.mark.parametrize(
+    "line",
+    [
+        '{"answer": "push", "direction": [1' + "0" * 400 + ", 0, 0]}",
+        "[" * 100_000 + "]" * 100_000,
+        "[" * 40 + "]" * 40,
+        '{"answer": "push", "direction": [1' + "0" * 5000 + ", 0, 0]}",
+        '{"answer": "move", "position": [1e308, 1e308, 1e308]}',
+        '{"answer": "yes", "x": "' + "a" * 100_000 + '"}',
+    ],
+    ids=[
+        "400-digit integer",
+        "100k nested brackets",
+        "40 nested brackets",
+        "5000-digit number",
+        "move to 1e308",
+        "100 kB line",
+    ],
+)
+def test_an_absurd_answer_line_is_an_invalid_event_and_the_question_is_asked_again(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path, line: str
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+
+    result, events = query_jsonl(
+        lira, [task, "--scene", BROKEN, "--dry-run"], [line, {"answer": "yes"}]
+    )
+
+    assert result.exit_code == 0, result.stderr
+    kinds = [e["event"] for e in events]
+    invalid = kinds.index("invalid")
+    assert kinds[invalid - 1] == kinds[invalid + 1] == "ask"
+    assert events[invalid - 1] == events[invalid + 1]
+    assert kinds[-1] == "done"
+    assert "internal error" not in result.stderr
+
+
+@pytest.mark.parametrize("protocol", ["text", "jsonl"])
+def test_answer_bytes_that_are_not_utf8_are_a_malformed_answer(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path, protocol: str
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    yes = b'{"answer": "yes"}' if protocol == "jsonl" else b"y"
+
+    result = lira(
+        "query",
+        task,
+        "--scene",
+        BROKEN,
+        "--dry-run",
+        "--protocol",
+        protocol,
+        stdin=b"\xff\xfe\x80\n" + yes + b"\n",
+    )
+
+    assert result.exit_code == 0, result.stderr
+    assert "internal error" not in result.stderr
+    if protocol == "jsonl":
+        assert "invalid" in [json.loads(line)["event"] for line in result.stdout.splitlines()]
 
 
 def test_symbolic_link_loops_are_named_as_such(lira: Lira, tmp_path: Path) -> None:
@@ -125,6 +202,39 @@ def test_a_non_utf8_file_name_is_one_line(lira: Lira, tmp_path: Path) -> None:
 
     assert result.exit_code != 0
     assert_one_line(result.stderr)
+
+
+def test_a_recording_with_a_non_utf8_file_name_is_learned_with_its_name_escaped(
+    lira: Lira, tmp_path: Path
+) -> None:
+    name = os.fsdecode(os.path.join(os.fsencode(tmp_path), b"\xff\xfe.bag"))
+    Path(name).write_bytes((SAMPLES / "boxes" / "demo1.bag").read_bytes())
+    out = tmp_path / "task.json"
+
+    result = lira("learn", name, SAMPLES / "boxes" / "demo2.bag", "-o", out)
+
+    assert result.exit_code == 0, result.stderr
+    assert "internal error" not in result.stderr
+    sources = [d["source"] for d in json.loads(out.read_text())["demonstrations"]]
+    assert sources[0].endswith("\\xff\\xfe.bag")
+
+
+def test_a_task_and_scene_with_non_utf8_names_are_queried_into_a_plan(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    folder = os.fsencode(tmp_path)
+    task = Path(os.fsdecode(os.path.join(folder, b"\xfe.json")))
+    task.write_text(learned["boxes"].read_text())
+    scene = Path(os.fsdecode(os.path.join(folder, b"\xff.json")))
+    scene.write_text(BROKEN.read_text())
+    plan = tmp_path / "plan.json"
+
+    result = lira("query", task, "--scene", scene, "--plan", plan, stdin="y\ny\n")
+
+    assert result.exit_code == 0, result.stderr
+    written = json.loads(plan.read_text())
+    assert written["task"].endswith("\\xfe.json")
+    assert written["scene"].endswith("\\xff.json")
 
 
 def test_a_pipe_is_read_as_a_json_scene_or_task_and_refused_as_a_recording(
