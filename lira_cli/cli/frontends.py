@@ -13,7 +13,7 @@ import time
 from typing import TYPE_CHECKING, Literal, TextIO
 
 from ..model import Answer
-from ..query import Ask, Event, Resolved, Session
+from ..query import Ask, AskRule, Event, Resolved, Session
 from .answers import Quit
 from .jsonl import JsonLines
 from .prompt import TextPrompt
@@ -41,12 +41,14 @@ class Viewing(FrontEnd):
 
     def show(self, event: Event, session: Session) -> None:
         """Publish the question (or the goal resolved), then present the event."""
-        if isinstance(event, Ask | Resolved):
+        shown = event.first if isinstance(event, AskRule) else event
+        if isinstance(shown, Ask | Resolved):
             from ..view.content import question_view  # noqa: PLC0415 - only --view needs it
 
-            segment = question_view(session, event)
-            what = "asks" if isinstance(event, Ask) else "resolved"
-            message = f"segment {event.segment}: lira {what}; {len(segment.groups)} group(s)"
+            segment = question_view(session, shown)
+            what = "asks" if isinstance(shown, Ask) else "resolved"
+            what = "asks a rule first at" if isinstance(event, AskRule) else what
+            message = f"segment {shown.segment}: lira {what}; {len(segment.groups)} group(s)"
             self.live.publish(segment, self.radius, message, time.time_ns())
         self.inner.show(event, session)
 

@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from typing import Any, TextIO
 
 from ..model import Answer, Pose
-from ..query import Ask, Event, Invalid, Resolved, Session
+from ..query import Ask, AskRule, Event, Invalid, Resolved, Session
 from .answers import QUIT, Quit, parse_json_answer
 from .querying import FrontEnd, Outcome
 
@@ -31,14 +31,29 @@ def event_json(event: Event, written: str | None = None) -> dict[str, Any]:
             "feedback": event.feedback,
             "reason": event.reason,
         }
-    if isinstance(event, Resolved):
+    if isinstance(event, AskRule):
         return {
+            "event": "rule",
+            "segments": event.segments,
+            "relation": event.relation,
+            "description": event.description,
+            "frames": event.frames,
+            "goals": [_pose_json(g) for g in event.goals],
+            "groups": event.groups,
+            "question": event.question,
+            "feedback": event.feedback,
+            "reason": event.reason,
+        }
+    if isinstance(event, Resolved):
+        resolved = {
             "event": "resolved",
             "segment": event.segment,
             "group": event.group,
             "goal": _pose_json(event.goal),
             "asked": event.asked,
         }
+        # Only a segment a confirmed rule settled says which (the id of its rule).
+        return resolved if event.rule is None else {**resolved, "rule": event.rule}
     if isinstance(event, Invalid):
         return {"event": "invalid", "message": event.message}
     return {"event": "done", "questions": event.questions, "written": written}
@@ -75,8 +90,9 @@ class JsonLines(FrontEnd):
             if not isinstance(answer, str):
                 return answer
             self.show(Invalid(answer), session)
-            assert session.pending is not None
-            self.show(session.pending, session)
+            standing = session.pending_rule or session.pending
+            assert standing is not None
+            self.show(standing, session)
         return QUIT
 
     def finish(self, outcome: Outcome) -> None:

@@ -9,7 +9,7 @@ from rich.console import Console
 from ..geometry.transforms import FloatArray
 from ..model import Answer
 from ..model.answers import ANSWERS
-from ..query import Ask, Event, Invalid, Resolved, Session
+from ..query import Ask, AskRule, Event, Invalid, Resolved, Session
 from .answers import QUIT, TEXT_HELP, Quit, parse_text_answer
 from .jsonl import lines
 from .output import note_line
@@ -98,11 +98,14 @@ class TextPrompt(FrontEnd):
             assert event.goal is not None
             x, y, z = event.goal.position
             names = ", ".join(candidate_name(c) for c in event.group)
+            rule = f" (rule {event.rule})" if event.rule is not None else ""
             self.console.print(
-                f"segment {event.segment}: resolved {how}: goal {x:.3f} {y:.3f} {z:.3f} from {names}"
+                f"segment {event.segment}: resolved {how}{rule}: goal {x:.3f} {y:.3f} {z:.3f} from {names}"
             )
         elif isinstance(event, Invalid):
             self.console.print(f"[yellow]{event.message}[/yellow]")
+        elif isinstance(event, AskRule):
+            self._show_rule(event, session)
         elif isinstance(event, Ask):
             x, y, z = event.goal.position
             others = event.groups_left - 1
@@ -125,6 +128,27 @@ class TextPrompt(FrontEnd):
             if self.show_map:
                 for line in render_map(session):
                     self.console.print("  " + line, markup=False)
+
+    def _show_rule(self, event: AskRule, session: Session) -> None:
+        """A rule question: the segments, the goal each would get, why it is asked."""
+        self.console.print()
+        self.console.print(f"[bold]{event.question}[/bold]", highlight=False)
+        for segment, goal, group in zip(event.segments, event.goals, event.groups, strict=True):
+            x, y, z = goal.position
+            names = ", ".join(candidate_name(c) for c in group)
+            self.console.print(
+                f"  segment {segment}: goal x {x:.3f}  y {y:.3f}  z {z:.3f}  from {names}",
+                markup=False,
+            )
+        self.console.print(f"  why: {event.reason}", markup=False)
+        self.console.print(
+            f"  y: each is right; n: not all (then each segment is asked); a push or a move "
+            f"answers segment {event.segments[0]}, whose goal the arm is at",
+            markup=False,
+        )
+        if self.show_map:
+            for line in render_map(session):
+                self.console.print("  " + line, markup=False)
 
     def ask(self, session: Session) -> Answer | Quit:
         """The next usable answer; a hint and a new prompt for anything else."""

@@ -43,6 +43,8 @@ if TYPE_CHECKING:
     from .task import Pose as Pose
     from .task import Prior as Prior
     from .task import Progress as Progress
+    from .task import Rule as Rule
+    from .task import RuleSegment as RuleSegment
     from .task import SceneFile as SceneFile
     from .task import Segment as Segment
     from .task import TaskModel as TaskModel

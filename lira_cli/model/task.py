@@ -197,6 +197,28 @@ class Answer(_Model):
     position: Vector3 | None = Field(default=None, description="Position moved to, base frame, m.")
 
 
+class RuleSegment(_Model):
+    """One segment a rule covers: the candidate its relation names there, and the goal named."""
+
+    segment: int = Field(ge=1)
+    frames: list[str] = Field(
+        min_length=1, max_length=2, description="The candidate the relation names in this segment."
+    )
+    goal: Pose = Field(description="The goal named in the scene the rule was asked in.")
+
+
+class Rule(_Model):
+    """A rule question: one relation that names the goal of several segments at once."""
+
+    id: int = Field(ge=1, description="Number of the rule in this task, from 1.")
+    relation: str = Field(
+        description="released-on, grasped, last-moved, next-grasped, or frame:NAME (the same "
+        "place relative to NAME)."
+    )
+    description: str = Field(description="What the relation says, as the question said it.")
+    segments: list[RuleSegment] = Field(min_length=2)
+
+
 class HistoryEntry(_Model):
     """One answer of the teacher, as applied to the model."""
 
@@ -213,6 +235,16 @@ class HistoryEntry(_Model):
         default_factory=list,
         description="Candidates this answer made valid again: ruled out by variance alone, "
         "then accepted by the teacher.",
+    )
+    rule: Rule | None = Field(
+        default=None,
+        description="The answer was to a rule question (its segment is the rule's first): yes "
+        "confirms the rule, a fact of the task; no refuses it. Such an entry eliminates nothing.",
+    )
+    by_rule: int | None = Field(
+        default=None,
+        ge=1,
+        description="A yes given through the confirmed rule with this id, not asked on its own.",
     )
 
 
@@ -284,6 +316,11 @@ class TaskModel(_Model):
         for position, entry in enumerate(self.history):
             if entry.segment > len(self.segments):
                 msg = f"history[{position}] answers segment {entry.segment}, but the task has {len(self.segments)}"
+                raise ValueError(msg)
+            if entry.rule is not None and max(r.segment for r in entry.rule.segments) > len(
+                self.segments
+            ):
+                msg = f"history[{position}] holds a rule beyond the task's {len(self.segments)} segments"
                 raise ValueError(msg)
         for position, stopped in enumerate(self.progress):
             if len(stopped.segments) > len(self.segments):

@@ -6,7 +6,7 @@
 scene on (carried frames); ``session`` is the state machine front ends drive.
 """
 
-from .events import Ask, Done, Event, Invalid, Resolved
+from .events import Ask, AskRule, Done, Event, Invalid, Resolved
 from .grouping import Group, group_goals, project_goals
 from .scene import Scene, load_scene
 from .session import Session
@@ -14,6 +14,7 @@ from .settings import QuerySettings
 
 __all__ = [
     "Ask",
+    "AskRule",
     "Done",
     "Event",
     "Group",

@@ -22,6 +22,34 @@ class Ask:
 
 
 @dataclass(frozen=True)
+class AskRule:
+    """One question for several segments: is the goal one relation names right in each?
+
+    A yes settles every segment listed, each as if answered yes; a no settles none, and
+    the segments are asked one by one. A push or a move answers :attr:`first`, the question
+    of the first segment, as it would answer that question alone.
+    """
+
+    #: ``released-on``, ``grasped``, ``last-moved``, ``next-grasped`` or ``frame:NAME``.
+    relation: str
+    #: What the relation says ("the goal on the object each released object rested on ...").
+    description: str
+    segments: list[int]
+    #: Per segment, the candidate the relation names.
+    frames: list[list[str]]
+    #: Per segment, the goal a yes executes (in the scene as it will be then).
+    goals: list[Pose]
+    #: Per segment, the candidates of the group of that goal.
+    groups: list[list[list[str]]]
+    #: The whole question ("segments 2, 4 and 6: ...: box_2, box_4, box_6. Is that right for all three?").
+    question: str
+    #: Why it is asked: what a yes saves, and how likely the priors make it.
+    reason: str
+    feedback: Feedback
+    first: Ask
+
+
+@dataclass(frozen=True)
 class Resolved:
     """A segment's goal is settled (``group`` None when the teacher skipped it)."""
 
@@ -29,6 +57,8 @@ class Resolved:
     group: list[list[str]] | None
     goal: Pose | None
     asked: bool
+    #: The id of the confirmed rule that settled it, if one did.
+    rule: int | None = None
 
 
 @dataclass(frozen=True)
@@ -45,4 +75,4 @@ class Done:
     questions: int
 
 
-Event = Ask | Resolved | Invalid | Done
+Event = Ask | AskRule | Resolved | Invalid | Done

@@ -6,24 +6,40 @@ segment (one group) or proposes the most likely group and waits for an
 :class:`~lira_cli.model.Answer`, whose meaning :mod:`.feedback` decides.
 Every answer eliminates candidates in the session's copy of the model
 (reason ``feedback``) and is appended to its history; the scene moves on
-with each resolved goal (:mod:`.world`). The session prints nothing and
-reads nothing: the text prompt and the JSON-lines protocol drive it.
+with each resolved goal (:mod:`.world`). Where several ambiguous segments
+share a relation, one rule question (:class:`~.events.AskRule`, see
+:mod:`.rules`) may ask about all of them at once; a confirmed rule is a fact
+of the task and settles its segments in later scenes too. The session prints
+nothing and reads nothing: the text prompt and the JSON-lines protocol drive it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
+
+import numpy as np
 
 from ..errors import SceneError
 from ..geometry.transforms import FloatArray
 from ..learn.ranking import doubtful
-from ..model import Answer, Plan, PlanSegment, Progress, TaskModel, transforms_from_poses
+from ..model import (
+    Answer,
+    HistoryEntry,
+    Plan,
+    PlanSegment,
+    Progress,
+    TaskModel,
+    transforms_from_poses,
+)
 from ..model.answers import ANSWERS
-from .events import Ask, Done, Event, Invalid, Resolved
+from .events import Ask, AskRule, Done, Event, Invalid, Resolved
 from .feedback import Keep, Refuse, Skip
 from .grouping import Group, place_candidates
 from .priors import static_frames
 from .question import Question
+from .relations import relations
+from .rules import Proposal, next_rule_id, propose, rule_event, rule_record, stored_group
 from .scene import Scene, check_scene
 from .settings import QuerySettings
 from .world import World
@@ -44,7 +60,9 @@ class Session:
         remarks: Plain notes (scene frames the task does not know).
         world: The scene as it moves on (frame poses, carried frames).
         plan: The segments resolved (or skipped) so far.
-        pending: The question waiting for an answer, if any.
+        pending: The question of one segment waiting for an answer, if any.
+        pending_rule: The rule question waiting for an answer, if any (then ``pending`` is
+            None: a front end that knows no rule questions stops rather than answer one).
         unsent: Events of a call that then failed with a SceneError, for the front end to show.
 
     Raises:
@@ -67,7 +85,14 @@ class Session:
         self.world = World(poses, notes=self.notes)
         self.plan: list[PlanSegment] = []
         self.pending: Ask | None = None
+        self.pending_rule: AskRule | None = None
         self.unsent: list[Event] = []
+        self._proposal: Proposal | None = None
+        self._relations = relations(self.model) if self.settings.rules else []
+        #: Segments of rules refused (or answered for their first segment) in this scene.
+        self._ruled_out: set[int] = set()
+        #: Rules confirmed in this scene, and the goal each named per segment.
+        self._named: dict[int, dict[int, FloatArray]] = {}
         self._index = 0
         self._question: Question | None = None
         self._previous: set[str] = set()
@@ -104,7 +129,8 @@ class Session:
     def proposed(self) -> Group | None:
         """The group proposed in the pending question."""
         q = self._question
-        return q.groups[q.proposed] if q and q.proposed is not None and self.pending else None
+        asking = self.pending is not None or self.pending_rule is not None
+        return q.groups[q.proposed] if q and q.proposed is not None and asking else None
 
     def plan_document(self, task: str) -> Plan:
         """The plan so far."""
@@ -136,11 +162,14 @@ class Session:
         :meth:`~lira_cli.model.answers.Vocabulary.accepts` (every kind, today).
         """
         q = self._question
-        if self.pending is None or q is None or q.proposed is None:
-            return [Invalid("there is no question to answer")]
-        if not ANSWERS.accepts(self.settings.feedback, answer.kind):
-            offered = ", ".join(ANSWERS.offered(self.settings.feedback))
-            return [Invalid(f"--feedback {self.settings.feedback} takes {offered}"), self.pending]
+        unusable = self._unusable(answer)
+        if unusable:
+            return unusable
+        if self.pending_rule is not None:
+            return self._answer_rule(self.pending_rule, answer)
+        assert self.pending is not None
+        assert q is not None
+        assert q.proposed is not None
         proposed = q.groups[q.proposed].frames
         decision, eliminated = q.apply(answer)
         if isinstance(decision, Refuse):
@@ -154,6 +183,17 @@ class Session:
         if isinstance(decision, Keep):
             return self._run(self._resolve(q, q.resolution))
         return self._run([])
+
+    def _unusable(self, answer: Answer) -> list[Event]:
+        """The events refusing an answer: no question stands, or the mode does not take it."""
+        q = self._question
+        standing = self.pending_rule or self.pending
+        if standing is None or q is None or q.proposed is None:
+            return [Invalid("there is no question to answer")]
+        if not ANSWERS.accepts(self.settings.feedback, answer.kind):
+            offered = ", ".join(ANSWERS.offered(self.settings.feedback))
+            return [Invalid(f"--feedback {self.settings.feedback} takes {offered}"), standing]
+        return []
 
     def _run(self, events: list[Event]) -> list[Event]:
         """Resolve what needs no question; stop at the next one (events so far first)."""
@@ -179,7 +219,16 @@ class Session:
                     "rejected in this scene; demonstrate the task in it (lira learn --into)"
                 )
                 raise SceneError(msg)
+            stored = self._stored(q)
+            if stored is not None:
+                events += self._through_rule(q, *stored)
+                continue
             self.questions += 1
+            rule = self._propose(q)
+            if rule is not None:
+                self.pending_rule = rule
+                events.append(rule)
+                return events
             self.pending = q.ask(self.settings.feedback)
             events.append(self.pending)
             return events
@@ -187,13 +236,17 @@ class Session:
         return events
 
     def _open(self) -> Question:
-        segment = self.model.segments[self._index]
+        return self._open_in(self._index, self.world, self._previous)
+
+    def _open_in(self, index: int, world: World, previous: set[str]) -> Question:
+        """Segment ``index`` (0-based) in ``world``, with the temporal prior's frames."""
+        segment = self.model.segments[index]
         placed = place_candidates(
             segment,
-            self.world.free_poses(),
+            world.free_poses(),
             self.model.base_frame,
             self.scene.source,
-            previous=self._previous,
+            previous=previous,
             doubtful=doubtful(
                 segment.candidates, len(self.model.demonstrations), self.model.base_frame
             ),
@@ -201,15 +254,15 @@ class Session:
         )
         return Question(segment, placed, self.settings)
 
-    def _resolve(self, q: Question, group: Group | None) -> list[Event]:
-        """Settle the question's segment on ``group`` (None: skipped)."""
-        return self._settle(q.plan_segment(group))
+    def _resolve(self, q: Question, group: Group | None, rule: int | None = None) -> list[Event]:
+        """Settle the question's segment on ``group`` (None: skipped), through ``rule`` if given."""
+        return self._settle(q.plan_segment(group), rule)
 
     def _take_over(self, entry: PlanSegment) -> list[Event]:
         """Settle a segment as the stopped query of this scene did."""
         return self._settle(entry)
 
-    def _settle(self, entry: PlanSegment) -> list[Event]:
+    def _settle(self, entry: PlanSegment, rule: int | None = None) -> list[Event]:
         """Record the current segment's plan entry, move the scene on, go to the next segment."""
         segment = self.model.segments[self._index]
         self.plan.append(entry)
@@ -221,7 +274,106 @@ class Session:
         self._previous = {*(entry.frames[0] if entry.frames else ()), *moved}
         self._question = None
         self.pending = None
-        return [Resolved(segment.index, entry.frames or None, entry.goal, entry.asked)]
+        return [Resolved(segment.index, entry.frames or None, entry.goal, entry.asked, rule)]
+
+    # --- Rule questions (see :mod:`.rules`) ---------------------------------------
+
+    def _propose(self, q: Question) -> AskRule | None:
+        """A rule question from ``q``'s segment on, when one lowers the expected questions."""
+        if not self._relations:
+            return None
+        proposal = propose(
+            self.model,
+            self._relations,
+            q,
+            self._index,
+            self.world,
+            self._previous,
+            self._open_in,
+            self.settings,
+            excluded=self._ruled_out,
+        )
+        if proposal is None:
+            return None
+        q.proposed = q.groups.index(proposal.steps[0].group)
+        self._proposal = proposal
+        return rule_event(proposal, q.ask(self.settings.feedback), self.model.base_frame)
+
+    @property
+    def rule_poses(self) -> list[dict[str, FloatArray]]:
+        """Per segment of the pending rule, the free frames' poses when it is executed."""
+        return [s.poses for s in self._proposal.steps] if self._proposal else []
+
+    def _stored(self, q: Question) -> tuple[int, int] | None:
+        """``(rule id, group)`` when confirmed rules settle ``q``: one group, and for a rule
+        confirmed in this scene the very goal it named."""
+        found = stored_group(self.model.history, q)
+        if found is None:
+            return None
+        named = self._named.get(found[0], {}).get(q.segment.index)
+        if named is not None and np.linalg.norm(q.groups[found[1]].position - named) > 1e-6:
+            return None
+        return found
+
+    def _through_rule(self, q: Question, rule_id: int, g: int) -> list[Event]:
+        """Settle ``q`` on group ``g`` as a yes given through the confirmed rule ``rule_id``."""
+        q.proposed = g
+        proposed = q.groups[g].frames
+        answer = Answer(kind="yes")
+        _, eliminated = q.apply(answer)
+        if rule_id in self._named:
+            q.asked = True  # the teacher was asked, through the rule, in this scene
+        entry = q.history_entry(
+            self.scene.source, self.settings.feedback, proposed, answer, eliminated
+        )
+        self.model.history.append(entry.model_copy(update={"by_rule": rule_id}))
+        return self._resolve(q, q.resolution, rule_id)
+
+    def _record(self, proposal: Proposal, rule: AskRule, kind: str) -> HistoryEntry:
+        """The history's record of the answer to a rule question (it eliminates nothing)."""
+        first = rule.first
+        return HistoryEntry(
+            timestamp=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            scene=self.scene.source,
+            segment=first.segment,
+            feedback=self.settings.feedback,
+            proposed=first.group,
+            answer=Answer(kind="yes" if kind == "yes" else "no"),
+            eliminated=[],
+            rule=rule_record(proposal, next_rule_id(self.model.history), self.model.base_frame),
+        )
+
+    def _answer_rule(self, rule: AskRule, answer: Answer) -> list[Event]:
+        """Yes settles every segment of the rule, no none; any other answer is the first
+        segment's, as it would be to that question alone."""
+        proposal = self._proposal
+        q = self._question
+        assert proposal is not None
+        assert q is not None
+        self.pending_rule, self._proposal = None, None
+        if answer.kind == "yes":
+            record = self._record(proposal, rule, "yes")
+            assert record.rule is not None
+            self.model.history.append(record)
+            self._named[record.rule.id] = {s.segment: s.group.position for s in proposal.steps}
+            return self._run([])
+        self._ruled_out.update(rule.segments)
+        if answer.kind == "no":
+            self.model.history.append(self._record(proposal, rule, "no"))
+            q.proposed = None
+            self.questions += 1
+            self.pending = q.ask(self.settings.feedback)
+            return [self.pending]
+        at = len(self.model.history)
+        self.pending = rule.first
+        events = self.answer(answer)
+        if events and isinstance(events[0], Invalid) and self.pending is rule.first:
+            self.pending, self.pending_rule, self._proposal = None, rule, proposal
+            return [events[0], rule]
+        named = q.segment.candidates[proposal.steps[0].candidate]
+        if named.status == "eliminated":  # the first goal named was wrong: so is the rule
+            self.model.history.insert(at, self._record(proposal, rule, "no"))
+        return events
 
     @property
     def poses(self) -> dict[str, FloatArray]:

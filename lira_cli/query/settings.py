@@ -15,6 +15,8 @@ class QuerySettings:
     grouping_angle: float | None = None
     feedback: Feedback = "label"
     move_tolerance: float | None = None
+    #: Ask one rule question for several segments when it lowers the expected questions.
+    rules: bool = True
 
     @property
     def group_radius(self) -> float:

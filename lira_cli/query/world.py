@@ -35,6 +35,14 @@ class World:
         """Frames in the gripper."""
         return [c.frame for c in self._carried]
 
+    def copy(self) -> World:
+        """A world to move on as if (a rule's look-ahead), with notes of its own."""
+        return World(
+            {f: p.copy() for f, p in self.poses.items()},
+            notes=[],
+            _carried=[_Carried(c.frame, c.frame_in_ee.copy()) for c in self._carried],
+        )
+
     def free_poses(self) -> dict[str, FloatArray]:
         """Poses of the frames not in the gripper: the ones goals can be relative to."""
         carried = set(self.carried)

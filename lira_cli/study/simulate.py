@@ -28,8 +28,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import LiraError, UsageError
+from ..geometry.transforms import FloatArray
 from ..model import Feedback, TaskModel
-from ..query import QuerySettings, Session, project_goals
+from ..query import Event, QuerySettings, Resolved, Session, project_goals
 from ..query.grouping import likeliest_as_demonstrated
 from .scenes import Generated, random_scenes
 from .teacher import TruthfulTeacher, meant_goal
@@ -142,18 +143,15 @@ def _run_scene(
     session = Session(current, scene, settings)
     floor: set[int] = set()
     try:
-        session.start()
-        while (ask := session.pending) is not None:
-            meant = teacher.goal(session, ask.segment)
-            if ask.segment not in floor and meant is not None:
-                placed = session.model.segments[ask.segment - 1].valid()
-                positions, _, available = project_goals(
-                    placed, session.world.free_poses(), session.model.base_frame
-                )
-                gaps = np.linalg.norm(positions[available] - meant, axis=1)
-                if (gaps > settings.group_radius).any():
-                    floor.add(ask.segment)
-            session.answer(teacher.answer(session, ask))
+        events = session.start()
+        while True:
+            _floor(session, teacher, events, floor, settings.group_radius)
+            if session.pending_rule is not None:
+                events = session.answer(teacher.answer_rule(session, session.pending_rule))
+            elif session.pending is not None:
+                events = session.answer(teacher.answer(session, session.pending))
+            else:
+                break
     except LiraError as err:
         return current, SceneResult(kind, session.questions, len(floor), 0, False, 0.0, err.message)
     wrong = 0
@@ -174,6 +172,50 @@ def _run_scene(
     )
     result = SceneResult(kind, session.questions, len(floor), wrong, lost, kinesthetic)
     return session.model, result
+
+
+def _floor(
+    session: Session,
+    teacher: TruthfulTeacher,
+    events: Sequence[Event],
+    floor: set[int],
+    radius: float,
+) -> None:
+    """Add to ``floor`` the segments really ambiguous among those in question: some valid
+    candidate puts the goal farther than ``radius`` from the one meant. A segment is in
+    question when it is asked, when a rule question covers it, or when a confirmed rule
+    settles it (asking segment by segment would have asked it)."""
+    found: dict[int, tuple[dict[str, FloatArray], list[list[str]]]] = {}
+    if session.pending is not None:
+        found[session.pending.segment] = (session.world.free_poses(), [])
+    if session.pending_rule is not None:
+        for segment, poses in zip(session.pending_rule.segments, session.rule_poses, strict=True):
+            found[segment] = (poses, [])
+    for event in events:
+        if isinstance(event, Resolved) and event.rule is not None and not event.asked:
+            # What the rule's yes eliminated was valid when the segment was in question.
+            back = next(
+                (
+                    h.eliminated
+                    for h in reversed(session.model.history)
+                    if h.segment == event.segment and h.by_rule == event.rule
+                ),
+                [],
+            )
+            found[event.segment] = (session.scene_at[event.segment - 1], back)
+    for segment, (frames, back) in found.items():
+        meant = meant_goal(session.model, segment, teacher.intended[segment], frames)
+        if segment in floor or meant is None:
+            continue
+        placed = [
+            c
+            for c in session.model.segments[segment - 1].candidates
+            if c.status == "valid" or c.frames in back
+        ]
+        positions, _, available = project_goals(placed, dict(frames), session.model.base_frame)
+        gaps = np.linalg.norm(positions[available] - meant, axis=1)
+        if (gaps > radius).any():
+            floor.add(segment)
 
 
 def _usable_scenes(

@@ -10,7 +10,7 @@ import numpy as np
 from ..geometry.transforms import FloatArray
 from ..model import Answer, Feedback, TaskModel
 from ..model.answers import ANSWERS
-from ..query import Ask, Session, project_goals
+from ..query import Ask, AskRule, Session, project_goals
 
 
 def meant_goal(
@@ -64,3 +64,19 @@ class TruthfulTeacher:
         if correction == "move":
             return Answer(kind="move", position=(float(meant[0]), float(meant[1]), float(meant[2])))
         return Answer(kind=correction)
+
+    def answer_rule(self, session: Session, rule: AskRule) -> Answer:
+        """Yes exactly when every goal the rule names is the one meant (each where its segment
+        will be executed); else the correction of the first segment when its goal is wrong
+        (a push or a move answers it), or no."""
+        poses = session.rule_poses
+        right = []
+        for segment, goal, frames in zip(rule.segments, rule.goals, poses, strict=True):
+            meant = meant_goal(session.model, segment, self.intended[segment], frames)
+            gap = np.inf if meant is None else np.linalg.norm(meant - np.array(goal.position))
+            right.append(bool(gap <= self.tolerance))
+        if all(right):
+            return Answer(kind="yes")
+        if right[0]:
+            return Answer(kind="no")
+        return self.answer(session, rule.first)
