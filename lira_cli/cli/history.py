@@ -30,12 +30,19 @@ def history(
 
     model = load_model(task)
     if undo is not None:
+        from ..learn.history import taken_back
+
         updated = undo_answer(model, undo)  # refuses an answer that does not exist
         save_model(updated, task)
         entry = model.history[undo - 1]
+        taken = sorted(taken_back(model, undo))
+        freed = sum(len(model.history[i - 1].eliminated) for i in taken)
+        what = f"{entry.answer.kind} in segment {entry.segment}, {entry.scene}"
+        if len(taken) > 1:
+            what = f"a rule: answers {', '.join(map(str, taken))}, {entry.scene}"
         note_line(
-            f"took back answer {undo} ({entry.answer.kind} in segment {entry.segment}, {entry.scene}): "
-            f"{plural(len(entry.eliminated), 'candidate')} valid again; wrote {task}"
+            f"took back answer {undo} ({what}): "
+            f"{plural(freed, 'candidate')} valid again; wrote {task}"
         )
         model = updated
     if as_json:

@@ -127,9 +127,44 @@ def render_model(console: Console, model: TaskModel, path: Path) -> None:
                 by_reason.setdefault(c.reason or "?", []).append(candidate_name(c.frames))
             for reason, names in by_reason.items():
                 console.print(f"  eliminated ({reason}): {', '.join(names)}")
+    _print_rules(console, model)
     if model.history:
         console.print()
         console.print(history_table(model))
+
+
+def _print_rules(console: Console, model: TaskModel) -> None:
+    """One line per rule the teacher answered."""
+    rules = rules_summary(model)
+    if rules:
+        console.print()
+    for rule in rules:
+        state = "confirmed" if rule["confirmed"] else "refused"
+        segments = ", ".join(str(s["segment"]) for s in rule["segments"])
+        named = ", ".join(candidate_name(s["frames"]) for s in rule["segments"])
+        console.print(
+            f"rule {rule['id']} ({rule['relation']}), {state} in {rule['scene']} "
+            f"(answer {rule['answer']}): segments {segments}: {rule['description']}: {named}",
+            markup=False,
+        )
+
+
+def rules_summary(model: TaskModel) -> list[dict[str, Any]]:
+    """The rules the teacher answered: confirmed ones are facts of the task (they settle
+    their segments wherever they pick one group), refused ones are not asked again."""
+    return [
+        {
+            "id": h.rule.id,
+            "answer": number,
+            "confirmed": h.answer.kind == "yes",
+            "scene": h.scene,
+            "relation": h.rule.relation,
+            "description": h.rule.description,
+            "segments": [{"segment": s.segment, "frames": s.frames} for s in h.rule.segments],
+        }
+        for number, h in enumerate(model.history, start=1)
+        if h.rule is not None
+    ]
 
 
 def model_summary(model: TaskModel, path: Path) -> dict[str, Any]:
@@ -187,5 +222,6 @@ def model_summary(model: TaskModel, path: Path) -> dict[str, Any]:
             }
             for s in model.segments
         ],
+        "rules": rules_summary(model),
         "history": [h.model_dump() for h in model.history],
     }

@@ -177,22 +177,42 @@ def _answer_text(entry: HistoryEntry) -> str:
     return answer
 
 
+def rule_numbers(model: TaskModel) -> dict[int, int]:
+    """Rule id to the number of the answer that asked it (as ``lira history`` numbers them)."""
+    return {h.rule.id: n for n, h in enumerate(model.history, start=1) if h.rule is not None}
+
+
+def rule_text(entry: HistoryEntry) -> str:
+    """``rule released-on: box_2, box_4, box_6 (the goal on ...)``."""
+    assert entry.rule is not None
+    names = ", ".join(candidate_name(s.frames) for s in entry.rule.segments)
+    return f"rule {entry.rule.relation}: {names} ({entry.rule.description})"
+
+
 def history_table(model: TaskModel) -> Table:
-    """The teacher's answers, numbered from 1 as ``lira history --undo N`` takes them."""
+    """The teacher's answers, numbered from 1 as ``lira history --undo N`` takes them; a
+    rule question is one row (segments, the candidates it named, confirmed or refused), and
+    each yes given through it says which."""
     table = Table(title="history", title_justify="left", show_edge=False, pad_edge=False)
     for column in ("#", "time", "scene", "segment", "proposed", "answer", "eliminated"):
         table.add_column(column, justify="right" if column == "#" else "left")
+    numbers = rule_numbers(model)
     for number, entry in enumerate(model.history, start=1):
         eliminated = ", ".join(candidate_name(c) for c in entry.eliminated) or "-"
         if entry.restored:
             eliminated += "; made valid: " + ", ".join(candidate_name(c) for c in entry.restored)
-        table.add_row(
-            str(number),
-            entry.timestamp,
-            entry.scene,
+        segment, proposed, answer = (
             str(entry.segment),
             ", ".join(candidate_name(c) for c in entry.proposed),
             _answer_text(entry),
-            eliminated,
+        )
+        if entry.rule is not None:
+            segment = ", ".join(str(s.segment) for s in entry.rule.segments)
+            proposed = rule_text(entry)
+            answer += " (rule confirmed)" if entry.answer.kind == "yes" else " (rule refused)"
+        elif entry.by_rule is not None:
+            answer += f" (through the rule of answer {numbers.get(entry.by_rule, '?')})"
+        table.add_row(
+            str(number), entry.timestamp, entry.scene, segment, proposed, answer, eliminated
         )
     return table

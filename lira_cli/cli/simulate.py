@@ -72,6 +72,13 @@ def simulate(
         float | None,
         grouping_option("A group holds the goals within half this distance (m) of its goal.", None),
     ] = None,
+    no_rules: Annotated[
+        bool,
+        typer.Option(
+            "--no-rules",
+            help="Ask segment by segment only: no rule question for segments that share a relation.",
+        ),
+    ] = False,
     as_json: JsonOption = False,
 ) -> None:
     """Measure the questions a task needs in random scenes, answered by a truthful teacher."""
@@ -90,7 +97,7 @@ def simulate(
         seed=seed,
         modes=[feedback] if feedback else list(get_args(Feedback)),
         intended=_intended(intended),
-        settings=QuerySettings(**given(grouping_distance=grouping_distance)),
+        settings=QuerySettings(**given(grouping_distance=grouping_distance), rules=not no_rules),
         in_a_row=in_a_row,
     )
     if as_json:

@@ -45,7 +45,8 @@ def _content(
         the_scene = load_scene(scene, role_spec(), None, model.parameters.max_gap)
         for note in the_scene.notes:
             warning_line(note)
-    settings = QuerySettings(**given(grouping_distance=grouping_distance))
+    # Each segment's groups as a query first meets them: no rule question settles them unseen.
+    settings = QuerySettings(**given(grouping_distance=grouping_distance), rules=False)
     return view_content(model, the_scene, settings, demos=demos, warn=warning_line)
 
 

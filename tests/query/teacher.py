@@ -10,7 +10,7 @@ import numpy as np
 from lira_cli.demo.roles import RoleSpec
 from lira_cli.geometry.transforms import FloatArray
 from lira_cli.model import Answer, Feedback, load_model
-from lira_cli.query import Ask, QuerySettings, Session, load_scene, project_goals
+from lira_cli.query import Ask, AskRule, QuerySettings, Session, load_scene, project_goals
 from lira_cli.sim.tasks import TASKS
 from tests.support import SAMPLES, triple
 
@@ -72,10 +72,24 @@ def answer(session: Session, ask: Ask, truth: Mapping[int, list[str]], mode: Fee
     return Answer(kind="move", position=triple(goal))
 
 
+def rule_answer(
+    session: Session, rule: AskRule, truth: Mapping[int, list[str]], mode: Feedback
+) -> Answer:
+    """The truthful answer to a rule question: yes when every group it names holds the right
+    candidate; else the first segment's correction when that one is wrong, or no."""
+    right = [truth[k] in group for k, group in zip(rule.segments, rule.groups, strict=True)]
+    if all(right):
+        return Answer(kind="yes")
+    return Answer(kind="no") if right[0] else answer(session, rule.first, truth, mode)
+
+
 def run(session: Session, truth: Mapping[int, list[str]], mode: Feedback) -> int:
-    """Answer every question truthfully; return the number of questions asked."""
+    """Answer every question (rule questions too) truthfully; return the number asked."""
     session.start()
-    while session.pending is not None:
-        ask = session.pending
-        session.answer(answer(session, ask, truth, mode))
+    while session.pending is not None or session.pending_rule is not None:
+        if session.pending_rule is not None:
+            session.answer(rule_answer(session, session.pending_rule, truth, mode))
+        else:
+            assert session.pending is not None
+            session.answer(answer(session, session.pending, truth, mode))
     return session.questions

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from lira_cli.demo.roles import RoleSpec
-from lira_cli.model import load_model
+from lira_cli.model import Feedback, load_model
 from lira_cli.query import QuerySettings, Session, load_scene
 from lira_cli.sim.tasks import TASKS
 from lira_cli.study import TruthfulTeacher
@@ -60,23 +60,47 @@ def test_simulate_prints_a_table_and_takes_the_intended_frames(
     assert "segment 2 has no such candidate" in bad.stderr
 
 
-def test_the_user_study_asks_once_per_ambiguous_place(learned: dict[str, Path]) -> None:
-    # The paper's user study: one demonstration, then scenarios 2 to 4 in a row, label feedback.
+def _user_study(learned: dict[str, Path], settings: QuerySettings) -> tuple[list[int], Session]:
+    """The paper's user study: one demonstration, then scenarios 2 to 4 in a row."""
     model = load_model(learned["stacking"])
     meant = dict(enumerate(TASKS["stacking"].answer, start=1))
-    teacher = TruthfulTeacher(meant, "label", 0.025)
+    teacher = TruthfulTeacher(meant, settings.feedback, settings.group_radius)
     asked = []
     for scenario in ("scenario_2", "scenario_3", "scenario_4"):
         scene = load_scene(SAMPLES / "stacking" / "scenes" / f"{scenario}.json", RoleSpec())
-        s = Session(model, scene, QuerySettings())
+        s = Session(model, scene, settings)
         s.start()
-        while s.pending is not None:
+        while s.pending is not None or s.pending_rule is not None:
+            if s.pending_rule is not None:
+                s.answer(teacher.answer_rule(s, s.pending_rule))
+                continue
+            assert s.pending is not None
             assert s.pending.segment in (2, 4, 6)  # grasps are settled by the manipulation prior
             s.answer(teacher.answer(s, s.pending))
         assert [p.frames[0] for p in s.plan] == [meant[p.index] for p in s.plan]
         asked.append(s.questions)
         model = s.model
+    return asked, s
 
-    assert asked[0] <= 3
-    assert sum(asked) <= 6
+
+def test_the_user_study_asks_once_per_ambiguous_place_segment_by_segment(
+    learned: dict[str, Path],
+) -> None:
+    asked, _ = _user_study(learned, QuerySettings(rules=False))
+
     assert asked == [3, 2, 0]
+
+
+@pytest.mark.parametrize("mode", ["label", "push", "move"])
+def test_the_user_study_asks_one_rule_for_the_three_boxes(
+    learned: dict[str, Path], mode: Feedback
+) -> None:
+    asked, last = _user_study(learned, QuerySettings(feedback=mode))
+
+    # Scenario 2: "does every box go on the box it was put on?" once; then the rule is a fact.
+    assert asked == [1, 0, 0]
+    assert all(a <= b for a, b in zip(asked, [3, 2, 0], strict=True))
+    rules = [h.rule for h in last.model.history if h.rule is not None]
+    assert [(r.relation, [s.segment for s in r.segments]) for r in rules] == [
+        ("released-on", [2, 4, 6])
+    ]
