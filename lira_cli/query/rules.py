@@ -82,11 +82,17 @@ class Proposal:
     @property
     def saving(self) -> float:
         """Questions the rule saves on average (positive: it is worth asking)."""
-        return self.probability * sum(s.cost for s in self.steps) - 1.0
+        return saving([s.probability for s in self.steps], [s.cost for s in self.steps])
 
     def pairs(self) -> set[tuple[int, tuple[str, ...]]]:
         """``(segment, candidate frames)`` of every step."""
         return {(s.segment, tuple(s.frames)) for s in self.steps}
+
+
+def saving(probabilities: Sequence[float], costs: Sequence[float]) -> float:
+    """Questions a rule saves on average: with probability ``prod p`` a yes saves the
+    ``sum c`` questions of its segments asked one by one; the rule itself is one question."""
+    return math.prod(probabilities) * sum(costs) - 1.0
 
 
 def cost(feedback: Feedback, rank: int, groups: int) -> float:

@@ -399,3 +399,68 @@ def test_jsonl_reports_an_error_on_stdout_before_done(
         assert result.stderr.count("lira: error:") == 1
     assert "segment 2" in _events(during.stdout)[-2]["message"]
     assert "missing.json" in _events(before.stdout)[-2]["message"]
+
+
+def test_the_jsonl_protocol_asks_one_rule_for_the_three_boxes(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["stacking"], tmp_path)
+    scene = SAMPLES / "stacking" / "scenes" / "scenario_2.json"
+
+    result, events = query_jsonl(
+        lira, [task, "--scene", scene], [{"answer": "maybe"}, {"answer": "yes"}]
+    )
+
+    assert result.exit_code == 0, result.stderr
+    kinds = [e["event"] for e in events]
+    assert kinds == ["resolved", "rule", "invalid", "rule", *["resolved"] * 5, "done"]
+    rule = events[1]
+    assert events[3] == rule  # the same question again after an answer it could not use
+    assert set(rule) == {
+        "event",
+        "segments",
+        "relation",
+        "description",
+        "frames",
+        "goals",
+        "groups",
+        "question",
+        "feedback",
+        "reason",
+    }
+    assert rule["segments"] == [2, 4, 6]
+    assert rule["frames"] == [["box_2"], ["box_4"], ["box_6"]]
+    assert rule["relation"] == "released-on"
+    assert rule["question"].endswith("box_2, box_4, box_6. Is that right for all three?")
+    resolved = {e["segment"]: e for e in events if e["event"] == "resolved"}
+    for segment, goal in zip(rule["segments"], rule["goals"], strict=True):
+        assert resolved[segment]["goal"] == goal
+        assert resolved[segment]["rule"] == 1
+    assert "rule" not in resolved[1]
+    assert events[-1] == {"event": "done", "questions": 1, "written": str(task)}
+    listing = lira("history", task)
+    assert "rule released-on: box_2, box_4, box_6" in listing.stdout
+    assert "(rule confirmed)" in listing.stdout
+    shown = lira("inspect", task)
+    assert "rule 1 (released-on), confirmed" in shown.stdout
+    assert json.loads(lira("inspect", task, "--json").stdout)["rules"][0]["confirmed"] is True
+    undone = lira("history", task, "--undo", "2")
+    assert undone.exit_code == 0, undone.stderr
+    assert "a rule: answers 1, 2, 3, 4" in undone.stderr
+    assert load(task)["history"] == []
+
+
+def test_the_text_prompt_shows_a_rule_and_why_it_is_asked(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["stacking"], tmp_path)
+    scene = SAMPLES / "stacking" / "scenes" / "scenario_2.json"
+
+    result = lira("query", task, "--scene", scene, "--no-map", "--dry-run", stdin="n\ny\ny\ny\n")
+
+    assert result.exit_code == 0, result.stderr
+    out = result.stdout
+    assert "segments 2, 4 and 6: the goal on the object each released object rested on" in out
+    assert "why: one yes settles 3 segments" in out
+    assert out.count("is this the goal?") == 3  # the no: each segment asked
+    assert "4 questions" in result.stderr

@@ -51,7 +51,8 @@ def assert_truthful_plan(s: Session, name: str) -> None:
 
 def true_goal(session: Session, truth: list[str]) -> FloatArray:
     """Where the right candidate puts the current segment's goal in this scene."""
-    segment = session.model.segments[session.pending.segment - 1] if session.pending else None
+    asked = session.pending or (session.pending_rule.first if session.pending_rule else None)
+    segment = session.model.segments[asked.segment - 1] if asked else None
     assert segment is not None
     candidate = next(c for c in segment.candidates if c.frames == truth)
     positions, _, available = project_goals([candidate], session.poses, session.model.base_frame)

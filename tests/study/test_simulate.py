@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from lira_cli.demo.roles import RoleSpec
-from lira_cli.model import Feedback, load_model
+from lira_cli.model import Feedback, TaskModel, load_model
 from lira_cli.query import QuerySettings, Session, load_scene
 from lira_cli.sim.tasks import TASKS
-from lira_cli.study import TruthfulTeacher
+from lira_cli.study import TruthfulTeacher, simulate
 from tests.support import SAMPLES, Lira
 
 
@@ -104,3 +105,55 @@ def test_the_user_study_asks_one_rule_for_the_three_boxes(
     assert [(r.relation, [s.segment for s in r.segments]) for r in rules] == [
         ("released-on", [2, 4, 6])
     ]
+
+
+def test_simulate_asks_stacking_below_the_per_segment_floor(
+    lira: Lira, learned: dict[str, Path]
+) -> None:
+    result = lira("simulate", learned["stacking"], "--scenes", "30", "--seed", "0", "--json")
+
+    assert result.exit_code == 0, result.stderr
+    for mode in json.loads(result.stdout)["modes"]:
+        assert mode["questions_mean"] < mode["floor_mean"], mode
+        assert mode["wrong_goals"] == 0, mode
+        assert mode["true_frames_eliminated"] == 0, mode
+        assert mode["failed"] == 0, mode
+
+
+def _per_scene(model: TaskModel, rules: bool, **kwargs: Any) -> dict[str, list[int]]:
+    report = simulate(
+        model,
+        "task",
+        scenes=25,
+        seed=1,
+        modes=["label", "push", "move"],
+        settings=QuerySettings(rules=rules),
+        **kwargs,
+    )
+    for mode in report.modes:
+        assert mode.summary()["wrong_goals"] == 0
+        assert mode.summary()["true_frames_eliminated"] == 0
+    return {m.feedback: [s.questions for s in m.scenes] for m in report.modes}
+
+
+def test_a_rule_false_for_one_segment_costs_at_most_one_question(
+    learned: dict[str, Path],
+) -> None:
+    # The teacher meant box_5 in segment 4: the rule named box_4 there, and is refused.
+    model = load_model(learned["stacking"])
+    with_rules = _per_scene(model, True, intended={4: ["box_5"]})
+    one_by_one = _per_scene(model, False, intended={4: ["box_5"]})
+
+    for mode, questions in with_rules.items():
+        assert all(q <= alone + 1 for q, alone in zip(questions, one_by_one[mode], strict=True)), (
+            mode
+        )
+
+
+@pytest.mark.parametrize("name", ["cup", "fruit", "boxes", "cucumber_box"])
+def test_where_segments_share_no_relation_the_questions_are_the_same(
+    learned: dict[str, Path], name: str
+) -> None:
+    model = load_model(learned[name])
+
+    assert _per_scene(model, True) == _per_scene(model, False)

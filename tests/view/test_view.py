@@ -229,7 +229,7 @@ def test_query_view_serves_the_groups_and_updates_them_after_an_answer(
         first = json.loads(process.stdout.readline())
         while first["event"] == "resolved":  # segments lira need not ask about
             first = json.loads(process.stdout.readline())
-        assert first["event"] == "ask", first
+        assert first["event"] in ("ask", "rule"), first  # a rule question shows its first segment
         # Offered as Foxglove and Lichtblick offer them; the SDK's server speaks the protocol
         # under its new name, foxglove.sdk.v1 (the same messages as foxglove.websocket.v1).
         protocols = [Subprotocol("foxglove.websocket.v1"), Subprotocol("foxglove.sdk.v1")]
