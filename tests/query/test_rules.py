@@ -10,7 +10,7 @@ import pytest
 from lira_cli.demo.roles import RoleSpec
 from lira_cli.learn.history import undo
 from lira_cli.model import Answer, Feedback, TaskModel, load_model
-from lira_cli.query import AskRule, QuerySettings, Resolved, Scene, Session, load_scene
+from lira_cli.query import Ask, AskRule, QuerySettings, Resolved, Scene, Session, load_scene
 from lira_cli.query.relations import relations
 from lira_cli.query.rules import cost, saving
 from tests.query import teacher
@@ -27,6 +27,11 @@ def _rule(s: Session) -> AskRule:
     assert s.pending_rule is events[-1]
     assert s.pending is None  # a front end that knows no rule questions stops, never answers one
     return events[-1]
+
+
+def _standing(s: Session) -> Ask | None:
+    """The segment question standing (a function: the session changes it as it is answered)."""
+    return s.pending
 
 
 def test_the_vocabulary_names_what_each_box_was_released_on(learned: dict[str, Path]) -> None:
@@ -92,9 +97,9 @@ def test_a_no_settles_nothing_and_the_segments_are_asked_one_by_one(
     assert refused.answer.kind == "no"
     assert refused.eliminated == []
     # The truthful answers from here: one question per segment, and no rule again.
-    while s.pending is not None:
+    while (ask := _standing(s)) is not None:
         assert s.pending_rule is None
-        s.answer(teacher.answer(s, s.pending, teacher.truth("stacking"), "label"))
+        s.answer(teacher.answer(s, ask, teacher.truth("stacking"), "label"))
     assert s.finished
     assert s.questions == 1 + 3
     teacher.assert_truthful_plan(s, "stacking")
