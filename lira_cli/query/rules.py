@@ -239,10 +239,17 @@ def propose(
         for h in model.history
         if h.rule is not None and h.answer.kind != "yes"
     ]
+    candidates = first.segment.candidates
+    # The frames of the valid candidates in the group asked first: few relations name one.
+    in_top = {
+        candidates[i].frames[0]
+        for i in first.groups[top].members
+        if len(candidates[i].frames) == 1 and candidates[i].status == "valid"
+    }
     best: Proposal | None = None
     for relation in relations:
         frame = relation.picks.get(first.segment.index)
-        if frame is None or group_of(first, [frame]) != top:
+        if frame not in in_top:
             continue
         steps = look_ahead(model, relation, first, start, world, previous, opener, settings)
         if len(steps) < 2 or any(s.segment in excluded for s in steps):
