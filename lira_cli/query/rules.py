@@ -227,13 +227,14 @@ def propose(
     about; None when none saves any.
 
     The rule's first group is the one the segment would be asked about anyway (the most
-    likely), so a push or a move answers it as it would. A rule is never proposed over a
+    likely, or the one a push pointed at), so a push or a move answers it as it would. A rule is never proposed over a
     segment of ``excluded`` (a rule refused in this scene), nor again over what a refused
     rule claimed.
     """
     if not first.groups:
         return None
-    top = proposal_order(first.groups)[0]
+    # After a push, the group it pointed at; else the most likely.
+    top = first.proposed if first.proposed is not None else proposal_order(first.groups)[0]
     refused = [
         {(s.segment, tuple(s.frames)) for s in h.rule.segments}
         for h in model.history
