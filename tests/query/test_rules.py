@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -228,3 +229,20 @@ def test_a_rule_is_asked_only_when_it_saves_questions() -> None:
     assert saving([0.99, 0.99, 0.99], [1, 1, 1]) > 1.9
     assert saving([0.5, 0.5], [1, 1]) < 0  # a likely no: one question more on average
     assert saving([0.8, 0.8], [1, 1]) > 0
+
+
+def test_a_task_answered_before_rules_existed_still_loads(
+    learned: dict[str, Path], tmp_path: Path
+) -> None:
+    s = teacher.sample_session(learned["boxes"], "boxes", "stack_broken")
+    teacher.run(s, teacher.truth("boxes"), "label")
+    data = json.loads(s.model.model_dump_json())
+    for entry in data["history"]:
+        del entry["rule"], entry["by_rule"]  # what an older lira wrote
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(data))
+
+    old = load_model(path)
+
+    assert old.history
+    assert all(h.rule is None and h.by_rule is None for h in old.history)
