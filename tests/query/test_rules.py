@@ -188,13 +188,12 @@ def test_a_confirmed_rule_does_not_apply_where_its_frame_is_missing(
     )
 
     later = Session(s.model, gone)
-    later.start()
+    events = later.start()
 
-    # Segment 4's frame is not in the scene: it is asked (or settled by the groups left).
-    asked = later.pending
-    assert later.pending_rule is None
-    if asked is not None:
-        assert asked.segment == 4
+    # Segment 4's frame is not in the scene: the rule does not settle it (its groups do).
+    by_rule = {e.segment for e in events if isinstance(e, Resolved) and e.rule is not None}
+    assert 4 not in by_rule
+    assert 2 not in by_rule or later.plan[1].frames[0] == ["box_2"]
 
 
 def test_undoing_a_rule_takes_back_every_yes_given_through_it(learned: dict[str, Path]) -> None:
