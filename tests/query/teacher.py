@@ -10,7 +10,7 @@ import numpy as np
 from lira_cli.demo.roles import RoleSpec
 from lira_cli.geometry.transforms import FloatArray
 from lira_cli.model import Answer, Feedback, load_model
-from lira_cli.query import Ask, QuerySettings, Session, load_scene, project_goals
+from lira_cli.query import Ask, AskRule, QuerySettings, Session, load_scene, project_goals
 from lira_cli.sim.tasks import TASKS
 from tests.support import SAMPLES, triple
 
@@ -51,7 +51,8 @@ def assert_truthful_plan(s: Session, name: str) -> None:
 
 def true_goal(session: Session, truth: list[str]) -> FloatArray:
     """Where the right candidate puts the current segment's goal in this scene."""
-    segment = session.model.segments[session.pending.segment - 1] if session.pending else None
+    asked = session.pending or (session.pending_rule.first if session.pending_rule else None)
+    segment = session.model.segments[asked.segment - 1] if asked else None
     assert segment is not None
     candidate = next(c for c in segment.candidates if c.frames == truth)
     positions, _, available = project_goals([candidate], session.poses, session.model.base_frame)
@@ -72,10 +73,24 @@ def answer(session: Session, ask: Ask, truth: Mapping[int, list[str]], mode: Fee
     return Answer(kind="move", position=triple(goal))
 
 
+def rule_answer(
+    session: Session, rule: AskRule, truth: Mapping[int, list[str]], mode: Feedback
+) -> Answer:
+    """The truthful answer to a rule question: yes when every group it names holds the right
+    candidate; else the first segment's correction when that one is wrong, or no."""
+    right = [truth[k] in group for k, group in zip(rule.segments, rule.groups, strict=True)]
+    if all(right):
+        return Answer(kind="yes")
+    return Answer(kind="no") if right[0] else answer(session, rule.first, truth, mode)
+
+
 def run(session: Session, truth: Mapping[int, list[str]], mode: Feedback) -> int:
-    """Answer every question truthfully; return the number of questions asked."""
+    """Answer every question (rule questions too) truthfully; return the number asked."""
     session.start()
-    while session.pending is not None:
-        ask = session.pending
-        session.answer(answer(session, ask, truth, mode))
+    while session.pending is not None or session.pending_rule is not None:
+        if session.pending_rule is not None:
+            session.answer(rule_answer(session, session.pending_rule, truth, mode))
+        else:
+            assert session.pending is not None
+            session.answer(answer(session, session.pending, truth, mode))
     return session.questions
