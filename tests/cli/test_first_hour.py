@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import pytest
@@ -153,3 +154,25 @@ def test_bench_read_says_when_it_skips_its_ros1_half(tmp_path: Path) -> None:
 
     assert "ROS1 half skipped" in result.stdout
     assert "RuntimeWarning" not in result.stderr
+
+
+def test_the_readme_is_a_guide_with_contents_and_no_broken_tables() -> None:
+    readme = (ROOT / "README.md").read_text(encoding="utf-8").splitlines()
+    headings = [line[3:] for line in readme if line.startswith("## ")]
+
+    assert headings[0] == "Contents"
+    wanted = ["Quick start", "Recordings lira reads", "Commands", "The task model", "Conventions"]
+    assert [h for h in headings if h in wanted] == wanted  # in a newcomer's order
+    contents = readme[readme.index("## Contents") : readme.index("## Quick start")]
+    for heading in headings[1:]:
+        assert any(f"[{heading}]" in line for line in contents), heading
+    development = readme[readme.index("## Development") :]
+    development = development[
+        : next(i for i, text in enumerate(development[1:], 1) if text.startswith("## "))
+    ]
+    assert len(development) < 10  # the developer's notes live in DEVELOPING.md
+    assert "DEVELOPING.md" in "\n".join(development)
+    assert (ROOT / "DEVELOPING.md").is_file()
+    for before, line in itertools.pairwise(readme):
+        if line.startswith("|") and before.strip() and not before.startswith("|"):
+            pytest.fail(f"a table row follows a paragraph and renders as raw pipes: {line[:60]}")
