@@ -124,6 +124,11 @@ def stop_exit_code(code: int | None = None) -> int:
     return 143 if _STOP.terminated else 130
 
 
+def plural(count: int, word: str) -> str:
+    """``1 answer``, ``2 answers``: a count and its noun, in every message."""
+    return f"{count} {word}{'s' if count != 1 else ''}"
+
+
 def missing(path: object, what: str, fix: str) -> str:
     """Why ``path`` cannot be read as ``what``: absent, or a link that leads nowhere."""
     from pathlib import Path  # noqa: PLC0415 - errors imports nothing else at start-up

@@ -42,9 +42,7 @@ def _imports(path: Path) -> list[tuple[str, int]]:
     """Absolute names of every module ``path`` imports (relative ones resolved), with levels."""
     module = path.relative_to(PACKAGE.parent).with_suffix("")
     parts = list(module.parts)
-    package = parts if path.name == "__init__.py" else parts[:-1]
-    if path.name == "__init__.py":
-        package = parts[:-1]
+    package = parts[:-1]  # a module's package; for __init__.py, the package itself
     names = []
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):

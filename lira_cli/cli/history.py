@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import json
-from typing import Annotated
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from .options import TASK_FILE, JsonOption, TaskArgument, plural
+from ..errors import plural
+from .options import TASK_FILE, JsonOption, TaskArgument
 from .output import note_line, stdout_console
 from .render import history_table
+
+if TYPE_CHECKING:
+    from ..model import TaskModel
 
 
 def history(
@@ -25,26 +30,14 @@ def history(
     as_json: JsonOption = False,
 ) -> None:
     """List the teacher's answers; take one back with --undo N."""
-    from ..learn.history import undo as undo_answer
-    from ..model import load_model, save_model
+    from ..model import load_model
+    from ..model.files import locked
 
-    model = load_model(task)
     if undo is not None:
-        from ..learn.history import taken_back
-
-        updated = undo_answer(model, undo)  # refuses an answer that does not exist
-        save_model(updated, task)
-        entry = model.history[undo - 1]
-        taken = sorted(taken_back(model, undo))
-        freed = sum(len(model.history[i - 1].eliminated) for i in taken)
-        what = f"{entry.answer.kind} in segment {entry.segment}, {entry.scene}"
-        if len(taken) > 1:
-            what = f"a rule: answers {', '.join(map(str, taken))}, {entry.scene}"
-        note_line(
-            f"took back answer {undo} ({what}): "
-            f"{plural(freed, 'candidate')} valid again; wrote {task}"
-        )
-        model = updated
+        with locked(task, doing="changed", fix="finish that one first (a query of it?)"):
+            model = _take_back(task, undo)
+    else:
+        model = load_model(task)
     if as_json:
         numbered = [{"number": n, **h.model_dump()} for n, h in enumerate(model.history, start=1)]
         typer.echo(json.dumps({"task": str(task), "history": numbered}, indent=2))
@@ -54,3 +47,24 @@ def history(
         console.print(history_table(model))
     else:
         console.print(f"{task}: no answers yet")
+
+
+def _take_back(task: Path, undo: int) -> TaskModel:
+    """Take back answer ``undo`` of the task file and write it; the task as it is now."""
+    from ..learn.history import taken_back
+    from ..learn.history import undo as undo_answer
+    from ..model import load_model, save_model
+
+    model = load_model(task)
+    updated = undo_answer(model, undo)  # refuses an answer that does not exist
+    save_model(updated, task)
+    entry = model.history[undo - 1]
+    taken = sorted(taken_back(model, undo))
+    freed = sum(len(model.history[i - 1].eliminated) for i in taken)
+    what = f"{entry.answer.kind} in segment {entry.segment}, {entry.scene}"
+    if len(taken) > 1:
+        what = f"a rule in {entry.scene}: answers {', '.join(map(str, taken))}"
+    note_line(
+        f"took back answer {undo} ({what}): {plural(freed, 'candidate')} valid again; wrote {task}"
+    )
+    return updated

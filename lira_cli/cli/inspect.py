@@ -11,6 +11,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from ..errors import plural
 from .options import TASK_FILE, TaskArgument
 from .output import stdout_console
 from .render import candidate_name, fmt, history_table
@@ -78,7 +79,7 @@ def render_model(console: Console, model: TaskModel, path: Path) -> None:
     console.print(
         f"[bold]{path}[/bold]  base frame [bold]{model.base_frame}[/bold], "
         f"{len(model.demonstrations)} demonstration{'s' if len(model.demonstrations) != 1 else ''}, "
-        f"{len(model.segments)} segments"
+        f"{plural(len(model.segments), 'segment')}"
     )
     console.print("frames: " + ", ".join(model.frames))
     from ..learn.diagnostics import never_separated_warnings

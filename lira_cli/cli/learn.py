@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import json
 import shlex
+from contextlib import AbstractContextManager, nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from ..errors import UsageError
+from ..errors import UsageError, plural
 from ..parallel import default_workers
 from .options import (
     LEARNING,
     STDOUT,
+    TASK_FILE,
     BaseOption,
     EeOption,
     FrameOption,
@@ -23,7 +25,6 @@ from .options import (
     check_output,
     given,
     listing,
-    plural,
     refuse_to_replace,
     role_spec,
 )
@@ -70,7 +71,7 @@ def learn(
     closed_below: Annotated[
         float | None,
         _threshold(
-            "Absolute width (m) below which the gripper is closed; give with --open-above. Default: automatic (a fall of 15% of the observed width range below the widest since the last event)."
+            "Absolute width (m) below which the gripper is closed; give with --open-above. Default: automatic (a fall of {width_change_percent}% of the observed width range below the widest since the last event)."
         ),
     ] = None,
     open_above: Annotated[
@@ -152,39 +153,48 @@ def learn(
     )
     for demo in demos:
         check_recording_path(demo)
-    target = output or into or Path("task.json")
+    target = output or into or TASK_FILE
     if as_json and target == STDOUT:
         msg = "-o - writes the task on standard output, and --json its summary: give -o a file, or leave out --json"
         raise UsageError(msg)
     check_output(target, "-o" if output else "--into" if into else "the task file", demos)
-    model_in = load_model(into) if into is not None else None
-    if model_in is None and not force and target != STDOUT and target.is_file():
-        refuse_to_replace(target)
-    settings = Settings(**thresholds, pairs=pairs)
-    count = workers if workers is not None else default_workers(demos)
-    with read_progress(show=count == 1 or len(demos) == 1) as progress:
-        model = learn_task(
-            demos,
-            role_spec(ee, gripper, frame, base),
-            settings,
-            into=model_in,
-            given=frozenset(thresholds),
-            force=force,
-            workers=count,
-            warn=warning_line,
-            progress=progress,
-            fingerprints=fingerprints,
-        )
-    save_model(model, target)
+    with _into_lock(into if target == into else None):
+        model_in = load_model(into) if into is not None else None
+        if model_in is None and not force and target != STDOUT and target.is_file():
+            refuse_to_replace(target)
+        count = workers if workers is not None else default_workers(demos)
+        with read_progress(show=count == 1 or len(demos) == 1) as progress:
+            model = learn_task(
+                demos,
+                role_spec(ee, gripper, frame, base),
+                Settings(**thresholds, pairs=pairs),
+                into=model_in,
+                given=frozenset(thresholds),
+                force=force,
+                workers=count,
+                warn=warning_line,
+                progress=progress,
+                fingerprints=fingerprints,
+            )
+        save_model(model, target)
     if as_json:
         typer.echo(json.dumps(summary(model, target), indent=2))
         return
     note_line(
         f"wrote {'the task to standard output' if target == STDOUT else target}: "
-        f"{len(model.segments)} segments from {plural(len(model.demonstrations), 'demonstration')}, "
+        f"{plural(len(model.segments), 'segment')} from {plural(len(model.demonstrations), 'demonstration')}, "
         f"{resolved(model)} resolved, frames {listing(model.frames)}; "
         f"see 'lira inspect {shlex.quote(str(target))}'"
     )
+
+
+def _into_lock(task: Path | None) -> AbstractContextManager[None]:
+    """The lock on an --into task written in place (a query of it may be running)."""
+    from ..model.files import locked
+
+    if task is None:
+        return nullcontext()
+    return locked(task, doing="changed", fix="finish that one first (a query of it?)")
 
 
 #: Thresholds that must be greater than 0 (the others must not be negative).

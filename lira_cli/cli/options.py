@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import typer
 
-from ..errors import LiraError, UsageError
+from ..errors import LiraError, UsageError, plural
 
 if TYPE_CHECKING:
     from ..demo.roles import RoleSpec
@@ -98,8 +98,16 @@ def role_spec(
     frame: list[str] | None = None,
     base: str | None = None,
 ) -> RoleSpec:
-    """The roles the flags name (None: found in the recording)."""
+    """The roles the flags name (None: found in the recording); an empty one is refused."""
     from ..demo.roles import RoleSpec
+
+    for flag, value in (("--ee", ee), ("--gripper", gripper), ("--base", base)):
+        if value is not None and not value.strip():
+            msg = f"{flag} is empty; name a topic or a frame, or leave the flag out"
+            raise UsageError(msg)
+    if any(not f.strip() for f in frame or []):
+        msg = "--frame is empty; name a topic, NAME=TOPIC or tf:FRAME, or leave the flag out"
+        raise UsageError(msg)
 
     return RoleSpec(ee=ee, gripper=gripper, frames=list(frame or []), base=base)
 
@@ -114,11 +122,6 @@ def listing(names: Sequence[str], most: int = 10) -> str:
     if len(names) <= most:
         return ", ".join(names)
     return f"{', '.join(names[:most])} ... and {len(names) - most} more"
-
-
-def plural(count: int, word: str) -> str:
-    """``1 answer``, ``2 answers``."""
-    return f"{count} {word}{'s' if count != 1 else ''}"
 
 
 def check_numbers(
@@ -176,7 +179,7 @@ def refuse_to_replace(target: Path, flag: str = "-o") -> None:
         )
         doing = "learning anew" if flag == "-o" else "this query"
         msg = (
-            f"{target} holds {len(existing.history)} answers of the teacher that {doing} would "
+            f"{target} holds {plural(len(existing.history), 'answer')} of the teacher that {doing} would "
             f"discard; {instead}, or pass --force"
         )
         raise UsageError(msg)
@@ -204,6 +207,7 @@ def _defaults(settings: type) -> dict[str, str]:
 def _help_values() -> dict[str, str]:
     from typing import get_args
 
+    from ..demo.events import CHANGE_FRACTION
     from ..demo.settings import Settings
     from ..extract.poses import POSE_READERS
     from ..model.answers import ANSWERS
@@ -216,6 +220,7 @@ def _help_values() -> dict[str, str]:
         **_defaults(Settings),
         **_defaults(QuerySettings),
         "worker_mib": str(WORKER_BYTES // 2**20),
+        "width_change_percent": f"{100 * CHANGE_FRACTION:g}",
         "pose_types": ", ".join(short[:-1]) + " or " + short[-1],
         "feedback_modes": ", ".join(
             f"{mode} ({ANSWERS.offered_text(mode)})" for mode in get_args(Feedback)

@@ -9,12 +9,11 @@ from pathlib import Path
 
 from pydantic import BaseModel
 
-from ..errors import LiraError, QuitRequested
+from ..errors import LiraError, QuitRequested, plural
 from ..model import Answer, Progress
 from ..model.files import save_together
 from ..query import Done, Event, Session
 from .answers import Quit
-from .options import plural
 from .output import note_line, warning_line
 
 

@@ -13,7 +13,7 @@ from rich.table import Table
 from rich.text import Text
 from rich.tree import Tree
 
-from .options import plural
+from ..errors import plural
 from .output import in_flags
 
 if TYPE_CHECKING:

@@ -45,7 +45,7 @@ def _intended(flags: list[str] | None) -> dict[int, list[str]] | None:
 def simulate(
     task: TaskArgument = TASK_FILE,
     scenes: Annotated[int, typer.Option("--scenes", help="Number of random scenes.", min=1)] = 100,
-    seed: Annotated[int, typer.Option("--seed", help="Random seed of the scenes.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed of the scenes.", min=0)] = 0,
     feedback: Annotated[
         Feedback | None,
         typer.Option(
@@ -108,6 +108,8 @@ def simulate(
 
 def render_simulation(console: Console, report: Report) -> None:
     """Per feedback mode: questions against the floor, the safety columns, the baseline."""
+    from ..study.simulate import WRONG
+
     modes = report.modes
     scenes = len(modes[0].scenes) if modes else 0
     console.print(f"[bold]{report.task}[/bold]  {scenes} random scenes, seed {report.seed}")
@@ -123,7 +125,7 @@ def render_simulation(console: Console, report: Report) -> None:
         "max",
         "floor",
         "mean/floor",
-        "goals > 2 cm off",
+        f"goals > {100 * WRONG:g} cm off",
         "true frames lost",
         "kinesthetic demos",
     )

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import RecordingError
+from ..errors import RecordingError, plural
 from ..extract import Kind, TfAccumulator, collect, kind_of
 from ..geometry.tf import TfEdge, TfTree
 from ..geometry.tracks import PoseTrack
@@ -120,7 +120,7 @@ class Inventory:
                 f"{path}: the recording is damaged ({report.damage}); read up to the damage{span}"
             )
         warnings.extend(
-            f"{path}: {count} messages of {topic} could not be decoded and were skipped"
+            f"{path}: {plural(count, 'message')} of {topic} could not be decoded and were skipped"
             for topic, count in report.undecodable.items()
         )
         warnings.extend(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
 from collections.abc import Callable
@@ -117,18 +118,24 @@ class DemoStreams:
     @property
     def recorded(self) -> str:
         """SHA-256 of what was recorded, whatever the container: the end-effector's and the
-        gripper's sample times (to the microsecond), the gripper's values and the
-        end-effector's positions at :data:`FINGERPRINT_SAMPLES` of its samples (to the
-        micrometre). A bag and its ``rosbags-convert`` copy have the same."""
+        gripper's sample times (to the microsecond), the gripper's values, and the positions
+        of the end-effector and of every frame (by name) at :data:`FINGERPRINT_SAMPLES` of the
+        end-effector's samples (to the micrometre). A bag and its ``rosbags-convert`` copy
+        have the same; the same motion with the objects elsewhere does not."""
         digest = hashlib.sha256()
         ee_times = np.asarray(self.ee.sample_times, dtype=np.float64)
         picked = ee_times[np.linspace(0, len(ee_times) - 1, FINGERPRINT_SAMPLES).astype(np.int64)]
-        positions = self.ee.transforms(picked, math.inf)[:, :3, 3]
+        tracks = [self.ee, *(self.frames[name] for name in sorted(self.frames))]
+        positions = []
+        for name, track in zip(["", *sorted(self.frames)], tracks, strict=True):
+            digest.update(name.encode("utf-8", errors="replace") + b"\0")
+            with contextlib.suppress(DataError):  # a frame that cannot be placed there
+                positions.append(track.transforms(picked, math.inf)[:, :3, 3])
         for values, scale in (
             (ee_times, 1e6),
             (self.gripper.times, 1e6),
             (self.gripper.values, 1e7),
-            (positions, 1e6),
+            *((p, 1e6) for p in positions),
         ):
             digest.update(
                 np.round(np.asarray(values, dtype=np.float64) * scale).astype(np.int64).tobytes()

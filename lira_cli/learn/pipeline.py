@@ -21,7 +21,7 @@ from ..demo.roles import RoleSpec
 from ..demo.segmentation import segment_demonstration
 from ..demo.settings import Settings
 from ..demo.streams import DemoStreams, load_streams
-from ..errors import DataError, RoleError, UsageError, Warn
+from ..errors import DataError, RoleError, UsageError, Warn, plural
 from ..fingerprint import Fingerprints
 from ..model import Candidate, Demonstration, Parameters, Prior, Segment, TaskModel
 from ..model.files import path_text
@@ -205,8 +205,8 @@ def learn(
     disagreeing = disagreements(segments, len(demos))
     if disagreeing:
         msg = (
-            f"the {len(demos)} demonstrations agree on no frame in {len(disagreeing)} "
-            "segment(s): they may not be of the same task; record them again the same way, "
+            f"the {len(demos)} demonstrations agree on no frame in "
+            f"{plural(len(disagreeing), 'segment')}: they may not be of the same task; record them again the same way, "
             "or pass `force` to learn them anyway"
         )
         if not force:
@@ -233,7 +233,9 @@ def _refuse_duplicates(streams: Sequence[DemoStreams], into: TaskModel | None) -
     file, or the same samples in another container (a converted copy)."""
     before = into.demonstrations if into else []
     files = {d.sha256: f"{d.source} (already in the task)" for d in before}
-    samples = {d.recorded: f"{d.source} (already in the task)" for d in before if d.recorded}
+    samples = {
+        d.recorded: (f"{d.source} (already in the task)", d.format) for d in before if d.recorded
+    }
     twice = "a demonstration counted twice makes every variance smaller than it is; give each demonstration once"
     for s in streams:
         recorded = s.recorded
@@ -242,11 +244,13 @@ def _refuse_duplicates(streams: Sequence[DemoStreams], into: TaskModel | None) -
             raise UsageError(msg)
         if recorded in samples:
             msg = (
-                f"{s.path} records the same demonstration as {samples[recorded]} (the same "
-                f"end-effector and gripper samples at the same times, in another container): {twice}"
+                f"{s.path} records the same demonstration as {samples[recorded][0]} (the same "
+                f"end-effector, gripper and frame samples at the same times"
+                f"{', in another container' if samples[recorded][1] != s.format_name else ''}): {twice}"
             )
             raise UsageError(msg)
-        files[s.sha256] = samples[recorded] = str(s.path)
+        files[s.sha256] = str(s.path)
+        samples[recorded] = (str(s.path), s.format_name)
 
 
 def _read_streams(path: Path, warn: Warn, *, spec: RoleSpec, max_gap: float) -> DemoStreams:

@@ -50,7 +50,7 @@ class Vocabulary:
     """Every answer the teacher can give, and the feedback modes."""
 
     words: tuple[Word, ...]
-    modes: dict[str, Mode]
+    modes: dict[Feedback, Mode]
 
     def names(self, *, answers_only: bool = False, protocol: bool = False) -> list[str]:
         """The names of the words (``answers_only``: the answer kinds; ``protocol``: what a

@@ -365,11 +365,39 @@ class TaskModel(_Model):
             ):
                 msg = f"history[{position}] holds a rule beyond the task's {len(self.segments)} segments"
                 raise ValueError(msg)
+        _check_rules(self.history, known)
         for position, stopped in enumerate(self.progress):
             if len(stopped.segments) > len(self.segments):
                 msg = f"progress[{position}] holds {len(stopped.segments)} segments, but the task has {len(self.segments)}"
                 raise ValueError(msg)
         return self
+
+
+def _check_rules(history: list[HistoryEntry], known: set[str]) -> None:
+    """Rules are numbered once, name distinct segments and known frames, and a yes given
+    through a rule names one confirmed before it."""
+    confirmed: set[int] = set()
+    numbered: set[int] = set()
+    for position, entry in enumerate(history):
+        rule = entry.rule
+        if rule is not None:
+            if rule.id in numbered:
+                msg = f"history[{position}].rule.id {rule.id} is the number of an earlier rule"
+                raise ValueError(msg)
+            numbered.add(rule.id)
+            segments = [s.segment for s in rule.segments]
+            if len(set(segments)) != len(segments):
+                msg = f"history[{position}].rule names segment {segments} more than once"
+                raise ValueError(msg)
+            unknown = sorted({f for s in rule.segments for f in s.frames} - known)
+            if unknown:
+                msg = f"history[{position}].rule names {unknown}, which are not in frames"
+                raise ValueError(msg)
+            if entry.answer.kind == "yes":
+                confirmed.add(rule.id)
+        if entry.by_rule is not None and entry.by_rule not in confirmed:
+            msg = f"history[{position}].by_rule is {entry.by_rule}, but no rule of that number was confirmed before it"
+            raise ValueError(msg)
 
 
 class SceneFile(_Model):

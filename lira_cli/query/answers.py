@@ -118,7 +118,7 @@ def _answer(line: str) -> Answer | str | None:  # noqa: PLR0911 - one return per
     extra = set(data) - {"answer", "direction", "position"}
     if extra:
         names = ", ".join(sorted(extra))
-        return f"unknown field(s) {names[:200]}"
+        return f"unknown field{'s' if len(extra) != 1 else ''} {names[:200]}"
     if kind == "push" and not _finite_triple(data.get("direction")):
         return 'a push needs "direction": [dx, dy, dz] with three finite numbers'
     if kind == "push" and not any(data["direction"]):

@@ -136,7 +136,7 @@ class Group:
         quaternion: ``(4,)`` its orientation.
         segment: The segment the members are candidates of.
         variance: The lowest variance among the members (0 with one demonstration).
-        weight: The members' prior weight (see :func:`~.priors.group_weight`).
+        weight: The members' prior weight (see :func:`~.priors.group_weights`).
         origin_distance: Distance (m) from the centre's goal to its frame's origin.
         doubtful: Every member was ruled out by the variance test alone (a group
             the demonstrations do not prefer, asked about only to confirm).

@@ -38,7 +38,7 @@ REST_RADIUS = 0.15
 
 #: What each role says in a question: "segments 2 and 4: the goal ... : box_2, box_4".
 PHRASES = {
-    "released-on": "the goal on the object each released object rested on in the demonstration",
+    "released-on": "the goal on the object each released object was put on in the demonstration",
     "grasped": "the grasp of the object each segment carries next, as demonstrated",
     "last-moved": "the goal at the object moved in the segment before each, as demonstrated",
     "next-grasped": "the goal at the object grasped next after each, as demonstrated",

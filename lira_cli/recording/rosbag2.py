@@ -3,7 +3,7 @@
 The only reader module that imports ``rosbags.rosbag2``. sqlite3 storage is read
 with rosbags' reader (which also undoes per-message zstd compression); mcap
 storage files are plain ROS2 MCAP files and go through
-:mod:`.mcap_file`, which reads damaged ones up to the damage. A directory
+:mod:`.mcap`, which reads damaged ones up to the damage. A directory
 without ``metadata.yaml`` (the recorder was killed before writing it) is read
 from the storage files it holds.
 """

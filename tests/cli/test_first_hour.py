@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import os
 from pathlib import Path
 
 import pytest
@@ -138,7 +139,7 @@ def test_small_recordings_are_read_without_worker_processes(tmp_path: Path) -> N
         f.truncate(WORKER_BYTES)
 
     assert default_workers(small) == 1
-    assert default_workers([big, big]) >= 1
+    assert default_workers([big, big]) == min(2, os.cpu_count() or 1)
     assert default_workers([big]) == 1
 
 
@@ -176,3 +177,23 @@ def test_the_readme_is_a_guide_with_contents_and_no_broken_tables() -> None:
     for before, line in itertools.pairwise(readme):
         if line.startswith("|") and before.strip() and not before.startswith("|"):
             pytest.fail(f"a table row follows a paragraph and renders as raw pipes: {line[:60]}")
+
+
+@pytest.mark.parametrize("flag", ["--ee", "--gripper", "--base", "--frame"])
+def test_an_empty_role_is_refused_not_ignored(lira: Lira, flag: str) -> None:
+    result = lira("learn", *sample_demos("boxes"), flag, "")
+
+    assert_clean_failure(result, 2, f"{flag} is empty")
+
+
+def test_a_negative_seed_is_a_usage_error(lira: Lira, learned: dict[str, Path]) -> None:
+    assert_clean_failure(lira("simulate", learned["boxes"], "--seed", "-1"), 2, "--seed")
+
+
+def test_every_feedback_mode_has_its_words() -> None:
+    from typing import get_args
+
+    from lira_cli.model.answers import ANSWERS
+    from lira_cli.model.kinds import Feedback
+
+    assert set(ANSWERS.modes) == set(get_args(Feedback))

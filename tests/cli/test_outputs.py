@@ -48,7 +48,7 @@ def test_learning_anew_over_feedback_needs_force(lira: Lira, tmp_path: Path) -> 
     demo, task = learned_with_an_answer(lira, tmp_path)
 
     assert_clean_failure(
-        lira("learn", demo, "-o", task), 2, "1 answers of the teacher", "--into", "--force"
+        lira("learn", demo, "-o", task), 2, "1 answer of the teacher", "--into", "--force"
     )
     assert len(load(task)["history"]) == 1  # refused: the answer is still there
 
@@ -170,7 +170,7 @@ def test_query_out_over_answers_and_plan_over_a_foreign_file_need_force(
     out = lira("query", task, "--scene", BROKEN, "--out", other, stdin="y\n")
     plan = lira("query", task, "--scene", BROKEN, "--plan", notes, stdin="y\n")
 
-    assert_clean_failure(out, 2, "holds 1 answers", "--force")
+    assert_clean_failure(out, 2, "holds 1 answer", "--force")
     assert_clean_failure(plan, 2, "is not a lira plan", "--force")
     assert other.read_bytes() == kept
     assert notes.read_text() == "my notes"

@@ -6,6 +6,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -84,9 +85,47 @@ def test_demonstrations_that_share_their_start_are_not_refused(lira: Lira, tmp_p
     assert len(set(recorded)) == 3
 
 
-@pytest.mark.parametrize("name", ["boxes"])
-def test_the_sample_pairs_still_learn(lira: Lira, tmp_path: Path, name: str) -> None:
-    result = lira("learn", *sample_demos(name), "-o", tmp_path / "task.json")
+def test_the_same_motion_with_an_object_elsewhere_is_another_demonstration(
+    lira: Lira, tmp_path: Path
+) -> None:
+    # A scripted demonstration replayed with sim time reset: the arm and gripper samples are
+    # the same, the cup is not where it was.
+    messages = one_box_messages("franka_ros1")
+    stamp = messages[0][2]
+
+    def cup(x: float) -> list[Any]:
+        def at(ns: int) -> dict[str, Any]:
+            return {
+                "header": {"stamp": {"sec": ns // 10**9, "nanosec": ns % 10**9}, "frame_id": "world"},
+                "pose": {"position": {"x": x, "y": 0.3, "z": 0.0},
+                         "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
+            }  # fmt: skip
+
+        times = [stamp + k * 10**8 for k in range(300)]
+        return [
+            ("/vrpn_client_node/cup/pose", "geometry_msgs/PoseStamped", t, at(t)) for t in times
+        ]
+
+    first = write(tmp_path / "a.bag", sorted([*messages, *cup(0.4)], key=lambda m: m[2]), "bag")
+    second = write(tmp_path / "b.bag", sorted([*messages, *cup(0.6)], key=lambda m: m[2]), "bag")
+
+    result = lira("learn", first, second, "-o", tmp_path / "task.json", "--force")
 
     assert result.exit_code == 0, result.stderr
-    assert "2 demonstrations" in result.stderr
+    assert "records the same demonstration" not in result.stderr
+
+
+def test_a_copy_in_the_same_container_is_not_called_another_container(
+    lira: Lira, tmp_path: Path
+) -> None:
+    messages = one_box_messages("franka_ros1")
+    first = write(tmp_path / "a.bag", messages, "bag")
+    second = write(tmp_path / "b.bag", messages, "bag-lz4")  # other bytes, the same samples
+
+    result = lira("learn", first, second, "-o", tmp_path / "task.json")
+
+    line = assert_clean_failure(result, 2, "records the same demonstration as")
+    assert "another container" not in line
+
+
+# Every sample task (two demonstrations for boxes) still learns: tests/learn/test_golden.py.

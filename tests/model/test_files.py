@@ -46,6 +46,18 @@ def test_a_task_file_that_is_not_json(lira: Lira, tmp_path: Path) -> None:
     assert_clean_failure(lira("learn", "--into", task, demo), 1, "not valid JSON")
 
 
+def _rule_entry(number: int, segments: list[int], frame: str = "box") -> dict[str, Any]:
+    """A confirmed rule as a task file stores it."""
+    goal = {"position": [0.5, 0.0, 0.1], "orientation": [0.0, 0.0, 0.0, 1.0]}
+    rule = {
+        "id": number,
+        "relation": "released-on",
+        "description": "the goal on the object each released object was put on",
+        "segments": [{"segment": k, "frames": [frame], "goal": goal} for k in segments],
+    }
+    return one_answer(segment=segments[0], answer={"kind": "yes"}, eliminated=[], rule=rule)
+
+
 @pytest.mark.parametrize(
     ("edit", "fragment"),
     [
@@ -89,6 +101,22 @@ def test_a_task_file_that_is_not_json(lira: Lira, tmp_path: Path) -> None:
         (
             lambda t: t.update(history=[one_answer(segment=99, eliminated=[])]),
             "history[0] answers segment 99, but the task has 2",
+        ),
+        (
+            lambda t: t.update(history=[one_answer(answer={"kind": "yes"}, by_rule=99)]),
+            "history[0].by_rule is 99, but no rule of that number was confirmed before it",
+        ),
+        (
+            lambda t: t.update(history=[_rule_entry(1, [1, 2]), _rule_entry(1, [1, 2])]),
+            "history[1].rule.id 1 is the number of an earlier rule",
+        ),
+        (
+            lambda t: t.update(history=[_rule_entry(1, [2, 2])]),
+            "history[0].rule names segment [2, 2] more than once",
+        ),
+        (
+            lambda t: t.update(history=[_rule_entry(1, [1, 2], frame="nope")]),
+            "history[0].rule names ['nope'], which are not in frames",
         ),
     ],
 )
