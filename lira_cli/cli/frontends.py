@@ -16,11 +16,12 @@ from ..model import Answer
 from ..query import Ask, Event, Resolved, Session
 from .answers import Quit
 from .jsonl import JsonLines
+from .output import note_line
 from .prompt import TextPrompt
 from .querying import FrontEnd, Outcome
 
 if TYPE_CHECKING:
-    from ..view.foxglove import LiveView
+    from ..view.live import LiveView
 
 Protocol = Literal["text", "jsonl"]
 
@@ -32,12 +33,17 @@ class Viewing(FrontEnd):
         inner: The front end that asks (text prompt or JSON lines).
         live: The Foxglove server.
         radius: Radius (m) of a group (:attr:`QuerySettings.group_radius`).
+        linger: Seconds to serve the final state after the query (``--view-linger``);
+            None: while a viewer is connected.
     """
 
-    def __init__(self, inner: FrontEnd, live: LiveView, radius: float) -> None:
+    def __init__(
+        self, inner: FrontEnd, live: LiveView, radius: float, linger: float | None = None
+    ) -> None:
         self.inner = inner
         self.live = live
         self.radius = radius
+        self.linger = linger
 
     def show(self, event: Event, session: Session) -> None:
         """Publish the question (or the goal resolved), then present the event."""
@@ -55,9 +61,10 @@ class Viewing(FrontEnd):
         return self.inner.ask(session)
 
     def finish(self, outcome: Outcome) -> None:
-        """Report the end, and stop the server."""
+        """Report the end, serve the final state while a viewer looks (or ``linger`` s), stop."""
         try:
             self.inner.finish(outcome)
+            self.live.linger(self.linger, note_line)
         finally:
             self.live.stop()
 

@@ -54,6 +54,7 @@ class QueryRun:
     view: bool
     view_port: int
     force: bool
+    view_linger: float | None = None
 
     def check(self) -> None:
         """Refuse outputs over inputs, foreign files and channels taken, before anything is read."""
@@ -184,11 +185,21 @@ def query(
             "--view-port", help="Port of the --view server.", rich_help_panel=VIEW, min=1, max=65535
         ),
     ] = 8765,
+    view_linger: Annotated[
+        float | None,
+        typer.Option(
+            "--view-linger",
+            help="After the query, serve the final state this many seconds. Default: while a viewer is connected; 0: stop at once.",
+            rich_help_panel=VIEW,
+            min=0,
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """Resolve the task's goals in a new scene, asking the teacher where they are ambiguous."""
     run = QueryRun(
         task, scene, at, role_spec(ee, None, frame, base), protocol, not no_map,
-        out, dry_run, plan, view, view_port, force,
+        out, dry_run, plan, view, view_port, force, view_linger,
     )  # fmt: skip
     try:
         from ..query import QuerySettings
@@ -247,13 +258,13 @@ def _run(run: QueryRun, settings: QuerySettings) -> None:
             progress_before=list(model.progress),
         )  # fmt: skip
         if run.view:
-            from ..view.foxglove import LiveView
+            from ..view.live import LiveView
 
-            live = LiveView(run.view_port, model.base_frame)
+            live = LiveView(run.view_port, model.base_frame, warning_line)
             note_line(
                 f"view: open {live.address} in Foxglove (Open connection, Foxglove WebSocket)"
             )
-            front = Viewing(front, live, settings.group_radius)
+            front = Viewing(front, live, settings.group_radius, run.view_linger)
         try:
             run_query(session, front, outputs)
         except LiraError as err:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -9,6 +10,7 @@ import typer
 
 from ..errors import UsageError
 from .options import (
+    STDOUT,
     TASK_FILE,
     VIEW,
     TaskArgument,
@@ -71,18 +73,28 @@ def view(
     ] = False,
     grouping_distance: GroupingOption = None,
 ) -> None:
-    """Write what a task learned (and a scene's groups) as an MCAP file for Foxglove."""
-    from ..model.files import replace_atomically
-    from ..view.foxglove import sdk, write_view
+    """Write what a task learned (and a scene's groups) as an MCAP file for Foxglove, and its layout."""
+    from ..model.files import replace_together
+    from ..view.foxglove import file_topics, scene_points, sdk, write_view
+    from ..view.layout import layout, layout_path, write_layout
 
     sdk()
     content = _content(task, output, scene, grouping_distance, demos)
-    replace_atomically(output, lambda tmp: write_view(content, tmp))
+    outputs: list[tuple[Path, Callable[[Path], None]]] = [
+        (output, lambda tmp: write_view(content, tmp))
+    ]
+    beside = layout_path(output)
+    if output != STDOUT:  # a layout beside a file
+        check_output(beside, "the layout beside -o", [task, *([scene] if scene else [])])
+        settings = layout(file_topics(content), content.base, scene_points(content))
+        outputs.append((beside, lambda tmp: write_layout(settings, tmp)))
+    replace_together(outputs)
     note_line(
         f"wrote {output}: {len(content.segments)} segments"
         + (f", {len(content.demos)} demonstrations" if content.demos else "")
         + (f", scene {content.scene}" if content.scene else "")
-        + "; open it in Foxglove or Lichtblick with a 3D panel"
+        + f"; open it in Foxglove or Lichtblick and import the layout {beside}"
+        " (Layouts, Import from file) to see every topic"
     )
 
 

@@ -9,6 +9,7 @@ import socket
 import struct
 import subprocess
 import sys
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
@@ -26,12 +27,9 @@ from lira_cli.query.grouping import project_goals
 from lira_cli.sim.tasks import TASKS
 from tests.support import ROOT, SAMPLES, Lira
 
-FOXGLOVE_SCHEMAS = {
-    "foxglove.FrameTransforms",
-    "foxglove.SceneUpdate",
-    "foxglove.PosesInFrame",
-    "foxglove.Log",
-}
+FOXGLOVE_SCHEMAS = {"foxglove.FrameTransforms", "foxglove.SceneUpdate", "foxglove.Log"}
+SECOND = 1_000_000_000
+Message = tuple[str, str, dict[str, Any], int]
 
 
 def message_class(name: str, descriptor_set: bytes) -> Any:
@@ -43,13 +41,13 @@ def message_class(name: str, descriptor_set: bytes) -> Any:
     return message_factory.GetMessageClass(pool.FindMessageTypeByName(name))
 
 
-def read_view(path: Path) -> list[tuple[str, str, dict[str, Any]]]:
-    """``(topic, schema name, message as a dict)`` of every message, checking encodings."""
+def read_view(path: Path) -> list[Message]:
+    """``(topic, schema name, message as a dict, log time)`` of every message in time order."""
     messages = []
     classes: dict[int, Any] = {}
     with path.open("rb") as stream:
         reader = make_reader(stream)
-        for schema, channel, message in reader.iter_messages():
+        for schema, channel, message in reader.iter_messages(log_time_order=True):
             assert schema is not None
             assert channel.message_encoding == "protobuf"
             assert schema.encoding == "protobuf"
@@ -57,29 +55,74 @@ def read_view(path: Path) -> list[tuple[str, str, dict[str, Any]]]:
             if schema.id not in classes:
                 classes[schema.id] = message_class(schema.name, schema.data)
             decoded = classes[schema.id].FromString(message.data)
-            messages.append((channel.topic, schema.name, MessageToDict(decoded)))
+            messages.append((channel.topic, schema.name, MessageToDict(decoded), message.log_time))
     return messages
+
+
+def _ns(duration: str | None) -> int | None:
+    """A protobuf Duration as MessageToDict spells it (``"1.500s"``), in ns; None when unset."""
+    if not duration:
+        return None
+    return round(float(duration.removesuffix("s")) * SECOND)
+
+
+def replay(messages: list[Message], topic: str, at: int) -> dict[str, tuple[dict[str, Any], int]]:
+    """The entities of ``topic`` a viewer shows at log time ``at``: id to (entity, published at).
+
+    SceneUpdates are applied in time order as the viewers do: deletions first (all, or by
+    id), then the entities; an entity with a lifetime is gone once ``at`` is past it.
+    """
+    shown: dict[str, tuple[dict[str, Any], int]] = {}
+    for t, _, message, log_time in messages:
+        if t != topic or log_time > at:
+            continue
+        for deletion in message.get("deletions", []):
+            if deletion.get("type", "MATCHING_ID") == "ALL":
+                shown.clear()
+            else:
+                shown.pop(deletion.get("id", ""), None)
+        for entity in message.get("entities", []):
+            shown[entity.get("id", "")] = (entity, log_time)
+    alive = {}
+    for key, (entity, log_time) in shown.items():
+        life = _ns(entity.get("lifetime"))
+        if life is None or at <= log_time + life:
+            alive[key] = (entity, log_time)
+    return alive
 
 
 def xyz(vector: dict[str, float]) -> np.ndarray:
     return np.array([vector.get(k, 0.0) for k in "xyz"])
 
 
-def arrows(messages: list[tuple[str, str, dict[str, Any]]], topic: str) -> dict[str, np.ndarray]:
-    """Entity id to the position of its arrow, on one SceneUpdate topic."""
-    found = {}
-    for t, _, message in messages:
-        if t == topic:
-            for entity in message.get("entities", []):
-                for arrow in entity.get("arrows", []):
-                    found[entity["id"]] = xyz(arrow["pose"]["position"])
-    return found
+def arrows(shown: dict[str, tuple[dict[str, Any], int]]) -> dict[str, np.ndarray]:
+    """Entity id to the position of its arrow."""
+    return {
+        key: xyz(entity["arrows"][0]["pose"]["position"])
+        for key, (entity, _) in shown.items()
+        if entity.get("arrows")
+    }
+
+
+def texts(shown: dict[str, tuple[dict[str, Any], int]]) -> list[tuple[np.ndarray, str]]:
+    """Every label shown (in the base frame's entities): where and what."""
+    return [
+        (xyz(t["pose"]["position"]), t["text"])
+        for entity, _ in shown.values()
+        if not entity.get("frameLocked")
+        for t in entity.get("texts", [])
+    ]
+
+
+def start_of(messages: list[Message]) -> int:
+    return min(log_time for *_, log_time in messages)
 
 
 CUCUMBER_SCENE = SAMPLES / "cucumber_box" / "scenes" / "other_box.json"
+BOXES_SCENE = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
 
 
-def test_view_writes_foxglove_channels_whose_goals_are_the_tasks(
+def test_view_shows_one_segment_at_a_time_with_the_tasks_goals(
     lira: Lira, learned: dict[str, Path], tmp_path: Path
 ) -> None:
     task = learned["cucumber_box"]  # learned with --pairs
@@ -89,26 +132,101 @@ def test_view_writes_foxglove_channels_whose_goals_are_the_tasks(
 
     assert result.exit_code == 0, result.stderr
     messages = read_view(out)
-    assert {name for _, name, _ in messages} == FOXGLOVE_SCHEMAS
+    assert {name for _, name, _, _ in messages} == FOXGLOVE_SCHEMAS
+    start = start_of(messages)
     model = load_model(task)
     scene = load_scene(CUCUMBER_SCENE, RoleSpec(), None, model.parameters.max_gap)
     # The first segment is met in the scene as it is (nothing is carried yet).
     segment = model.segments[0]
     positions, _, available = project_goals(segment.candidates, scene.frames, model.base_frame)
-    drawn = arrows(messages, "/lira/segment1/candidates")
-    expected = {f"segment1/candidate{i}": positions[i] for i in np.flatnonzero(available)}
+    drawn = arrows(replay(messages, "/lira/candidates", start + SECOND // 2))
+    expected = {f"candidate{i}": positions[i] for i in np.flatnonzero(available)}
     assert drawn.keys() == expected.keys()
     assert any(len(c.frames) == 2 for c in segment.candidates)
     for key, position in expected.items():
         assert np.abs(drawn[key] - position).max() < 1e-9, key
-    goals = next(m for t, _, m in messages if t == "/lira/segment1/goals")
-    valid = [i for i in np.flatnonzero(available) if segment.candidates[i].status == "valid"]
-    assert len(goals["poses"]) == len(valid)
-    groups = [m for t, _, m in messages if t == "/lira/segment1/groups"]
-    assert groups
-    assert groups[0]["entities"][0]["spheres"]
-    paths = [m for t, _, m in messages if t.startswith("/lira/demo")]
+    # At every tenth of a second, each topic shows what one update published, never two.
+    end = max(log_time for *_, log_time in messages)
+    for at in range(start, end + 1, SECOND // 10):
+        for topic in ("/lira/candidates", "/lira/groups", "/lira/demos"):
+            published = {log_time for _, log_time in replay(messages, topic, at).values()}
+            assert len(published) <= 1, (topic, (at - start) / SECOND)
+    for k in range(len(model.segments)):
+        at = start + k * SECOND + SECOND // 2
+        for topic in ("/lira/candidates", "/lira/groups"):
+            shown = replay(messages, topic, at)
+            assert {t for _, t in shown.values()} == {start + k * SECOND}, (topic, k)
+        caption = replay(messages, "/lira/candidates", at)["caption"][0]["texts"][0]["text"]
+        assert caption.startswith(f"segment {k + 1} of {len(model.segments)}")
+    groups = replay(messages, "/lira/groups", start + SECOND // 2)
+    assert any(entity.get("spheres") for entity, _ in groups.values())
+    # The demonstrations follow the segments, one path at a time.
+    paths = [(m, t) for topic, _, m, t in messages if topic == "/lira/demos"]
     assert len(paths) == len(model.demonstrations)
+    assert not replay(messages, "/lira/candidates", paths[0][1])
+
+
+def test_view_draws_every_frame_as_a_named_box_that_moves_with_it(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = learned["boxes"]
+    out = tmp_path / "view.mcap"
+
+    assert lira("view", task, "--scene", BOXES_SCENE, "-o", out).exit_code == 0
+
+    messages = read_view(out)
+    model = load_model(task)
+    objects = replay(messages, "/lira/objects", start_of(messages) + 5 * SECOND)
+    frames = [f for f in model.frames if f != model.base_frame]
+    for name in frames:
+        entity = objects[f"object/{name}"][0]
+        assert entity["frameId"] == name
+        assert entity["frameLocked"] is True
+        assert entity["cubes"], name
+        assert [t["text"] for t in entity["texts"]] == [name]
+    assert objects[f"object/{model.base_frame}"][0]["spheres"]
+    # No two labels of a segment sit on each other: close ones are merged into one.
+    for k in range(len(model.segments)):
+        at = start_of(messages) + k * SECOND + SECOND // 2
+        shown = {**replay(messages, "/lira/candidates", at)}
+        labels = texts(shown) + texts(
+            {f"g/{key}": value for key, value in replay(messages, "/lira/groups", at).items()}
+        )
+        for i, (a, _) in enumerate(labels):
+            for b, _ in labels[i + 1 :]:
+                assert np.linalg.norm(a - b) >= 0.05, labels
+    # The goal lira executes is drawn, and said to be.
+    executed = replay(messages, "/lira/groups", start_of(messages) + SECOND + SECOND // 2)
+    assert executed["executed"][0]["arrows"]
+    assert any("the goal lira executes" in t for _, t in texts(executed))
+
+
+def test_view_writes_a_layout_that_shows_every_topic_and_frames_the_scene(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = learned["boxes"]
+    out = tmp_path / "view.mcap"
+
+    result = lira("view", task, "--scene", BOXES_SCENE, "--demos", "-o", out)
+
+    assert result.exit_code == 0, result.stderr
+    layout_file = tmp_path / "view.layout.json"
+    assert str(layout_file.name) in result.stderr
+    layout = json.loads(layout_file.read_text())
+    assert layout["layout"]["first"] == "3D!lira"
+    panel = layout["configById"]["3D!lira"]
+    scene_topics = {t for t, name, _, _ in read_view(out) if name == "foxglove.SceneUpdate"}
+    assert scene_topics == {"/lira/objects", "/lira/candidates", "/lira/groups", "/lira/demos"}
+    for topic in scene_topics:
+        assert panel["topics"][topic] == {"visible": True}, topic
+    assert panel["scene"]["transforms"]["showLabel"] is False
+    model = load_model(task)
+    assert panel["followTf"] == model.base_frame
+    camera = panel["cameraState"]
+    target = np.array(camera["targetOffset"])
+    assert 0.1 < target[0] < 0.8  # the objects stand 0.3-0.7 m in front of the base
+    assert camera["distance"] < 3
+    assert layout["configById"]["RosOut!lira"]["topicToRender"] == "/lira/log"
 
 
 def test_view_without_a_scene_draws_the_goals_as_in_the_first_demonstration(
@@ -121,17 +239,19 @@ def test_view_without_a_scene_draws_the_goals_as_in_the_first_demonstration(
 
     assert result.exit_code == 0, result.stderr
     messages = read_view(out)
+    start = start_of(messages)
     model = load_model(task)
     first = model.demonstrations[0]
     for k, segment in enumerate(model.segments):
         poses = first.segments[k].frame_poses
         frames = dict(zip(poses, transforms_from_poses(list(poses.values())), strict=True))
         positions, _, available = project_goals(segment.candidates, frames, model.base_frame)
-        drawn = arrows(messages, f"/lira/segment{segment.index}/candidates")
+        drawn = arrows(replay(messages, "/lira/candidates", start + k * SECOND + SECOND // 2))
         assert len(drawn) == int(available.sum())
         for i in np.flatnonzero(available):
-            assert np.abs(drawn[f"segment{segment.index}/candidate{i}"] - positions[i]).max() < 1e-9
-    assert not any(t.endswith("/groups") for t, _, _ in messages)
+            assert np.abs(drawn[f"candidate{i}"] - positions[i]).max() < 1e-9
+    assert not any(t == "/lira/groups" for t, *_ in messages)
+    assert not (tmp_path / "view.layout.json").read_text().count("/lira/groups")
 
 
 def test_view_and_plot_without_their_extras_name_the_install_command(
@@ -195,32 +315,54 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _next_update(ws: Any, cls: Any) -> dict[str, Any] | None:
-    """The next SceneUpdate on subscription 7 within 5 s, None when none comes."""
-    try:
-        while True:
-            frame = ws.recv(timeout=5)
-            if isinstance(frame, bytes) and frame[0] == 1:
-                (subscription,) = struct.unpack_from("<I", frame, 1)
-                assert subscription == 7
+def _subscribe(ws: Any, channels: dict[str, Any], topic: str, subscription: int) -> Any:
+    """Subscribe to ``topic`` once it is advertised (``channels``: those seen); its class."""
+    while topic not in channels:
+        message = ws.recv(timeout=10)
+        if isinstance(message, str) and json.loads(message)["op"] == "advertise":
+            channels.update({c["topic"]: c for c in json.loads(message)["channels"]})
+    channel = channels[topic]
+    assert channel["encoding"] == "protobuf"
+    ws.send(
+        json.dumps(
+            {"op": "subscribe", "subscriptions": [{"id": subscription, "channelId": channel["id"]}]}
+        )
+    )
+    return message_class(channel["schemaName"], base64.b64decode(channel["schema"]))
+
+
+def _next_message(ws: Any, cls: Any, subscription: int) -> dict[str, Any]:
+    """The next message of ``subscription``, within 5 s."""
+    while True:
+        frame = ws.recv(timeout=5)
+        if isinstance(frame, bytes) and frame[0] == 1:
+            (got,) = struct.unpack_from("<I", frame, 1)
+            if got == subscription:
                 return dict(MessageToDict(cls.FromString(frame[13:])))
-    except TimeoutError:
-        return None
 
 
-def test_query_view_serves_the_groups_and_updates_them_after_an_answer(
+def _proposed(update: dict[str, Any]) -> list[str]:
+    return [
+        t["text"]
+        for entity in update["entities"]
+        for t in entity.get("texts", [])
+        if t["text"].startswith("proposed: ")
+    ]
+
+
+def test_query_view_shows_the_waiting_question_and_the_final_state_until_the_viewer_leaves(
     learned: dict[str, Path], tmp_path: Path
 ) -> None:
+    from websockets.exceptions import InvalidStatus
     from websockets.sync.client import connect
     from websockets.typing import Subprotocol
 
     task = tmp_path / "task.json"
-    task.write_text(learned["stacking"].read_text())
+    task.write_text(learned["boxes"].read_text())
     port = free_port()
     process = subprocess.Popen(
-        [sys.executable, "-m", "lira_cli", "query", str(task), "--scene",
-         str(SAMPLES / "stacking" / "scenes" / "scenario_2.json"), "--protocol", "jsonl",
-         "--view", "--view-port", str(port), "--dry-run"],
+        [sys.executable, "-m", "lira_cli", "query", str(task), "--scene", str(BOXES_SCENE),
+         "--protocol", "jsonl", "--view", "--view-port", str(port), "--dry-run"],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
     )  # fmt: skip
     assert process.stdin is not None
@@ -230,48 +372,65 @@ def test_query_view_serves_the_groups_and_updates_them_after_an_answer(
         while first["event"] == "resolved":  # segments lira need not ask about
             first = json.loads(process.stdout.readline())
         assert first["event"] == "ask", first
-        # Offered as Foxglove and Lichtblick offer them; the SDK's server speaks the protocol
-        # under its new name, foxglove.sdk.v1 (the same messages as foxglove.websocket.v1).
+        # A client that offers only the old name of the protocol is refused, and lira says why.
+        with pytest.raises(InvalidStatus) as refused:
+            connect(f"ws://127.0.0.1:{port}", subprotocols=[Subprotocol("foxglove.websocket.v1")])
+        assert refused.value.response.status_code == 400
+        # Connected while the question waits: the current groups arrive at once.
         protocols = [Subprotocol("foxglove.websocket.v1"), Subprotocol("foxglove.sdk.v1")]
         with connect(f"ws://127.0.0.1:{port}", subprotocols=protocols) as ws:
-            assert ws.subprotocol in protocols
+            assert ws.subprotocol == "foxglove.sdk.v1"
             channels: dict[str, Any] = {}
-            while "/lira/groups" not in channels:
-                message = ws.recv(timeout=10)
-                if isinstance(message, str) and json.loads(message)["op"] == "advertise":
-                    channels.update({c["topic"]: c for c in json.loads(message)["channels"]})
-            channel = channels["/lira/groups"]
-            assert channel["schemaName"] == "foxglove.SceneUpdate"
-            assert channel["encoding"] == "protobuf"
-            ws.send(
-                json.dumps(
-                    {"op": "subscribe", "subscriptions": [{"id": 7, "channelId": channel["id"]}]}
-                )
-            )
-            cls = message_class("foxglove.SceneUpdate", base64.b64decode(channel["schema"]))
-            # The server takes the subscription in its own thread: an answer given before
-            # it has may be published to nobody, so answer until an update arrives.
-            update = None
-            for _ in range(3):
-                process.stdin.write(json.dumps({"answer": "no"}) + "\n")
-                process.stdin.flush()
-                second = json.loads(process.stdout.readline())
-                assert second["event"] == "ask", second
-                update = _next_update(ws, cls)
-                if update is not None:
-                    break
-            assert update is not None, "no update after three answers"
-        texts = [t["text"] for t in update["entities"][0]["texts"]]
-        proposed = [t for t in texts if t.startswith("proposed: ")]
-        assert proposed == ["proposed: " + ", ".join("+".join(f) for f in second["group"])]
-        assert len(texts) == second["groups_left"]
+            cls = _subscribe(ws, channels, "/lira/groups", 7)
+            update = _next_message(ws, cls, 7)
+            assert _proposed(update) == [
+                "proposed: " + ", ".join("+".join(f) for f in first["group"])
+            ]
+            event = first
+            while event["event"] != "done":
+                if event["event"] == "ask":
+                    process.stdin.write(json.dumps({"answer": "yes"}) + "\n")
+                    process.stdin.flush()
+                event = json.loads(process.stdout.readline())
+            # The query is over; the server still serves its final state to this viewer.
+            time.sleep(0.5)
+            assert process.poll() is None
+            objects = _subscribe(ws, channels, "/lira/objects", 8)
+            final = _next_message(ws, objects, 8)
+            assert any(e["id"].startswith("object/") for e in final["entities"])
+        # The viewer left: lira ends.
+        process.wait(timeout=20)
     finally:
         process.stdin.close()
-        process.wait(timeout=20)
-    assert process.returncode in (0, 130)
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 0
+    stderr = process.stderr.read() if process.stderr else ""
+    assert re.search(r"view: open ws://127\.0\.0\.1:\d+", stderr)
+    assert "still serving the final state to 1 viewer(s)" in stderr
     assert re.search(
-        r"view: open ws://127\.0\.0\.1:\d+", process.stderr.read() if process.stderr else ""
+        r"lira: warning: view: refused the viewer at \S+: .*Lichtblick 1\.22\.1", stderr
     )
+    assert "Dropping client" not in stderr
+
+
+def test_query_view_linger_serves_the_final_state_for_a_time(
+    learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = tmp_path / "task.json"
+    task.write_text(learned["boxes"].read_text())
+    scene = SAMPLES / "boxes" / "scenes" / "stack_moved.json"  # no question
+    began = time.monotonic()
+    result = subprocess.run(
+        [sys.executable, "-m", "lira_cli", "query", str(task), "--scene", str(scene),
+         "--protocol", "jsonl", "--view", "--view-port", str(free_port()), "--dry-run",
+         "--view-linger", "1.5"],
+        input="", capture_output=True, text=True, cwd=ROOT, timeout=60, check=False,
+    )  # fmt: skip
+
+    assert result.returncode == 0, result.stderr
+    assert time.monotonic() - began >= 1.5
+    assert "serving the final state at ws://127.0.0.1:" in result.stderr
 
 
 def test_query_view_on_a_port_in_use_is_one_clear_error(

@@ -1,0 +1,331 @@
+"""What the 3D panel draws, as Foxglove SceneUpdates: objects, candidates, groups, captions, paths.
+
+Each builder returns one ``foxglove.SceneUpdate`` that first deletes every
+entity of its topic and then adds the new ones with a lifetime, so a topic
+shows one segment (or one demonstration) at a time: played through, each
+update replaces the last; after a seek, the viewer replays the last update
+before the new time and the lifetime drops it once its span is over.
+
+Labels are placed once per segment over all of its topics: labels whose
+anchors lie within :data:`MERGE` of each other become one label of several
+lines, so no two texts are drawn on top of each other.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..geometry.transforms import FloatArray
+
+RGBA = tuple[float, float, float, float]
+SECOND = 1_000_000_000
+#: Labels closer than this (m) are merged into one.
+MERGE = 0.05
+#: At most this many lines in a merged label; the rest are counted.
+MAX_LINES = 6
+#: Side (m) of the box drawn at each frame.
+OBJECT_SIZE = 0.03
+IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+UP = np.array([0.0, 0.0, 1.0])
+
+GREY: RGBA = (0.55, 0.55, 0.55, 0.7)
+WHITE: RGBA = (1.0, 1.0, 1.0, 1.0)
+PROPOSED: RGBA = (0.15, 0.45, 1.0, 1.0)
+#: The colour an object's name calls for (``box_green``), else a neutral one.
+NAMED_COLORS: dict[str, RGBA] = {
+    "black": (0.12, 0.12, 0.12, 0.9),
+    "white": (0.92, 0.92, 0.92, 0.9),
+    "red": (0.85, 0.15, 0.15, 0.9),
+    "green": (0.15, 0.65, 0.25, 0.9),
+    "blue": (0.15, 0.35, 0.85, 0.9),
+    "orange": (1.0, 0.55, 0.1, 0.9),
+    "yellow": (0.95, 0.85, 0.1, 0.9),
+    "purple": (0.55, 0.25, 0.75, 0.9),
+}
+OBJECT: RGBA = (0.6, 0.65, 0.75, 0.9)
+PALETTE: list[RGBA] = [
+    (0.2, 0.6, 1.0, 1.0),
+    (1.0, 0.5, 0.1, 1.0),
+    (0.3, 0.8, 0.3, 1.0),
+    (0.8, 0.3, 0.8, 1.0),
+]
+
+
+def m() -> Any:
+    """The SDK's message classes."""
+    return importlib.import_module("foxglove.messages")
+
+
+def stamp(ns: int) -> Any:
+    return m().Timestamp(sec=ns // SECOND, nsec=ns % SECOND)
+
+
+def duration(ns: int) -> Any:
+    return m().Duration(sec=ns // SECOND, nsec=ns % SECOND)
+
+
+def pose(position: FloatArray, quaternion: FloatArray = IDENTITY) -> Any:
+    x, y, z = (float(v) for v in position)
+    qx, qy, qz, qw = (float(v) for v in quaternion)
+    return m().Pose(
+        position=m().Vector3(x=x, y=y, z=z), orientation=m().Quaternion(x=qx, y=qy, z=qz, w=qw)
+    )
+
+
+def color(rgba: RGBA) -> Any:
+    r, g, b, a = rgba
+    return m().Color(r=r, g=g, b=b, a=a)
+
+
+def object_color(name: str) -> RGBA:
+    """The colour a frame's name says (``box_green`` is green), else a neutral blue-grey."""
+    words = name.lower().replace("-", "_").split("_")
+    return next((NAMED_COLORS[w] for w in words if w in NAMED_COLORS), OBJECT)
+
+
+def rank_color(rank: int | None, count: int) -> RGBA:
+    """Green for the best ranked valid candidate, towards yellow for the last; grey when eliminated."""
+    if rank is None:
+        return GREY
+    t = 0.0 if count <= 1 else (rank - 1) / (count - 1)
+    return (0.1 + 0.8 * t, 0.75, 0.2 * (1 - t), 1.0)
+
+
+def text(position: FloatArray, words: str, rgba: RGBA, size: float = 13.0) -> Any:
+    """A label that faces the camera and keeps its size on screen."""
+    return m().TextPrimitive(
+        pose=pose(position),
+        billboard=True,
+        font_size=size,
+        scale_invariant=True,
+        color=color(rgba),
+        text=words,
+    )
+
+
+@dataclass
+class Label:
+    """A label asked for: where, what, its colour, and the topic kind that draws it."""
+
+    anchor: FloatArray
+    words: str
+    rgba: RGBA
+    kind: str
+    #: Lower comes first in a merged label.
+    order: int = 0
+
+
+def merge_labels(labels: list[Label]) -> list[Label]:
+    """Labels whose anchors are within :data:`MERGE` of each other, as one label each."""
+    clusters: list[list[Label]] = []
+    for label in sorted(labels, key=lambda lb: lb.order):
+        for cluster in clusters:
+            if min(float(np.linalg.norm(label.anchor - c.anchor)) for c in cluster) < MERGE:
+                cluster.append(label)
+                break
+        else:
+            clusters.append([label])
+    merged = []
+    for cluster in clusters:
+        lines = [c.words for c in cluster]
+        if len(lines) > MAX_LINES:
+            lines = [*lines[: MAX_LINES - 1], f"(+{len(lines) - MAX_LINES + 1} more)"]
+        top = max(float(c.anchor[2]) for c in cluster)
+        anchor = np.array([*np.mean([c.anchor[:2] for c in cluster], axis=0), top])
+        first = cluster[0]
+        merged.append(Label(anchor, "\n".join(lines), first.rgba, first.kind, first.order))
+    return merged
+
+
+def update(entities: list[dict[str, Any]], ns: int, lifetime: int | None) -> Any:
+    """A SceneUpdate that clears its topic, then adds ``entities`` living ``lifetime`` ns.
+
+    ``entities`` are the keyword arguments of each SceneEntity (see :func:`entity`).
+    """
+    msg = m()
+    deletions = [msg.SceneEntityDeletion(timestamp=stamp(ns), type=msg.SceneEntityDeletionType.All)]
+    life = {} if lifetime is None else {"lifetime": duration(lifetime)}
+    return msg.SceneUpdate(
+        deletions=deletions, entities=[msg.SceneEntity(**e, **life) for e in entities]
+    )
+
+
+def entity(
+    entity_id: str, frame: str, ns: int, *, locked: bool = False, **primitives: Any
+) -> dict[str, Any]:
+    """One SceneEntity in ``frame`` (moving with the frame when ``locked``), as keywords."""
+    return {
+        "timestamp": stamp(ns), "frame_id": frame, "id": entity_id, "frame_locked": locked,
+        **primitives,
+    }  # fmt: skip
+
+
+def objects(frames: list[str], base: str, ns: int) -> Any:
+    """A small box at each frame, with its name under it, moving with the frame."""
+    found = []
+    for name in frames:
+        shape: dict[str, Any] = {}
+        if name == base:
+            shape["spheres"] = [
+                m().SpherePrimitive(
+                    pose=pose(np.zeros(3)),
+                    size=m().Vector3(x=0.05, y=0.05, z=0.05),
+                    color=color(GREY),
+                )
+            ]
+        else:
+            size = m().Vector3(x=OBJECT_SIZE, y=OBJECT_SIZE, z=OBJECT_SIZE)
+            shape["cubes"] = [
+                m().CubePrimitive(
+                    pose=pose(np.zeros(3)), size=size, color=color(object_color(name))
+                )
+            ]
+        label = text(np.array([0.0, 0.0, -0.035]), name, WHITE, 12.0)
+        found.append(entity(f"object/{name}", name, ns, locked=True, texts=[label], **shape))
+    return update(found, ns, None)
+
+
+#: Rotates an arrow (which points along its pose's x) onto the goal's z axis, the approach.
+_X_TO_Z = np.array([0.0, -np.sqrt(0.5), 0.0, np.sqrt(0.5)])
+
+
+def _quat_multiply(a: FloatArray, b: FloatArray) -> FloatArray:
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ]
+    )
+
+
+def arrow(position: FloatArray, quaternion: FloatArray, rgba: RGBA, scale: float = 1.0) -> Any:
+    """An arrow along the goal's approach (z) axis, its tip at the goal."""
+    return m().ArrowPrimitive(
+        pose=pose(position, _quat_multiply(quaternion, _X_TO_Z)),
+        shaft_length=0.06 * scale,
+        shaft_diameter=0.006 * scale,
+        head_length=0.02 * scale,
+        head_diameter=0.014 * scale,
+        color=color(rgba),
+    )
+
+
+def _line(points: list[FloatArray], rgba: RGBA, thickness: float = 0.003) -> Any:
+    msg = m()
+    return msg.LinePrimitive(
+        type=msg.LinePrimitiveLineType.LineStrip,
+        pose=pose(np.zeros(3)),
+        thickness=thickness,
+        points=[msg.Point3(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in points],
+        color=color(rgba),
+    )
+
+
+def label_entities(labels: list[Label], base: str, ns: int) -> dict[str, dict[str, Any]]:
+    """The merged labels, one entity per topic kind."""
+    by_kind: dict[str, list[Any]] = {}
+    for label in merge_labels(labels):
+        by_kind.setdefault(label.kind, []).append(
+            text(label.anchor + np.array([0.0, 0.0, 0.03]), label.words, label.rgba)
+        )
+    return {kind: entity("labels", base, ns, texts=texts) for kind, texts in by_kind.items()}
+
+
+def candidate_entities(
+    segment: Any, base: str, ns: int
+) -> tuple[list[dict[str, Any]], list[Label]]:
+    """An arrow per candidate goal (a line between a pair's frames), and the labels they ask for."""
+    count = sum(1 for g in segment.goals if g.valid)
+    found, labels = [], []
+    for goal in segment.goals:
+        rgba = rank_color(goal.rank, count)
+        name = "+".join(goal.frames)
+        lines = [_line(list(goal.origins), rgba)] if len(goal.origins) == 2 else []
+        found.append(
+            entity(
+                f"candidate{goal.index}", base, ns, arrows=[arrow(goal.position, goal.quaternion, rgba)],
+                lines=lines,
+                metadata=[
+                    m().KeyValuePair(key="frames", value=name),
+                    m().KeyValuePair(key="status", value="valid" if goal.valid else "eliminated"),
+                ],
+            )
+        )  # fmt: skip
+        words = f"#{goal.rank} {name}" if goal.valid else f"{name}: {goal.reason or 'eliminated'}"
+        order = goal.rank if goal.rank is not None else 1000 + goal.index
+        labels.append(
+            Label(goal.position, words, rgba if goal.valid else GREY, "candidates", order)
+        )
+    return found, labels
+
+
+def group_entities(
+    segment: Any, radius: float, base: str, ns: int, executed: str
+) -> tuple[list[dict[str, Any]], list[Label]]:
+    """A sphere of the grouping radius per group, and the goal lira executes as a big blue arrow."""
+    found, labels = [], []
+    for i, group in enumerate(segment.groups):
+        rgba = (0.15, 0.45, 1.0, 0.3) if group.proposed else (0.9, 0.5, 0.1, 0.2)
+        sphere = m().SpherePrimitive(
+            pose=pose(group.position, group.quaternion),
+            size=m().Vector3(x=2 * radius, y=2 * radius, z=2 * radius),
+            color=color(rgba),
+        )
+        found.append(entity(f"group{i}", base, ns, spheres=[sphere]))
+        members = ", ".join("+".join(f) for f in group.members)
+        words = f"proposed: {members}" if group.proposed else f"group: {members}"
+        anchor = group.position + UP * radius
+        labels.append(Label(anchor, words, PROPOSED if group.proposed else (1.0, 0.6, 0.2, 1.0),
+                            "groups", -10 if group.proposed else -5))  # fmt: skip
+    if segment.executed is not None:
+        position, quaternion = segment.executed
+        found.append(
+            entity("executed", base, ns, arrows=[arrow(position, quaternion, PROPOSED, 1.8)])
+        )
+        labels.append(Label(position + UP * 0.13, executed, PROPOSED, "groups", -20))
+    return found, labels
+
+
+def caption(words: str, at: FloatArray, base: str, ns: int) -> dict[str, Any]:
+    """The segment's line (what it is, the question and the answer) above the scene."""
+    return entity("caption", base, ns, texts=[text(at, words, WHITE, 15.0)])
+
+
+def path(demo: Any, base: str, ns: int, number: int, lifetime: int) -> Any:
+    """A demonstration's end-effector path (a colour per segment), its grasps and releases, the ee."""
+    msg = m()
+    points = [msg.Point3(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in demo.ee[:, :3, 3]]
+    colors = [color(PALETTE[(int(s) - 1) % len(PALETTE)]) for s in demo.segment_of]
+    line = msg.LinePrimitive(
+        type=msg.LinePrimitiveLineType.LineStrip,
+        pose=pose(np.zeros(3)),
+        thickness=0.004,
+        points=points,
+        colors=colors,
+    )
+    spheres, labels = [], []
+    for _, kind, position in demo.events:
+        rgba: RGBA = (0.9, 0.2, 0.2, 1.0) if kind == "grasp" else (0.2, 0.8, 0.3, 1.0)
+        spheres.append(
+            msg.SpherePrimitive(
+                pose=pose(position), size=msg.Vector3(x=0.02, y=0.02, z=0.02), color=color(rgba)
+            )
+        )
+        labels.append(Label(position, kind, rgba, "path"))
+    texts = [text(lb.anchor + UP * 0.03, lb.words, lb.rgba) for lb in merge_labels(labels)]
+    ee = msg.SpherePrimitive(
+        pose=pose(np.zeros(3)), size=msg.Vector3(x=0.025, y=0.025, z=0.025), color=color(PROPOSED)
+    )
+    found = [
+        entity(f"demo{number}/path", base, ns, lines=[line], spheres=spheres, texts=texts),
+        entity("ee", "ee", ns, locked=True, spheres=[ee], texts=[text(np.zeros(3) + UP * 0.03, "ee", WHITE)]),
+    ]  # fmt: skip
+    return update(found, ns, lifetime)
