@@ -120,7 +120,6 @@ def plot(
         raise UsageError(msg)
     pyplot()
     content = _content(task, output, scene, grouping_distance, demos=True)
-    title = task.name + (f" in {Path(content.scene).name}" if content.scene else "")
-    replace_atomically(output, lambda tmp: draw(content, tmp, image_format, title))
+    replace_atomically(output, lambda tmp: draw(content, tmp, image_format, task.stem))
     valid = sum(1 for s in content.segments for g in s.goals if g.valid)
     note_line(f"wrote {output}: {len(content.segments)} segments, {valid} valid candidate goals")

@@ -290,13 +290,13 @@ def test_plot_draws_one_marker_per_valid_candidate(
 
     root = ET.parse(svg).getroot()
     assert root.tag.endswith("svg")
-    assert (root.get("width"), root.get("height")) == ("864pt", "403.2pt")
+    assert (root.get("width"), root.get("height")) == ("504pt", "259.2pt")
     ids = [e.get("id", "") for e in root.iter()]
     assert sum(1 for i in ids if i.startswith("valid-top-")) == valid
     assert sum(1 for i in ids if i.startswith("valid-side-")) == valid
     head = png.read_bytes()[:24]
     assert head[:8] == b"\x89PNG\r\n\x1a\n"
-    assert struct.unpack(">II", head[16:24]) == (1200, 560)
+    assert struct.unpack(">II", head[16:24]) == (2100, 1080)
 
 
 def test_plot_refuses_another_format(lira: Lira, learned: dict[str, Path], tmp_path: Path) -> None:
