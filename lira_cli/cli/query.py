@@ -262,7 +262,7 @@ def _run(run: QueryRun, settings: QuerySettings) -> None:
 
             live = LiveView(run.view_port, model.base_frame, warning_line)
             note_line(
-                f"view: open {live.address} in Foxglove (Open connection, Foxglove WebSocket)"
+                f"view: open {live.address} in Foxglove or Lichtblick (Open connection, Foxglove WebSocket; the layout lira view writes shows every topic)"
             )
             front = Viewing(front, live, settings.group_radius, run.view_linger)
         try:

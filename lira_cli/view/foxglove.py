@@ -191,12 +191,10 @@ _CHANNELS = {"tf": "FrameTransformsChannel", "scene": "SceneUpdateChannel", "log
 
 
 def file_topics(content: ViewContent) -> list[str]:
-    """The 3D panel's topics of the file of ``content``."""
-    return [
-        OBJECTS, CANDIDATES,
-        *([GROUPS] if content.scene is not None else []),
-        *([DEMOS] if content.demos else []),
-    ]  # fmt: skip
+    """The 3D panel's topics of the file of ``content``, then those of the live view."""
+    topics = [OBJECTS, CANDIDATES, *([GROUPS] if content.scene is not None else [])]
+    topics += [DEMOS] if content.demos else []
+    return topics + [t for t in (GROUPS, PROPOSED) if t not in topics]
 
 
 def write_view(content: ViewContent, path: Path) -> None:

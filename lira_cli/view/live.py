@@ -9,8 +9,10 @@ seconds have passed.
 
 The SDK's server speaks the Foxglove WebSocket protocol under its current
 name, ``foxglove.sdk.v1``, and refuses a client that offers only the old name,
-``foxglove.websocket.v1`` (HTTP 400). The SDK's log lines (the refusal among
-them) go to the ``warn`` callback, not to the prompt.
+``foxglove.websocket.v1`` (HTTP 400): it listens on a free local port, and
+:class:`~.relay.Relay` on the user's port lets both names in. The SDK's log
+lines (a failed handshake among them) go to the ``warn`` callback, not to the
+prompt.
 """
 
 from __future__ import annotations
@@ -39,11 +41,12 @@ from .foxglove import (
     segment_updates,
     transforms,
 )
+from .relay import Relay
 
-#: Said when a viewer that offers only the old subprotocol is refused.
-UPGRADE = (
-    "it offers only the subprotocol foxglove.websocket.v1; lira's server (the Foxglove SDK) "
-    "speaks foxglove.sdk.v1: use Foxglove, or Lichtblick 1.22.1 or later"
+#: Said when the SDK refuses a client's handshake.
+REFUSED = (
+    "its WebSocket handshake offered neither the subprotocol foxglove.sdk.v1 nor "
+    "foxglove.websocket.v1; connect with Foxglove or Lichtblick (Open connection, Foxglove WebSocket)"
 )
 _REFUSED = re.compile(r"Dropping client (\S+): handshake failed")
 
@@ -54,12 +57,14 @@ class _Forward(logging.Handler):
     def __init__(self, warn: Callable[[str], None]) -> None:
         super().__init__(logging.WARNING)
         self.warn = warn
+        self.relay: Relay | None = None
 
     def emit(self, record: logging.LogRecord) -> None:
         message = record.getMessage()
         refused = _REFUSED.search(message)
         if refused:
-            self.warn(f"view: refused the viewer at {refused.group(1)}: {UPGRADE}")
+            viewer = self.relay.viewer(refused.group(1)) if self.relay else refused.group(1)
+            self.warn(f"view: refused the viewer at {viewer}: {REFUSED}")
         else:
             self.warn(f"view: {message}")
 
@@ -107,13 +112,21 @@ class LiveView:
         self.lock = threading.Lock()
         try:
             self.server = foxglove.start_server(
-                name="lira query", port=port, context=self.context, server_listener=self.listener
+                name="lira query", port=0, context=self.context, server_listener=self.listener
             )
         except RuntimeError as err:
             self._release_log()
             why = str(err).removeprefix("FoxgloveError: ")
-            msg = f"--view-port {port}: the Foxglove server cannot start ({why}); choose another port with --view-port"
+            msg = f"the Foxglove server cannot start ({why})"
             raise UsageError(msg) from None
+        try:
+            self.relay = Relay("127.0.0.1", port, self.server.port)
+        except OSError as err:
+            self.server.stop()
+            self._release_log()
+            msg = f"--view-port {port}: the Foxglove server cannot start ({err.strerror or err}); choose another port with --view-port"
+            raise UsageError(msg) from None
+        self.forward.relay = self.relay
         self.base = base
         channel = channels_module
         self.channels: dict[str, Any] = {
@@ -128,7 +141,7 @@ class LiveView:
     @property
     def address(self) -> str:
         """Where Foxglove connects (Open connection, Foxglove WebSocket)."""
-        return f"ws://127.0.0.1:{self.server.port}"
+        return f"ws://127.0.0.1:{self.relay.port}"
 
     def _send(self, topic: str, message: Any, now: int, *, keep: bool = True) -> None:
         with self.lock:
@@ -190,6 +203,7 @@ class LiveView:
     def stop(self) -> None:
         """Stop the server."""
         try:
+            self.relay.close()
             self.server.stop()
         finally:
             self._release_log()

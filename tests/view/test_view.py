@@ -251,7 +251,6 @@ def test_view_without_a_scene_draws_the_goals_as_in_the_first_demonstration(
         for i in np.flatnonzero(available):
             assert np.abs(drawn[f"candidate{i}"] - positions[i]).max() < 1e-9
     assert not any(t == "/lira/groups" for t, *_ in messages)
-    assert not (tmp_path / "view.layout.json").read_text().count("/lira/groups")
 
 
 def test_view_and_plot_without_their_extras_name_the_install_command(
@@ -372,9 +371,18 @@ def test_query_view_shows_the_waiting_question_and_the_final_state_until_the_vie
         while first["event"] == "resolved":  # segments lira need not ask about
             first = json.loads(process.stdout.readline())
         assert first["event"] == "ask", first
-        # A client that offers only the old name of the protocol is refused, and lira says why.
+        # A client that offers only the old name of the protocol (older Lichtblick, the
+        # FoxgloveClient of @foxglove/ws-protocol) is let in under that name.
+        with connect(
+            f"ws://127.0.0.1:{port}", subprotocols=[Subprotocol("foxglove.websocket.v1")]
+        ) as old:
+            assert old.subprotocol == "foxglove.websocket.v1"
+            info = json.loads(old.recv(timeout=10))
+            assert info["op"] == "serverInfo"
+            assert info["name"] == "lira query"
+        # One that offers no Foxglove subprotocol is refused, and lira says why, in one line.
         with pytest.raises(InvalidStatus) as refused:
-            connect(f"ws://127.0.0.1:{port}", subprotocols=[Subprotocol("foxglove.websocket.v1")])
+            connect(f"ws://127.0.0.1:{port}")
         assert refused.value.response.status_code == 400
         # Connected while the question waits: the current groups arrive at once.
         protocols = [Subprotocol("foxglove.websocket.v1"), Subprotocol("foxglove.sdk.v1")]
@@ -409,7 +417,9 @@ def test_query_view_shows_the_waiting_question_and_the_final_state_until_the_vie
     assert re.search(r"view: open ws://127\.0\.0\.1:\d+", stderr)
     assert "still serving the final state to 1 viewer(s)" in stderr
     assert re.search(
-        r"lira: warning: view: refused the viewer at \S+: .*Lichtblick 1\.22\.1", stderr
+        r"lira: warning: view: refused the viewer at 127\.0\.0\.1:\d+: its WebSocket handshake "
+        r"offered neither the subprotocol foxglove\.sdk\.v1",
+        stderr,
     )
     assert "Dropping client" not in stderr
 
@@ -449,3 +459,18 @@ def test_query_view_on_a_port_in_use_is_one_clear_error(
     assert f"--view-port {port}: the Foxglove server cannot start" in result.stderr
     assert "internal error" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_the_relay_renames_only_an_offer_of_the_old_protocol_alone() -> None:
+    from lira_cli.view.relay import rename_request, rename_response
+
+    head = b"GET / HTTP/1.1\r\nHost: x\r\nSec-WebSocket-Protocol: foxglove.websocket.v1\r\n\r\n"
+    renamed, changed = rename_request(head + b"rest")
+    assert changed
+    assert renamed == head.replace(b"foxglove.websocket.v1", b"foxglove.sdk.v1") + b"rest"
+    both = (
+        b"GET / HTTP/1.1\r\nsec-websocket-protocol: foxglove.websocket.v1, foxglove.sdk.v1\r\n\r\n"
+    )
+    assert rename_request(both) == (both, False)
+    answer = b"HTTP/1.1 101 Switching Protocols\r\nsec-websocket-protocol: foxglove.sdk.v1\r\n\r\n{"
+    assert rename_response(answer) == answer.replace(b"foxglove.sdk.v1", b"foxglove.websocket.v1")
