@@ -134,10 +134,12 @@ def segment_updates(
     """The SceneUpdates of one segment by topic: candidates (with the caption) and groups."""
     candidates, labels = scene.candidate_entities(segment, base, ns)
     groups, more = scene.group_entities(segment, radius, base, ns, executed)
-    merged = scene.label_entities(labels + more, base, ns)
+    merged, top = scene.label_entities(labels + more, base, ns)
     candidates += [merged["candidates"]] if "candidates" in merged else []
     groups += [merged["groups"]] if "groups" in merged else []
-    candidates.append(scene.caption(words[0], words[1], base, ns))
+    said, at = words
+    at = np.array([at[0], at[1], max(float(at[2]), top + scene.LINE)])  # over every label
+    candidates.append(scene.caption(said, at, base, ns))
     return {
         CANDIDATES: scene.update(candidates, ns, SECOND),
         GROUPS: scene.update(groups, ns, SECOND),
@@ -166,7 +168,9 @@ def _messages(content: ViewContent) -> Iterator[tuple[str, str, int, Any]]:
         if with_scene:
             yield GROUPS, "scene", ns, updates[GROUPS]
         yield LOG, "log", ns, _log(ns, said.replace("\n", "; "))
-    start = START + (len(content.segments) + 1) * SECOND
+    end = START + len(content.segments) * SECOND  # the last segment gets its whole second
+    yield LOG, "log", end, _log(end, f"end of the {len(content.segments)} segments")
+    start = end + SECOND
     if content.demos:
         yield CANDIDATES, "scene", start, scene.update([], start, None)
         if with_scene:

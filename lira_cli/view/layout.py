@@ -39,7 +39,7 @@ def camera(points: FloatArray) -> dict[str, Any]:
     centre = (low + high) / 2
     extent = max(float(np.linalg.norm(high - low)), 0.2)
     return {
-        "distance": round(1.6 * extent, 3),
+        "distance": round(1.2 * extent, 3),
         "perspective": True,
         "phi": 50.0,
         "thetaOffset": 200.0,
@@ -59,7 +59,12 @@ def layout(topics: list[str], base: str, points: FloatArray) -> dict[str, Any]:
         "followMode": "follow-pose",
         "followTf": base,
         "scene": {
-            "transforms": {"showLabel": False, "axisScale": 0.4, "lineWidth": 0.5},
+            "transforms": {
+                "showLabel": False,
+                "axisScale": 0.15,
+                "lineWidth": 1,
+                "lineColor": "#9e9e9e80",
+            },
             "labelScaleFactor": 1.0,
         },
         "transforms": {},

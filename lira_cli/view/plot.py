@@ -1,12 +1,16 @@
-"""The figure of a task (``lira plot``): a top view and a side view, drawn with matplotlib.
+"""The figure of a task (``lira plot``): per segment a top view and a side view, drawn with matplotlib.
 
 matplotlib is an optional extra (``pip install "lira-cli[plot]"``). Made to
-go into a paper as it comes out: 7 x 3.6 inches (a two-column figure), 8 pt
-text, PNG at 300 dpi or SVG; every mark in the legend; each demonstration
-its own colour and line style; labels of points that coincide merged, and
-every label moved to where it overlaps no other. Every valid candidate's goal
-is one marker in each view, with the SVG id ``valid-top-s<segment>-c<index>``
-(``-side-`` in the side view), so a figure can be checked or styled by id.
+go into a paper as it comes out: 7 inches wide (a two-column figure), a row
+of two views per segment on shared axes, 8 pt text, PNG at 300 dpi or SVG.
+Each row draws that segment only: the frames where the segment meets them,
+its candidate goals, its groups, and each demonstration's path during the
+segment (each demonstration its own colour and line style). Labels of points
+that coincide are merged and every label is moved to where it overlaps no
+other label or mark; every mark is in the legend. Every valid candidate's
+goal is one marker in each view, with the SVG id
+``valid-top-s<segment>-c<index>`` (``-side-`` in the side view), so a figure
+can be checked or styled by id.
 """
 
 from __future__ import annotations
@@ -19,21 +23,31 @@ from typing import Any
 import numpy as np
 
 from ..errors import UsageError
-from .content import ViewContent
+from .content import SegmentView, ViewContent
 
 INSTALL = 'pip install "lira-cli[plot]"'
-#: Inches (a two-column figure), and dots per inch for PNG: 2100 x 1080 pixels.
-SIZE = (7.0, 3.6)
+#: Inches: the width of a two-column figure; the height of a segment's row.
+WIDTH, ROW = 7.0, 2.3
+#: Dots per inch of a PNG: 2100 pixels wide.
 DPI = 300
 FONT = 8.0
 LABEL_FONT = 6.0
-SEGMENT_COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2"]
+VALID, EXECUTED = "#1f77b4", "#d62728"
 DEMO_STYLES = [("#555555", "-"), ("#b07aa1", "--"), ("#59a14f", ":"), ("#edc948", "-.")]
 #: Labels of points closer than this share of the axis span are merged.
 MERGE = 0.02
+#: Labels of one colour whose marks are closer than this (pixels) are merged too.
+NEAR = 30
 #: Where a label may sit around its point (points), tried in order.
-OFFSETS = [(5, 3), (5, -3), (-5, 3), (-5, -3), (0, 8), (0, -8),
-           *((dx * r, dy * r) for r in (14, 24, 36, 50) for dx, dy in ((1, 1), (-1, 1), (1, -1), (-1, -1), (0, 1.3), (0, -1.3), (1.5, 0), (-1.5, 0)))]  # fmt: skip
+OFFSETS = [(5.0, 3.0), (5.0, -3.0), (-5.0, 3.0), (-5.0, -3.0), (0.0, 8.0), (0.0, -8.0)] + [
+    (round(r * np.cos(t), 1), round(r * np.sin(t), 1))
+    for r in (12, 18, 26, 36, 48, 62)
+    for t in np.linspace(0, 2 * np.pi, 16, endpoint=False)
+]
+NOTE = (
+    "Demonstration paths are drawn as recorded: they end where the objects stood in the "
+    "demonstrations, not in this scene."
+)
 
 
 def pyplot() -> Any:
@@ -68,134 +82,166 @@ def title(content: ViewContent, task: str) -> str:
 def plot(content: ViewContent, path: Path, image_format: str, task: str) -> None:
     """Draw the figure of ``content`` (the task named ``task``) into ``path`` as ``svg`` or ``png``."""
     plt = pyplot()
-    with plt.rc_context({"font.size": FONT, "axes.titlesize": FONT, "legend.fontsize": FONT - 1}):
-        figure, axes = plt.subplots(1, 2, figsize=SIZE, dpi=DPI)
+    drawn = figure_of(content, task)
+    drawn.savefig(path, format=image_format, dpi=DPI)
+    plt.close(drawn)
+
+
+def figure_of(content: ViewContent, task: str) -> Any:
+    """The matplotlib figure of ``content``, every label placed (the caller closes it)."""
+    plt = pyplot()
+    rows = max(len(content.segments), 1)
+    note = content.scene is not None and bool(content.demos)
+    height = 0.45 + ROW * rows
+    style = {"font.size": FONT, "axes.titlesize": FONT, "legend.fontsize": FONT - 1}
+    with plt.rc_context(style):
+        figure, axes = plt.subplots(rows, 2, figsize=(WIDTH, height), dpi=DPI, squeeze=False)
         placed = []
-        for ax, (a, b), view in ((axes[0], (0, 1), "top"), (axes[1], (0, 2), "side")):
-            placed.append((ax, _draw(ax, content, a, b, view)))
-            ax.set_xlabel("x (m)")
-            ax.set_ylabel("y (m)" if view == "top" else "z (m)")
-            ax.set_title(f"{view} view ({content.base} frame)")
-            ax.set_aspect("equal", adjustable="datalim")
-            ax.grid(True, linewidth=0.3, color="0.85")
-            ax.margins(0.12)
-        handles, names = axes[0].get_legend_handles_labels()
-        unique = dict(zip(names, handles, strict=True))
-        figure.legend(unique.values(), unique.keys(), loc="lower center", ncol=3, frameon=False)
+        for k, segment in enumerate(content.segments):
+            for column, (b, view) in enumerate(((1, "top"), (2, "side"))):
+                ax = axes[k][column]
+                placed.append((ax, _draw(ax, content, segment, b, view)))
+                ax.set_ylabel("y (m)" if view == "top" else "z (m)")
+                ax.set_title(f"segment {segment.index} ({segment.action}), {view} view")
+                ax.set_aspect("equal", adjustable="datalim")
+                ax.grid(True, linewidth=0.3, color="0.85")
+                ax.margins(0.1)
+        for column in range(2):
+            axes[-1][column].set_xlabel(f"x (m), {content.base} frame")
+        handles = {}
+        for row in axes:
+            for ax in row:
+                handles.update(dict(zip(*reversed(ax.get_legend_handles_labels()), strict=True)))
+        legend_height = 0.15 + 0.15 * ((len(handles) + 1) // 2) + (0.2 if note else 0.0)
+        height += legend_height
+        figure.set_size_inches(WIDTH, height)
+        figure.legend(handles.values(), handles.keys(), loc="lower center", ncol=2, frameon=False)
         figure.suptitle(title(content, task), fontsize=FONT + 1)
-        rows = (len(unique) + 2) // 3
-        bottom = 0.05 + 0.045 * rows + (0.04 if content.scene and content.demos else 0)
-        if content.scene is not None and content.demos:
-            figure.text(0.5, bottom - 0.03, "Demonstration paths are drawn as recorded: they end "
-                        "where the objects stood in the demonstrations, not in this scene.",
-                        ha="center", fontsize=FONT - 1.5, style="italic", color="0.3")  # fmt: skip
-        figure.tight_layout(rect=(0, bottom, 1, 0.95))
+        if note:
+            figure.text(0.5, (legend_height - 0.08) / height, NOTE, ha="center",
+                        fontsize=FONT - 1.5, style="italic", color="0.3")  # fmt: skip
+        figure.tight_layout(rect=(0, legend_height / height, 1, 1 - 0.3 / height))
         figure.canvas.draw()  # the final limits, so labels are placed where they end up
         for ax, labels in placed:
             _place(figure, ax, labels)
-        figure.savefig(path, format=image_format, dpi=DPI)
-        plt.close(figure)
+    return figure
 
 
 def _add(labels: list[_Label], x: float, y: float, words: str, color: str, span: float) -> None:
     """A label at (x, y), merged into one already there."""
     for label in labels:
-        if abs(label.x - x) < MERGE * span and abs(label.y - y) < MERGE * span:
+        close = abs(label.x - x) < MERGE * span and abs(label.y - y) < MERGE * span
+        if close and label.color == color:
             if words not in label.words:
                 label.words.append(words)
             return
     labels.append(_Label(x, y, [words], color))
 
 
-def _draw(ax: Any, content: ViewContent, a: int, b: int, view: str) -> list[_Label]:
-    """Every mark of one view; the labels asked for."""
-    every = [np.zeros(3)] + [p[:3, 3] for s in content.segments for p in s.frames.values()]
-    every += [g.position for s in content.segments for g in s.goals]
-    points = np.array(every)
-    span = float(max(np.ptp(points[:, a]), np.ptp(points[:, b]), 0.1))
+def _draw(ax: Any, content: ViewContent, segment: SegmentView, b: int, view: str) -> list[_Label]:
+    """Every mark of one segment in one view; the labels asked for."""
+    a = 0
+    points = [np.zeros(3), *(p[:3, 3] for p in segment.frames.values())]
+    points += [g.position for g in segment.goals]
+    every = np.array(points)
+    span = float(max(np.ptp(every[:, a]), np.ptp(every[:, b]), 0.1))
     labels: list[_Label] = []
     for d, demo in enumerate(content.demos):
         colour, style = DEMO_STYLES[d % len(DEMO_STYLES)]
-        ee = demo.ee[:, :3, 3]
+        during = demo.segment_of == segment.index
+        ee = demo.ee[during, :3, 3]
         ax.plot(ee[:, a], ee[:, b], color=colour, linestyle=style, linewidth=0.9,
-                label=f"demonstration {d + 1}: gripper path")  # fmt: skip
-        for _, kind, position in demo.events:
+                label=f"demonstration {d + 1}: gripper path in the segment")  # fmt: skip
+        for time, kind, position in demo.events:
+            if not (during.any() and demo.times[during][0] <= time <= demo.times[during][-1]):
+                continue
             ax.plot(position[a], position[b], marker="v" if kind == "grasp" else "^",
                     color=colour, markersize=4, linestyle="none")  # fmt: skip
             ax.plot([], [], marker="v" if kind == "grasp" else "^", color="0.2", markersize=4,
                     linestyle="none", label=f"{kind} (in its path's colour)")  # fmt: skip
-    frames = content.segments[0].frames if content.segments else {}
-    for name, pose in frames.items():
+    for name, pose in segment.frames.items():
         ax.plot(pose[a, 3], pose[b, 3], marker="s", color="black", markersize=3.5,
                 linestyle="none", label="frame (object or base)")  # fmt: skip
         _add(labels, pose[a, 3], pose[b, 3], name, "black", span)
-    for k, segment in enumerate(content.segments):
-        colour = SEGMENT_COLORS[k % len(SEGMENT_COLORS)]
-        for goal in segment.goals:
-            p, name = goal.position, "+".join(goal.frames)
-            if goal.valid:
-                ax.plot(p[a], p[b], marker="o", color=colour, markersize=4.5, linestyle="none",
-                        gid=f"valid-{view}-s{segment.index}-c{goal.index}",
-                        label=f"valid goal, segment {segment.index} ({segment.action})")  # fmt: skip
-                _add(labels, p[a], p[b], f"s{segment.index} #{goal.rank} {name}", colour, span)
-            else:
-                ax.plot(p[a], p[b], marker="x", color="0.6", markersize=3.5, linestyle="none",
-                        label="eliminated goal (label: why)")  # fmt: skip
-                _add(labels, p[a], p[b], f"s{segment.index} {name} ({goal.reason or 'eliminated'})",
-                     "0.45", span)  # fmt: skip
-        _groups(ax, content, segment, colour, a, b)
+    for goal in segment.goals:
+        p, name = goal.position, "+".join(goal.frames)
+        if goal.valid:
+            ax.plot(p[a], p[b], marker="o", color=VALID, markersize=4.5, linestyle="none",
+                    gid=f"valid-{view}-s{segment.index}-c{goal.index}",
+                    label="valid goal (#rank: lowest spread first)")  # fmt: skip
+            _add(labels, p[a], p[b], f"#{goal.rank} {name}", VALID, span)
+        else:
+            ax.plot(p[a], p[b], marker="x", color="0.55", markersize=3.5, linestyle="none",
+                    label="eliminated goal (label: frame, why)")  # fmt: skip
+            _add(labels, p[a], p[b], f"{name} ({goal.reason or 'eliminated'})", "0.4", span)
+    _groups(ax, content, segment, a, b)
     return labels
 
 
-def _groups(ax: Any, content: ViewContent, segment: Any, colour: str, a: int, b: int) -> None:
+def _groups(ax: Any, content: ViewContent, segment: SegmentView, a: int, b: int) -> None:
     patches = importlib.import_module("matplotlib.patches")
     for group in segment.groups:
         solid = group.proposed
         ax.add_patch(
             patches.Circle(
                 (group.position[a], group.position[b]), content.radius, fill=False,
-                edgecolor=colour, linestyle="-" if solid else "--", linewidth=0.9,
+                edgecolor=EXECUTED if solid else "#ff7f0e", linestyle="-" if solid else "--",
+                linewidth=0.9,
             )
         )  # fmt: skip
-        ax.plot([], [], color="0.2", linestyle="-" if solid else "--", linewidth=0.9,
-                label="proposed group (radius D/2)" if solid else "other group (radius D/2)")  # fmt: skip
+        ax.plot([], [], color=EXECUTED if solid else "#ff7f0e", linestyle="-" if solid else "--",
+                linewidth=0.9, label="group proposed first (circle: grouping radius)" if solid
+                else "other group (circle: grouping radius)")  # fmt: skip
     if segment.executed is not None:
         p = segment.executed[0]
-        ax.plot(p[a], p[b], marker="*", color=colour, markersize=8, markeredgecolor="black",
+        ax.plot(p[a], p[b], marker="*", color=EXECUTED, markersize=8, markeredgecolor="black",
                 markeredgewidth=0.4, linestyle="none", label="goal lira executes")  # fmt: skip
 
 
+def _merged(ax: Any, labels: list[_Label]) -> list[tuple[_Label, tuple[float, float]]]:
+    """Labels of one colour whose marks are within :data:`NEAR` pixels, as one; with their mark."""
+    clusters: list[tuple[_Label, tuple[float, float]]] = []
+    for label in labels:
+        x, y = (float(v) for v in ax.transData.transform((label.x, label.y)))
+        for merged, (mx, my) in clusters:
+            if merged.color == label.color and abs(mx - x) < NEAR and abs(my - y) < NEAR:
+                merged.words += [w for w in label.words if w not in merged.words]
+                break
+        else:
+            clusters.append((_Label(label.x, label.y, list(label.words), label.color), (x, y)))
+    return clusters
+
+
 def _place(figure: Any, ax: Any, labels: list[_Label]) -> None:
-    """Each label at the first offset where it overlaps no label or mark placed before, inside the axes."""
+    """Each label where it overlaps no label or mark placed before, inside the axes."""
     transforms = importlib.import_module("matplotlib.transforms")
     renderer = figure.canvas.get_renderer()
     inside = ax.get_window_extent(renderer)
-    taken: list[Any] = []
-    for label in labels:  # the marks themselves, a few points wide
-        x, y = ax.transData.transform((label.x, label.y))
-        taken.append(transforms.Bbox.from_extents(x - 6, y - 6, x + 6, y + 6))
-    marks = list(zip(labels, list(taken), strict=True))
-    for label, own in sorted(marks, key=lambda m: (m[0].x, m[0].y)):
-        words = "\n".join(
-            label.words[:4] + ([f"+{len(label.words) - 4} more"] if len(label.words) > 4 else [])
+    clusters = _merged(ax, labels)
+    marks = [transforms.Bbox.from_extents(x - 10, y - 10, x + 10, y + 10) for _, (x, y) in clusters]
+    taken: list[Any] = list(marks)
+    for (label, _), own in sorted(zip(clusters, marks, strict=True), key=lambda c: c[0][1]):
+        lines = label.words[:5] + (
+            [f"+{len(label.words) - 5} more"] if len(label.words) > 5 else []
         )
+        words = "\n".join(lines)
         best: tuple[int, tuple[float, float]] | None = None
-        for dx, dy in OFFSETS:
-            text = _annotate(ax, words, label, (dx, dy))
-            box = text.get_window_extent(renderer)
+        for offset in OFFSETS:
+            text = _annotate(ax, words, label, offset)
+            box = _extent(text, renderer)
             within = inside.contains(box.x0, box.y0) and inside.contains(box.x1, box.y1)
             hits = sum(1 for o in taken if o is not own and box.overlaps(o)) + (
                 0 if within else 100
             )
-            if hits <= 0:
+            if hits == 0:
                 taken.append(box)
                 break
             text.remove()
             if best is None or hits < best[0]:
-                best = (hits, (dx, dy))
+                best = (hits, offset)
         else:
             assert best is not None
-            taken.append(_annotate(ax, words, label, best[1]).get_window_extent(renderer))
+            taken.append(_extent(_annotate(ax, words, label, best[1]), renderer))
 
 
 def _annotate(ax: Any, words: str, label: _Label, offset: tuple[float, float]) -> Any:
@@ -207,3 +253,10 @@ def _annotate(ax: Any, words: str, label: _Label, offset: tuple[float, float]) -
         ha="left" if dx > 0 else "right" if dx < 0 else "center", va="bottom" if dy >= 0 else "top",
         arrowprops={"arrowstyle": "-", "color": "0.6", "linewidth": 0.4} if far else None,
     )  # fmt: skip
+
+
+def _extent(annotation: Any, renderer: Any) -> Any:
+    """Where a label's text is (without its leader line), a little padded."""
+    text = importlib.import_module("matplotlib.text")
+    annotation.update_positions(renderer)
+    return text.Text.get_window_extent(annotation, renderer).padded(3)

@@ -25,16 +25,22 @@ RGBA = tuple[float, float, float, float]
 SECOND = 1_000_000_000
 #: Labels closer than this (m) are merged into one.
 MERGE = 0.05
+#: Labels closer than this across (m) are stacked one over the other, a line this high (m).
+BESIDE, LINE = 0.25, 0.03
 #: At most this many lines in a merged label; the rest are counted.
 MAX_LINES = 6
 #: Side (m) of the box drawn at each frame.
 OBJECT_SIZE = 0.03
 IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 UP = np.array([0.0, 0.0, 1.0])
+#: Labels of goals float this high (m) above the goal: over its arrow, which comes from above.
+OVER = 0.1
 
 GREY: RGBA = (0.55, 0.55, 0.55, 0.7)
 WHITE: RGBA = (1.0, 1.0, 1.0, 1.0)
 PROPOSED: RGBA = (0.15, 0.45, 1.0, 1.0)
+#: Text in the proposed colour, light enough that the viewers draw it on black.
+PROPOSED_TEXT: RGBA = (0.45, 0.75, 1.0, 1.0)
 #: The colour an object's name calls for (``box_green``), else a neutral one.
 NAMED_COLORS: dict[str, RGBA] = {
     "black": (0.12, 0.12, 0.12, 0.9),
@@ -184,7 +190,8 @@ def objects(frames: list[str], base: str, ns: int) -> Any:
                     pose=pose(np.zeros(3)), size=size, color=color(object_color(name))
                 )
             ]
-        label = text(np.array([0.0, 0.0, -0.035]), name, WHITE, 12.0)
+        below = -0.055 if name == base else -0.04
+        label = text(np.array([0.0, 0.0, below]), name, WHITE, 12.0)
         found.append(entity(f"object/{name}", name, ns, locked=True, texts=[label], **shape))
     return update(found, ns, None)
 
@@ -206,13 +213,22 @@ def _quat_multiply(a: FloatArray, b: FloatArray) -> FloatArray:
     )
 
 
+def _rotate(q: FloatArray, v: FloatArray) -> FloatArray:
+    """``v`` rotated by the unit quaternion ``q`` (x, y, z, w)."""
+    u, w = q[:3], q[3]
+    return np.asarray(2 * np.dot(u, v) * u + (w * w - np.dot(u, u)) * v + 2 * w * np.cross(u, v))
+
+
 def arrow(position: FloatArray, quaternion: FloatArray, rgba: RGBA, scale: float = 1.0) -> Any:
-    """An arrow along the goal's approach (z) axis, its tip at the goal."""
+    """An arrow along the goal's approach (z) axis that ends at the goal, as the gripper comes in."""
+    shaft, head = 0.06 * scale, 0.02 * scale
+    along = _quat_multiply(quaternion, _X_TO_Z)
+    tail = position - _rotate(along, np.array([1.0, 0.0, 0.0])) * (shaft + head)
     return m().ArrowPrimitive(
-        pose=pose(position, _quat_multiply(quaternion, _X_TO_Z)),
-        shaft_length=0.06 * scale,
+        pose=pose(tail, along),
+        shaft_length=shaft,
         shaft_diameter=0.006 * scale,
-        head_length=0.02 * scale,
+        head_length=head,
         head_diameter=0.014 * scale,
         color=color(rgba),
     )
@@ -229,14 +245,51 @@ def _line(points: list[FloatArray], rgba: RGBA, thickness: float = 0.003) -> Any
     )
 
 
-def label_entities(labels: list[Label], base: str, ns: int) -> dict[str, dict[str, Any]]:
-    """The merged labels, one entity per topic kind."""
-    by_kind: dict[str, list[Any]] = {}
-    for label in merge_labels(labels):
-        by_kind.setdefault(label.kind, []).append(
-            text(label.anchor + np.array([0.0, 0.0, 0.03]), label.words, label.rgba)
-        )
-    return {kind: entity("labels", base, ns, texts=texts) for kind, texts in by_kind.items()}
+def stack_labels(labels: list[Label]) -> list[tuple[Label, float]]:
+    """Each label with the height (m) it is drawn at: raised over any label it would cover.
+
+    A label covers another when their anchors are within :data:`BESIDE` of each other
+    across and their lines (:data:`LINE` high each) overlap in height, as they would on
+    screen from the layout's camera.
+    """
+    placed: list[tuple[Label, float, float]] = []
+    for label in sorted(labels, key=lambda lb: (float(lb.anchor[2]), lb.order)):
+        height = LINE * (label.words.count("\n") + 1)
+        z = float(label.anchor[2])
+        moved = True
+        while moved:
+            moved = False
+            for other, oz, oh in placed:
+                near = float(np.linalg.norm(other.anchor[:2] - label.anchor[:2])) < BESIDE
+                if near and z < oz + oh and oz < z + height:
+                    z, moved = oz + oh, True
+        placed.append((label, z, height))
+    return [(label, z) for label, z, _ in placed]
+
+
+def label_entities(
+    labels: list[Label], base: str, ns: int
+) -> tuple[dict[str, dict[str, Any]], float]:
+    """The merged labels, stacked so none covers another, one entity per topic kind; their top.
+
+    A label raised above its anchor hangs on a thin line down to it.
+    """
+    texts: dict[str, list[Any]] = {}
+    lines: dict[str, list[Any]] = {}
+    top = -np.inf
+    for label, z in stack_labels(merge_labels(labels)):
+        top = max(top, z + LINE * (label.words.count("\n") + 1))
+        at = np.array([label.anchor[0], label.anchor[1], z])
+        texts.setdefault(label.kind, []).append(text(at, label.words, label.rgba))
+        if z - float(label.anchor[2]) > 1e-6:
+            lines.setdefault(label.kind, []).append(
+                _line([label.anchor, at], (0.6, 0.6, 0.6, 0.8), 0.001)
+            )
+    found = {
+        kind: entity("labels", base, ns, texts=kind_texts, lines=lines.get(kind, []))
+        for kind, kind_texts in texts.items()
+    }
+    return found, float(top)
 
 
 def candidate_entities(
@@ -262,7 +315,9 @@ def candidate_entities(
         words = f"#{goal.rank} {name}" if goal.valid else f"{name}: {goal.reason or 'eliminated'}"
         order = goal.rank if goal.rank is not None else 1000 + goal.index
         labels.append(
-            Label(goal.position, words, rgba if goal.valid else GREY, "candidates", order)
+            Label(
+                goal.position + UP * OVER, words, rgba if goal.valid else GREY, "candidates", order
+            )
         )
     return found, labels
 
@@ -282,15 +337,15 @@ def group_entities(
         found.append(entity(f"group{i}", base, ns, spheres=[sphere]))
         members = ", ".join("+".join(f) for f in group.members)
         words = f"proposed: {members}" if group.proposed else f"group: {members}"
-        anchor = group.position + UP * radius
-        labels.append(Label(anchor, words, PROPOSED if group.proposed else (1.0, 0.6, 0.2, 1.0),
+        anchor = group.position + UP * OVER
+        labels.append(Label(anchor, words, PROPOSED_TEXT if group.proposed else (1.0, 0.6, 0.2, 1.0),
                             "groups", -10 if group.proposed else -5))  # fmt: skip
     if segment.executed is not None:
         position, quaternion = segment.executed
         found.append(
-            entity("executed", base, ns, arrows=[arrow(position, quaternion, PROPOSED, 1.8)])
+            entity("executed", base, ns, arrows=[arrow(position, quaternion, PROPOSED, 1.3)])
         )
-        labels.append(Label(position + UP * 0.13, executed, PROPOSED, "groups", -20))
+        labels.append(Label(position + UP * OVER, executed, PROPOSED_TEXT, "groups", -20))
     return found, labels
 
 

@@ -95,12 +95,20 @@ def xyz(vector: dict[str, float]) -> np.ndarray:
     return np.array([vector.get(k, 0.0) for k in "xyz"])
 
 
+def tip(arrow: dict[str, Any]) -> np.ndarray:
+    """Where an ArrowPrimitive points to: its pose's x axis, shaft and head long."""
+    q = arrow["pose"]["orientation"]
+    u, w = np.array([q.get(k, 0.0) for k in "xyz"]), q.get("w", 0.0)
+    x = np.array([1.0, 0.0, 0.0])
+    along = 2 * np.dot(u, x) * u + (w * w - np.dot(u, u)) * x + 2 * w * np.cross(u, x)
+    length = arrow.get("shaftLength", 0.0) + arrow.get("headLength", 0.0)
+    return np.asarray(xyz(arrow["pose"]["position"]) + along * length)
+
+
 def arrows(shown: dict[str, tuple[dict[str, Any], int]]) -> dict[str, np.ndarray]:
-    """Entity id to the position of its arrow."""
+    """Entity id to where its arrow points."""
     return {
-        key: xyz(entity["arrows"][0]["pose"]["position"])
-        for key, (entity, _) in shown.items()
-        if entity.get("arrows")
+        key: tip(entity["arrows"][0]) for key, (entity, _) in shown.items() if entity.get("arrows")
     }
 
 
@@ -144,7 +152,7 @@ def test_view_shows_one_segment_at_a_time_with_the_tasks_goals(
     assert drawn.keys() == expected.keys()
     assert any(len(c.frames) == 2 for c in segment.candidates)
     for key, position in expected.items():
-        assert np.abs(drawn[key] - position).max() < 1e-9, key
+        assert np.abs(drawn[key] - position).max() < 1e-6, key
     # At every tenth of a second, each topic shows what one update published, never two.
     end = max(log_time for *_, log_time in messages)
     for at in range(start, end + 1, SECOND // 10):
@@ -194,7 +202,9 @@ def test_view_draws_every_frame_as_a_named_box_that_moves_with_it(
         )
         for i, (a, _) in enumerate(labels):
             for b, _ in labels[i + 1 :]:
-                assert np.linalg.norm(a - b) >= 0.05, labels
+                # Labels side by side (within 25 cm across) are stacked at least a line apart.
+                if np.linalg.norm(a[:2] - b[:2]) < 0.25:
+                    assert abs(a[2] - b[2]) >= 0.03 - 1e-9, labels
     # The goal lira executes is drawn, and said to be.
     executed = replay(messages, "/lira/groups", start_of(messages) + SECOND + SECOND // 2)
     assert executed["executed"][0]["arrows"]
@@ -249,7 +259,7 @@ def test_view_without_a_scene_draws_the_goals_as_in_the_first_demonstration(
         drawn = arrows(replay(messages, "/lira/candidates", start + k * SECOND + SECOND // 2))
         assert len(drawn) == int(available.sum())
         for i in np.flatnonzero(available):
-            assert np.abs(drawn[f"candidate{i}"] - positions[i]).max() < 1e-9
+            assert np.abs(drawn[f"candidate{i}"] - positions[i]).max() < 1e-6
     assert not any(t == "/lira/groups" for t, *_ in messages)
 
 
@@ -289,13 +299,71 @@ def test_plot_draws_one_marker_per_valid_candidate(
 
     root = ET.parse(svg).getroot()
     assert root.tag.endswith("svg")
-    assert (root.get("width"), root.get("height")) == ("504pt", "259.2pt")
+    # 7 inches wide (a two-column figure), a row of two views per segment.
+    assert root.get("width") == "504pt"
+    assert float(str(root.get("height")).removesuffix("pt")) > 72 * 2.3 * len(model.segments)
     ids = [e.get("id", "") for e in root.iter()]
     assert sum(1 for i in ids if i.startswith("valid-top-")) == valid
     assert sum(1 for i in ids if i.startswith("valid-side-")) == valid
     head = png.read_bytes()[:24]
     assert head[:8] == b"\x89PNG\r\n\x1a\n"
-    assert struct.unpack(">II", head[16:24]) == (2100, 1080)
+    width, height = struct.unpack(">II", head[16:24])
+    assert width == 2100  # 300 dpi
+    assert height > 300 * 2.3 * len(model.segments)
+
+
+def _text_extent(annotation: Any, renderer: Any) -> Any:
+    """Where a label's words are drawn, without its leader line."""
+    from matplotlib.text import Text
+
+    annotation.update_positions(renderer)
+    return Text.get_window_extent(annotation, renderer)
+
+
+@pytest.mark.parametrize(("name", "scene"), [("boxes", BOXES_SCENE), ("stacking", None)])
+def test_plot_labels_overlap_nothing_and_every_mark_is_in_the_legend(
+    learned: dict[str, Path], name: str, scene: Path | None
+) -> None:
+    from lira_cli.query import QuerySettings
+    from lira_cli.view.content import view_content
+    from lira_cli.view.plot import DPI, figure_of, pyplot
+
+    model = load_model(learned[name])
+    the_scene = load_scene(scene, RoleSpec(), None, model.parameters.max_gap) if scene else None
+    content = view_content(model, the_scene, QuerySettings())
+    figure = figure_of(content, name)
+    try:
+        renderer = figure.canvas.get_renderer()
+        legend = figure.legends[0]
+        explained = {t.get_text() for t in legend.get_texts()}
+        assert explained >= {"frame (object or base)", "eliminated goal (label: frame, why)",
+                             "valid goal (#rank: lowest spread first)"}  # fmt: skip
+        if scene:
+            assert "goal lira executes" in explained
+            assert any("other group" in t for t in explained)
+            assert any(t.get_text().startswith("Demonstration paths are drawn as recorded")
+                       for t in figure.texts)  # fmt: skip
+        legend_markers = {h.get_marker() for h in legend.legend_handles if hasattr(h, "get_marker")}
+        eliminated = sum(1 for s in content.segments for g in s.goals if not g.valid)
+        labelled = 0
+        for ax in figure.axes:
+            inside = ax.get_window_extent(renderer)
+            boxes = [_text_extent(t, renderer) for t in ax.texts]
+            for i, box in enumerate(boxes):
+                assert inside.contains(box.x0, box.y0), ax.texts[i].get_text()
+                assert inside.contains(box.x1, box.y1), ax.texts[i].get_text()
+                for other in boxes[i + 1 :]:
+                    assert not box.overlaps(other), (ax.get_title(), ax.texts[i].get_text())
+            for line in ax.get_lines():
+                if line.get_xdata().size and line.get_marker() not in ("None", None, ""):
+                    assert line.get_marker() in legend_markers, line.get_marker()
+            labelled += sum(t.get_text().count("(") for t in ax.texts if t.get_color() == "0.4")
+            assert all(t.get_fontsize() >= 6 for t in ax.texts)
+        assert labelled >= eliminated  # every eliminated goal named in both views (or merged)
+        assert figure.get_dpi() == DPI == 300
+        assert str(figure._suptitle.get_text()).startswith(f"Candidate goals of {name} (")
+    finally:
+        pyplot().close(figure)
 
 
 def test_plot_refuses_another_format(lira: Lira, learned: dict[str, Path], tmp_path: Path) -> None:
@@ -341,11 +409,13 @@ def _next_message(ws: Any, cls: Any, subscription: int) -> dict[str, Any]:
 
 
 def _proposed(update: dict[str, Any]) -> list[str]:
+    """The lines of the labels that name the proposed group."""
     return [
-        t["text"]
+        line
         for entity in update["entities"]
         for t in entity.get("texts", [])
-        if t["text"].startswith("proposed: ")
+        for line in t["text"].splitlines()
+        if line.startswith("proposed: ")
     ]
 
 
