@@ -83,7 +83,10 @@ def plot(content: ViewContent, path: Path, image_format: str, task: str) -> None
     """Draw the figure of ``content`` (the task named ``task``) into ``path`` as ``svg`` or ``png``."""
     plt = pyplot()
     drawn = figure_of(content, task)
-    drawn.savefig(path, format=image_format, dpi=DPI)
+    # The same figure from the same task, byte for byte: no date, SVG ids from a fixed salt.
+    metadata = {"Date": None} if image_format == "svg" else {}
+    with plt.rc_context({"svg.hashsalt": "lira"}):
+        drawn.savefig(path, format=image_format, dpi=DPI, metadata=metadata)
     plt.close(drawn)
 
 
