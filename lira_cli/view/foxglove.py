@@ -56,14 +56,16 @@ def sdk() -> Any:
 
 
 def transforms(frames: dict[str, FloatArray], base: str, ns: int) -> Any:
+    """A FrameTransforms of every frame but the base, each from the base."""
     m = scene.m()
+    names = [name for name in frames if name != base]
+    if not names:
+        return m.FrameTransforms(transforms=[])
+    positions, quats = pq_from_transforms(np.stack([frames[name] for name in names]))
     items = []
-    for name, pose in frames.items():
-        if name == base:
-            continue
-        position, quats = pq_from_transforms(pose[None])
-        x, y, z = (float(v) for v in position[0])
-        qx, qy, qz, qw = (float(v) for v in quats[0])
+    for name, (x, y, z), (qx, qy, qz, qw) in zip(
+        names, positions.tolist(), quats.tolist(), strict=True
+    ):
         items.append(
             m.FrameTransform(
                 timestamp=scene.stamp(ns),
@@ -103,7 +105,8 @@ def caption_at(points: FloatArray) -> FloatArray:
     return np.array([(low[0] + high[0]) / 2, (low[1] + high[1]) / 2, high[2] + 0.15])
 
 
-def _members(segment: SegmentView) -> str:
+def proposed_members(segment: SegmentView) -> str:
+    """The members of the group proposed first, as lira names them."""
     chosen = [g for g in segment.groups if g.proposed]
     return ", ".join("+".join(f) for f in chosen[0].members) if chosen else "?"
 
@@ -117,10 +120,10 @@ def segment_line(segment: SegmentView, count: int, with_scene: bool) -> str:
         return said + (f"; #1 {'+'.join(best.frames)}, the lowest spread" if best else "")
     if segment.asked:
         return (
-            said + f"\nlira asks: is the goal at {_members(segment)}? "
+            said + f"\nlira asks: is the goal at {proposed_members(segment)}? "
             f"answer taken: yes ({len(segment.groups)} groups)"
         )
-    return said + f"\nno question: every goal meets at {_members(segment)}"
+    return said + f"\nno question: every goal meets at {proposed_members(segment)}"
 
 
 def segment_updates(
@@ -130,8 +133,12 @@ def segment_updates(
     ns: int,
     words: tuple[str, FloatArray],
     executed: str,
+    lifetime: int | None = SECOND,
 ) -> dict[str, Any]:
-    """The SceneUpdates of one segment by topic: candidates (with the caption) and groups."""
+    """The SceneUpdates of one segment by topic: candidates (with the caption) and groups.
+
+    Their entities live ``lifetime`` ns (None: until the next update clears them).
+    """
     candidates, labels = scene.candidate_entities(segment, base, ns)
     groups, more = scene.group_entities(segment, radius, base, ns, executed)
     merged, top = scene.label_entities(labels + more, base, ns)
@@ -141,8 +148,8 @@ def segment_updates(
     at = np.array([at[0], at[1], max(float(at[2]), top + scene.LINE)])  # over every label
     candidates.append(scene.caption(said, at, base, ns))
     return {
-        CANDIDATES: scene.update(candidates, ns, SECOND),
-        GROUPS: scene.update(groups, ns, SECOND),
+        CANDIDATES: scene.update(candidates, ns, lifetime),
+        GROUPS: scene.update(groups, ns, lifetime),
     }
 
 
@@ -194,11 +201,14 @@ def _messages(content: ViewContent) -> Iterator[tuple[str, str, int, Any]]:
 _CHANNELS = {"tf": "FrameTransformsChannel", "scene": "SceneUpdateChannel", "log": "LogChannel"}
 
 
-def file_topics(content: ViewContent) -> list[str]:
-    """The 3D panel's topics of the file of ``content``, then those of the live view."""
+def file_topics(content: ViewContent) -> dict[str, dict[str, Any]]:
+    """The 3D panel's topics of the file of ``content``, then those of the live view: settings."""
     topics = [OBJECTS, CANDIDATES, *([GROUPS] if content.scene is not None else [])]
     topics += [DEMOS] if content.demos else []
-    return topics + [t for t in (GROUPS, PROPOSED) if t not in topics]
+    shown: dict[str, dict[str, Any]] = {t: {"visible": True} for t in [*topics, GROUPS]}
+    # The proposed goal as 5 cm axes (the viewers draw a pose's axes 20 cm long by default).
+    shown[PROPOSED] = {"visible": True, "type": "axis", "axisScale": 0.05}
+    return shown
 
 
 def write_view(content: ViewContent, path: Path) -> None:

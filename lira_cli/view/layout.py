@@ -52,8 +52,8 @@ def camera(points: FloatArray) -> dict[str, Any]:
     }
 
 
-def layout(topics: list[str], base: str, points: FloatArray) -> dict[str, Any]:
-    """The layout: ``topics`` visible, the camera on ``points`` (base frame)."""
+def layout(topics: dict[str, dict[str, Any]], base: str, points: FloatArray) -> dict[str, Any]:
+    """The layout: the 3D panel's ``topics`` with their settings, the camera on ``points``."""
     three_d = {
         "cameraState": camera(points),
         "followMode": "follow-pose",
@@ -68,7 +68,7 @@ def layout(topics: list[str], base: str, points: FloatArray) -> dict[str, Any]:
             "labelScaleFactor": 1.0,
         },
         "transforms": {},
-        "topics": {topic: {"visible": True} for topic in topics},
+        "topics": topics,
         "layers": {
             "grid": {
                 "visible": True,

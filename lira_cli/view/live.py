@@ -37,6 +37,7 @@ from .foxglove import (
     OBJECTS,
     PROPOSED,
     caption_at,
+    proposed_members,
     sdk,
     segment_updates,
     transforms,
@@ -161,8 +162,13 @@ class LiveView:
         m = scene.m()
         base = self.base
         points = np.array([pose[:3, 3] for pose in segment.frames.values()])
+        said = message
+        if segment.asked:
+            said += f"\nlira asks: is the goal at {proposed_members(segment)}? (answer at lira's prompt)"
+        # No lifetime: live, the viewer's clock follows the messages, and a message sent to a
+        # viewer that has just subscribed would expire what the others show.
         updates = segment_updates(
-            segment, radius, base, now, (message, caption_at(points)), "proposed goal"
+            segment, radius, base, now, (said, caption_at(points)), "proposed goal", None
         )
         self._send("/tf", transforms(segment.frames, base, now), now)
         self._send(OBJECTS, scene.objects(list(segment.frames), base, now), now)

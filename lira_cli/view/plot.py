@@ -38,6 +38,8 @@ DEMO_STYLES = [("#555555", "-"), ("#b07aa1", "--"), ("#59a14f", ":"), ("#edc948"
 MERGE = 0.02
 #: Labels of one colour whose marks are closer than this (pixels) are merged too.
 NEAR = 30
+#: At most this many labels a view (frames first, then valid goals by rank, then the rest).
+MAX_LABELS = 30
 #: Where a label may sit around its point (points), tried in order.
 OFFSETS = [(5.0, 3.0), (5.0, -3.0), (-5.0, 3.0), (-5.0, -3.0), (0.0, 8.0), (0.0, -8.0)] + [
     (round(r * np.cos(t), 1), round(r * np.sin(t), 1))
@@ -67,6 +69,8 @@ class _Label:
     y: float
     words: list[str]
     color: str
+    #: Lower is labelled first; past :data:`MAX_LABELS`, labels are left out.
+    order: int = 0
 
 
 def title(content: ViewContent, task: str) -> str:
@@ -130,15 +134,21 @@ def figure_of(content: ViewContent, task: str) -> Any:
     return figure
 
 
-def _add(labels: list[_Label], x: float, y: float, words: str, color: str, span: float) -> None:
-    """A label at (x, y), merged into one already there."""
-    for label in labels:
-        close = abs(label.x - x) < MERGE * span and abs(label.y - y) < MERGE * span
-        if close and label.color == color:
-            if words not in label.words:
-                label.words.append(words)
-            return
-    labels.append(_Label(x, y, [words], color))
+def _add(
+    labels: dict[tuple[str, int, int], _Label],
+    x: float,
+    y: float,
+    words: str,
+    color: str,
+    span: float,
+    order: int,
+) -> None:
+    """A label at (x, y), merged into one of its colour in the same cell of the axis span."""
+    key = (color, round(x / (MERGE * span)), round(y / (MERGE * span)))
+    label = labels.setdefault(key, _Label(x, y, [], color, order))
+    if words not in label.words:
+        label.words.append(words)
+    label.order = min(label.order, order)
 
 
 def _draw(ax: Any, content: ViewContent, segment: SegmentView, b: int, view: str) -> list[_Label]:
@@ -148,7 +158,7 @@ def _draw(ax: Any, content: ViewContent, segment: SegmentView, b: int, view: str
     points += [g.position for g in segment.goals]
     every = np.array(points)
     span = float(max(np.ptp(every[:, a]), np.ptp(every[:, b]), 0.1))
-    labels: list[_Label] = []
+    labels: dict[tuple[str, int, int], _Label] = {}
     for d, demo in enumerate(content.demos):
         colour, style = DEMO_STYLES[d % len(DEMO_STYLES)]
         during = demo.segment_of == segment.index
@@ -165,20 +175,21 @@ def _draw(ax: Any, content: ViewContent, segment: SegmentView, b: int, view: str
     for name, pose in segment.frames.items():
         ax.plot(pose[a, 3], pose[b, 3], marker="s", color="black", markersize=3.5,
                 linestyle="none", label="frame (object or base)")  # fmt: skip
-        _add(labels, pose[a, 3], pose[b, 3], name, "black", span)
+        _add(labels, pose[a, 3], pose[b, 3], name, "black", span, 0)
     for goal in segment.goals:
         p, name = goal.position, "+".join(goal.frames)
         if goal.valid:
             ax.plot(p[a], p[b], marker="o", color=VALID, markersize=4.5, linestyle="none",
                     gid=f"valid-{view}-s{segment.index}-c{goal.index}",
                     label="valid goal (#rank: lowest spread first)")  # fmt: skip
-            _add(labels, p[a], p[b], f"#{goal.rank} {name}", VALID, span)
+            _add(labels, p[a], p[b], f"#{goal.rank} {name}", VALID, span, goal.rank or 0)
         else:
             ax.plot(p[a], p[b], marker="x", color="0.55", markersize=3.5, linestyle="none",
                     label="eliminated goal (label: frame, why)")  # fmt: skip
-            _add(labels, p[a], p[b], f"{name} ({goal.reason or 'eliminated'})", "0.4", span)
+            why = f"{name} ({goal.reason or 'eliminated'})"
+            _add(labels, p[a], p[b], why, "0.4", span, 100_000 + goal.index)
     _groups(ax, content, segment, a, b)
-    return labels
+    return list(labels.values())
 
 
 def _groups(ax: Any, content: ViewContent, segment: SegmentView, a: int, b: int) -> None:
@@ -204,14 +215,16 @@ def _groups(ax: Any, content: ViewContent, segment: SegmentView, a: int, b: int)
 def _merged(ax: Any, labels: list[_Label]) -> list[tuple[_Label, tuple[float, float]]]:
     """Labels of one colour whose marks are within :data:`NEAR` pixels, as one; with their mark."""
     clusters: list[tuple[_Label, tuple[float, float]]] = []
-    for label in labels:
+    for label in sorted(labels, key=lambda lb: lb.order):
         x, y = (float(v) for v in ax.transData.transform((label.x, label.y)))
         for merged, (mx, my) in clusters:
             if merged.color == label.color and abs(mx - x) < NEAR and abs(my - y) < NEAR:
                 merged.words += [w for w in label.words if w not in merged.words]
                 break
         else:
-            clusters.append((_Label(label.x, label.y, list(label.words), label.color), (x, y)))
+            if len(clusters) < MAX_LABELS:
+                copy = _Label(label.x, label.y, list(label.words), label.color, label.order)
+                clusters.append((copy, (x, y)))
     return clusters
 
 

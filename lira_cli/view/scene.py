@@ -13,6 +13,7 @@ lines, so no two texts are drawn on top of each other.
 
 from __future__ import annotations
 
+import functools
 import importlib
 from dataclasses import dataclass
 from typing import Any
@@ -27,6 +28,8 @@ SECOND = 1_000_000_000
 MERGE = 0.05
 #: Labels closer than this across (m) are stacked one over the other, a line this high (m).
 BESIDE, LINE = 0.25, 0.03
+#: At most this many labels a segment (the first in order: valid goals by rank).
+MAX_LABELS = 40
 #: At most this many lines in a merged label; the rest are counted.
 MAX_LINES = 6
 #: Side (m) of the box drawn at each frame.
@@ -61,6 +64,7 @@ PALETTE: list[RGBA] = [
 ]
 
 
+@functools.cache
 def m() -> Any:
     """The SDK's message classes."""
     return importlib.import_module("foxglove.messages")
@@ -126,14 +130,31 @@ class Label:
 
 
 def merge_labels(labels: list[Label]) -> list[Label]:
-    """Labels whose anchors are within :data:`MERGE` of each other, as one label each."""
+    """Labels within :data:`MERGE` of a cluster's first label, as one label each.
+
+    At most :data:`MAX_LABELS`, the first in ``order`` (valid goals by rank, then the
+    rest): a segment with thousands of candidates names the best, not every one. The
+    clusters are found on a grid of :data:`MERGE` cells, in time linear in the labels.
+    """
     clusters: list[list[Label]] = []
-    for label in sorted(labels, key=lambda lb: lb.order):
-        for cluster in clusters:
-            if min(float(np.linalg.norm(label.anchor - c.anchor)) for c in cluster) < MERGE:
-                cluster.append(label)
-                break
-        else:
+    cells: dict[tuple[int, ...], list[int]] = {}
+    ordered = sorted(labels, key=lambda lb: lb.order)
+    grid = np.floor(np.array([lb.anchor for lb in ordered]).reshape(-1, 3) / MERGE).astype(int)
+    around = [(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)]
+    for label, (cx, cy, cz) in zip(ordered, grid.tolist(), strict=True):
+        near = [i for dx, dy, dz in around for i in cells.get((cx + dx, cy + dy, cz + dz), ())]
+        found = next(
+            (
+                i
+                for i in near
+                if float(np.linalg.norm(label.anchor - clusters[i][0].anchor)) < MERGE
+            ),
+            None,
+        )
+        if found is not None:
+            clusters[found].append(label)
+        elif len(clusters) < MAX_LABELS:
+            cells.setdefault((cx, cy, cz), []).append(len(clusters))
             clusters.append([label])
     merged = []
     for cluster in clusters:
@@ -213,19 +234,29 @@ def _quat_multiply(a: FloatArray, b: FloatArray) -> FloatArray:
     )
 
 
-def _rotate(q: FloatArray, v: FloatArray) -> FloatArray:
-    """``v`` rotated by the unit quaternion ``q`` (x, y, z, w)."""
-    u, w = q[:3], q[3]
-    return np.asarray(2 * np.dot(u, v) * u + (w * w - np.dot(u, u)) * v + 2 * w * np.cross(u, v))
+def _tails(positions: FloatArray, quaternions: FloatArray, length: float) -> FloatArray:
+    """Where arrows of ``length`` along each goal's z axis start to end at the goals (n x 3)."""
+    x, y, z, w = (quaternions[:, i] for i in range(4))
+    axis = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=1)
+    return np.asarray(positions - axis * length)
 
 
-def arrow(position: FloatArray, quaternion: FloatArray, rgba: RGBA, scale: float = 1.0) -> Any:
-    """An arrow along the goal's approach (z) axis that ends at the goal, as the gripper comes in."""
+def arrow(
+    position: FloatArray,
+    quaternion: FloatArray,
+    rgba: RGBA,
+    scale: float = 1.0,
+    tail: FloatArray | None = None,
+) -> Any:
+    """An arrow along the goal's approach (z) axis that ends at the goal, as the gripper comes in.
+
+    ``tail``: where it starts, when computed for many arrows at once (:func:`_tails`).
+    """
     shaft, head = 0.06 * scale, 0.02 * scale
-    along = _quat_multiply(quaternion, _X_TO_Z)
-    tail = position - _rotate(along, np.array([1.0, 0.0, 0.0])) * (shaft + head)
+    if tail is None:
+        tail = _tails(position[None], quaternion[None], shaft + head)[0]
     return m().ArrowPrimitive(
-        pose=pose(tail, along),
+        pose=pose(tail, _quat_multiply(quaternion, _X_TO_Z)),
         shaft_length=shaft,
         shaft_diameter=0.006 * scale,
         head_length=head,
@@ -298,13 +329,20 @@ def candidate_entities(
     """An arrow per candidate goal (a line between a pair's frames), and the labels they ask for."""
     count = sum(1 for g in segment.goals if g.valid)
     found, labels = [], []
-    for goal in segment.goals:
+    goals = segment.goals
+    tails = _tails(
+        np.array([g.position for g in goals]).reshape(-1, 3),
+        np.array([g.quaternion for g in goals]).reshape(-1, 4),
+        0.08,
+    )
+    for goal, tail in zip(goals, tails, strict=True):
         rgba = rank_color(goal.rank, count)
         name = "+".join(goal.frames)
         lines = [_line(list(goal.origins), rgba)] if len(goal.origins) == 2 else []
         found.append(
             entity(
-                f"candidate{goal.index}", base, ns, arrows=[arrow(goal.position, goal.quaternion, rgba)],
+                f"candidate{goal.index}", base, ns,
+                arrows=[arrow(goal.position, goal.quaternion, rgba, tail=tail)],
                 lines=lines,
                 metadata=[
                     m().KeyValuePair(key="frames", value=name),

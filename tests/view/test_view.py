@@ -464,6 +464,9 @@ def test_query_view_shows_the_waiting_question_and_the_final_state_until_the_vie
             assert _proposed(update) == [
                 "proposed: " + ", ".join("+".join(f) for f in first["group"])
             ]
+            # Live, an update replaces the last one and nothing expires by the clock.
+            assert update["deletions"][0]["type"] == "ALL"
+            assert not any("lifetime" in e for e in update["entities"])
             event = first
             while event["event"] != "done":
                 if event["event"] == "ask":
