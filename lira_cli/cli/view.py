@@ -75,7 +75,7 @@ def view(
 ) -> None:
     """Write what a task learned (and a scene's groups) as an MCAP file for Foxglove, and its layout."""
     from ..model.files import replace_together
-    from ..view.foxglove import file_topics, scene_points, sdk, write_view
+    from ..view.foxglove import scene_points, sdk, view_topics, write_view
     from ..view.layout import layout, layout_path, write_layout
 
     sdk()
@@ -86,7 +86,7 @@ def view(
     beside = layout_path(output)
     if output != STDOUT:  # a layout beside a file
         check_output(beside, "the layout beside -o", [task, *([scene] if scene else [])])
-        settings = layout(file_topics(content), content.base, scene_points(content))
+        settings = layout(view_topics(), content.base, scene_points(content))
         outputs.append((beside, lambda tmp: write_layout(settings, tmp)))
     replace_together(outputs)
     note_line(

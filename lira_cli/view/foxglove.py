@@ -201,11 +201,11 @@ def _messages(content: ViewContent) -> Iterator[tuple[str, str, int, Any]]:
 _CHANNELS = {"tf": "FrameTransformsChannel", "scene": "SceneUpdateChannel", "log": "LogChannel"}
 
 
-def file_topics(content: ViewContent) -> dict[str, dict[str, Any]]:
-    """The 3D panel's topics of the file of ``content``, then those of the live view: settings."""
-    topics = [OBJECTS, CANDIDATES, *([GROUPS] if content.scene is not None else [])]
-    topics += [DEMOS] if content.demos else []
-    shown: dict[str, dict[str, Any]] = {t: {"visible": True} for t in [*topics, GROUPS]}
+def view_topics() -> dict[str, dict[str, Any]]:
+    """The 3D panel's settings of every lira topic, of a file or live: one layout for all."""
+    shown: dict[str, dict[str, Any]] = {
+        t: {"visible": True} for t in (OBJECTS, CANDIDATES, GROUPS, DEMOS)
+    }
     # The proposed goal as 5 cm axes (the viewers draw a pose's axes 20 cm long by default).
     shown[PROPOSED] = {"visible": True, "type": "axis", "axisScale": 0.05}
     return shown

@@ -419,6 +419,8 @@ def path(demo: Any, base: str, ns: int, number: int, lifetime: int) -> Any:
     )
     found = [
         entity(f"demo{number}/path", base, ns, lines=[line], spheres=spheres, texts=texts),
-        entity("ee", "ee", ns, locked=True, spheres=[ee], texts=[text(np.zeros(3) + UP * 0.03, "ee", WHITE)]),
+        # The end-effector as a blue ball, unlabelled: its frame turns with the gripper, so a
+        # label would land anywhere, mostly on the name of the object it holds.
+        entity("ee", "ee", ns, locked=True, spheres=[ee]),
     ]  # fmt: skip
     return update(found, ns, lifetime)
