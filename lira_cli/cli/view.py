@@ -93,8 +93,8 @@ def view(
         f"wrote {output}: {len(content.segments)} segments"
         + (f", {len(content.demos)} demonstrations" if content.demos else "")
         + (f", scene {content.scene}" if content.scene else "")
-        + f"; open it in Foxglove or Lichtblick and import the layout {beside}"
-        " (Layouts, Import from file) to see every topic"
+        + f"; open it in Lichtblick or Foxglove with the layout {beside} for every topic shown"
+        " (Lichtblick: View, Import layout from file; Foxglove: Layouts, Import from file)"
     )
 
 
