@@ -1,15 +1,17 @@
 """What the 3D panel draws, as Foxglove SceneUpdates: objects, candidates, groups, captions, paths.
 
-Each builder returns one ``foxglove.SceneUpdate`` that first deletes every
-entity of its topic and then adds the new ones with a lifetime, so a topic
-shows one segment (or one demonstration) at a time: played through, each
-update replaces the last; after a seek, the viewer replays the last update
-before the new time and the lifetime drops it once its span is over.
+Each update first deletes every entity of its topic and then adds the new
+ones, in the file with a lifetime (the segment's or the demonstration's
+span), so a topic shows one segment (or one demonstration) at a time: played
+through, each update replaces the last; after a seek, the viewer replays the
+last update before the new time and the lifetime drops it once its span is
+over. Live there is no lifetime: each update replaces the last, and nothing
+expires by a clock that follows the messages.
 
 Labels are placed once per segment over all of its topics: labels whose
 anchors lie within :data:`MERGE` of each other become one label of several
-lines, so no two texts are drawn on top of each other.
-"""
+lines, and labels side by side are stacked one over the other
+(:func:`stack_labels`), so no two texts are drawn on top of each other."""
 
 from __future__ import annotations
 
