@@ -32,7 +32,7 @@ class AskRule:
 
     #: ``released-on``, ``grasped``, ``last-moved``, ``next-grasped`` or ``frame:NAME``.
     relation: str
-    #: What the relation says ("the goal on the object each released object rested on ...").
+    #: What the relation says ("the goal on the object each released object was put on ...").
     description: str
     segments: list[int]
     #: Per segment, the candidate the relation names.

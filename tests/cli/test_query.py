@@ -446,7 +446,7 @@ def test_the_jsonl_protocol_asks_one_rule_for_the_three_boxes(
     assert json.loads(lira("inspect", task, "--json").stdout)["rules"][0]["confirmed"] is True
     undone = lira("history", task, "--undo", "2")
     assert undone.exit_code == 0, undone.stderr
-    assert "a rule: answers 1, 2, 3, 4" in undone.stderr
+    assert ": answers 1, 2, 3, 4)" in undone.stderr
     assert load(task)["history"] == []
 
 
@@ -460,7 +460,7 @@ def test_the_text_prompt_shows_a_rule_and_why_it_is_asked(
 
     assert result.exit_code == 0, result.stderr
     out = result.stdout
-    assert "segments 2, 4 and 6: the goal on the object each released object rested on" in out
+    assert "segments 2, 4 and 6: the goal on the object each released object was put on" in out
     assert "why: one yes settles 3 segments" in out
     assert out.count("is this the goal?") == 3  # the no: each segment asked
     assert "4 questions" in result.stderr
