@@ -12,6 +12,7 @@ import sys
 import time
 from typing import TYPE_CHECKING, TextIO
 
+from ..errors import plural
 from ..model import Answer
 from ..query import Ask, AskRule, Event, Resolved, Session
 from .answers import Quit
@@ -53,7 +54,9 @@ class Viewing(FrontEnd):
             segment = question_view(session, shown)
             what = "asks" if isinstance(shown, Ask) else "resolved"
             what = "asks a rule first at" if isinstance(event, AskRule) else what
-            message = f"segment {shown.segment}: lira {what}; {len(segment.groups)} group(s)"
+            message = (
+                f"segment {shown.segment}: lira {what}; {plural(len(segment.groups), 'group')}"
+            )
             self.live.publish(segment, self.radius, message, time.time_ns())
         self.inner.show(event, session)
 

@@ -213,13 +213,14 @@ def _help_values() -> dict[str, str]:
     from ..model.answers import ANSWERS
     from ..model.kinds import Feedback
     from ..parallel import WORKER_BYTES
-    from ..query.settings import QuerySettings
+    from ..query.settings import MOVE_FACTOR, QuerySettings
 
     short = [t.split("/")[-1] for t in POSE_READERS]
     return {
         **_defaults(Settings),
         **_defaults(QuerySettings),
         "worker_mib": str(WORKER_BYTES // 2**20),
+        "move_factor": f"{MOVE_FACTOR:g}",
         "width_change_percent": f"{100 * CHANGE_FRACTION:g}",
         "pose_types": ", ".join(short[:-1]) + " or " + short[-1],
         "feedback_modes": ", ".join(

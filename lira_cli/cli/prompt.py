@@ -142,8 +142,8 @@ class TextPrompt(FrontEnd):
             )
         self.console.print(f"  why: {event.reason}", markup=False)
         self.console.print(
-            f"  y: each is right; n: not all (then each segment is asked); a push or a move "
-            f"answers segment {event.segments[0]}, whose goal the arm is at",
+            f"  y: each is right; n: not all (then each segment is asked); a push, a move or "
+            f"skip answers segment {event.segments[0]} alone, whose goal the arm is at",
             markup=False,
         )
         if self.show_map:

@@ -127,7 +127,7 @@ def query(
     move_tolerance: Annotated[
         float | None,
         typer.Option(
-            help="A move must end this close (m) to a group's goal. Default: twice the grouping distance.",
+            help="A move must end this close (m) to a group's goal. Default: {move_factor} times the grouping distance.",
             rich_help_panel=QUERY,
             show_default=False,
         ),
@@ -233,7 +233,8 @@ def query(
 
 
 def _run(run: QueryRun, settings: QuerySettings) -> None:
-    """Lock the task, load it and the scene, and run the session through its front end."""
+    """Lock the file the query writes (``query_lock``), load the task and the scene, and run
+    the session through its front end."""
     from ..model import load_model
     from ..model.files import query_lock
     from ..query import Session, load_scene

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from ..errors import UsageError
+from ..errors import UsageError, plural
 from .options import (
     STDOUT,
     TASK_FILE,
@@ -91,7 +91,7 @@ def view(
         outputs.append((beside, lambda tmp: write_layout(settings, tmp)))
     replace_together(outputs)
     note_line(
-        f"wrote {output}: {len(content.segments)} segments"
+        f"wrote {output}: {plural(len(content.segments), 'segment')}"
         + (f", {len(content.demos)} demonstrations" if content.demos else "")
         + (f", scene {content.scene}" if content.scene else "")
         + f"; open it in Lichtblick or Foxglove with the layout {beside} for every topic shown"
@@ -123,4 +123,7 @@ def plot(
     content = _content(task, output, scene, grouping_distance, demos=True)
     replace_atomically(output, lambda tmp: draw(content, tmp, image_format, task.stem))
     valid = sum(1 for s in content.segments for g in s.goals if g.valid)
-    note_line(f"wrote {output}: {len(content.segments)} segments, {valid} valid candidate goals")
+    note_line(
+        f"wrote {output}: {plural(len(content.segments), 'segment')}, "
+        f"{plural(valid, 'valid candidate goal')}"
+    )

@@ -6,6 +6,9 @@ from dataclasses import dataclass
 
 from ..model import Feedback
 
+#: A move without --move-tolerance must end within this many grouping distances of a goal.
+MOVE_FACTOR = 2.0
+
 
 @dataclass(frozen=True)
 class QuerySettings:
@@ -25,7 +28,10 @@ class QuerySettings:
 
     @property
     def move_radius(self) -> float:
-        """How close a move must end to a group's goal (default twice the grouping distance)."""
+        """How close a move must end to a group's goal (default :data:`MOVE_FACTOR` times the
+        grouping distance)."""
         return (
-            self.move_tolerance if self.move_tolerance is not None else 2.0 * self.grouping_distance
+            self.move_tolerance
+            if self.move_tolerance is not None
+            else MOVE_FACTOR * self.grouping_distance
         )
