@@ -120,7 +120,8 @@ class Inventory:
                 f"{path}: the recording is damaged ({report.damage}); read up to the damage{span}"
             )
         warnings.extend(
-            f"{path}: {plural(count, 'message')} of {topic} could not be decoded and were skipped"
+            f"{path}: {plural(count, 'message')} of {topic} could not be decoded and "
+            f"{'was' if count == 1 else 'were'} skipped"
             for topic, count in report.undecodable.items()
         )
         warnings.extend(

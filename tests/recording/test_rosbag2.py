@@ -96,5 +96,5 @@ def test_one_bad_blob_in_a_compressed_bag_is_skipped_and_counted(
     result = lira("learn", bag, "-o", tmp_path / "task.json")
 
     assert result.exit_code == 0, result.stderr
-    assert "1 messages of /joint_states could not be decoded and were skipped" in result.stderr
+    assert "1 message of /joint_states could not be decoded and was skipped" in result.stderr
     assert "damaged" not in result.stderr
