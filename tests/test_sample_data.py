@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
+from itertools import zip_longest
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import pytest
 
+from lira_cli.recording import open_recording
 from lira_cli.sim.__main__ import generate
 from lira_cli.sim.tasks import TASKS
 from tests.support import SAMPLES, Lira, load, sample_demos, sample_flags, segment_candidates, valid
@@ -45,6 +50,40 @@ def test_box_stacking_keeps_both_stacked_boxes_and_drops_the_base(
     assert segment_candidates(task, 2)["panda_link0"] == ("eliminated", "variance")
 
 
+def _leaves(value: Any) -> Iterator[Any]:
+    """A decoded message's fields, depth first: numbers, strings and arrays."""
+    if isinstance(value, np.ndarray) or isinstance(value, (str, bytes, int, float)):
+        yield value
+    elif isinstance(value, (list, tuple)):
+        for item in value:
+            yield from _leaves(item)
+    else:
+        for name in sorted(vars(value)) if hasattr(value, "__dict__") else value.__slots__:
+            yield name
+            yield from _leaves(getattr(value, name))
+
+
+def _same_messages(shipped: Path, fresh: Path) -> None:
+    """Every message again, on the same topic at the same time, with the same fields: numbers
+    equal to 1e-12 (the last bits of a quaternion may differ between numpy and scipy builds;
+    the compressed bytes then differ too)."""
+    old, new = open_recording(shipped), open_recording(fresh)
+    try:
+        assert old.topics() == new.topics(), shipped
+        topics = [t.topic for t in old.topics()]
+        for a, b in zip_longest(old.messages(topics), new.messages(topics)):
+            assert a is not None and b is not None, shipped
+            assert (a.topic, a.time, a.msgtype) == (b.topic, b.time, b.msgtype), shipped
+            for x, y in zip_longest(_leaves(a.data), _leaves(b.data)):
+                if isinstance(x, (float, np.ndarray)):
+                    assert np.allclose(x, y, rtol=0.0, atol=1e-12), (shipped, a.topic, a.time)
+                else:
+                    assert x == y, (shipped, a.topic, a.time)
+    finally:
+        old.close()
+        new.close()
+
+
 def test_the_simulator_makes_the_same_samples_again(tmp_path: Path) -> None:
     for task in TASKS.values():
         generate(task, tmp_path, seed=2020)
@@ -52,7 +91,12 @@ def test_the_simulator_makes_the_same_samples_again(tmp_path: Path) -> None:
     for shipped in sorted(p for p in SAMPLES.rglob("*") if p.is_file() and p.name != "README.md"):
         fresh = tmp_path / shipped.relative_to(SAMPLES)
         assert fresh.is_file(), shipped
-        assert fresh.read_bytes() == shipped.read_bytes(), shipped
+        if (shipped.parent / "metadata.yaml").is_file() and shipped.name != "metadata.yaml":
+            _same_messages(shipped.parent, fresh.parent)  # a rosbag2 directory
+        elif shipped.suffix in (".bag", ".mcap"):
+            _same_messages(shipped, fresh)
+        else:
+            assert fresh.read_bytes() == shipped.read_bytes(), shipped
     made = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file())
     assert made == sorted(
         p.relative_to(SAMPLES) for p in SAMPLES.rglob("*") if p.is_file() and p.name != "README.md"
