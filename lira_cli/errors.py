@@ -33,6 +33,8 @@ class LiraError(Exception):
     exit_code = 1
     #: False for a stop the user asked for, which is said as a note.
     is_failure = True
+    #: True when a query it stops keeps what was resolved, as a quit does (a lost robot).
+    keeps_progress = False
 
     def __init__(self, message: str, details: Sequence[str] = ()) -> None:
         super().__init__(message)

@@ -23,9 +23,10 @@ MAY_IMPORT: dict[str, set[str]] = {
     "query": {"errors", "geometry", "demo", "learn", "model"},
     "study": {"errors", "geometry", "model", "query"},
     "writing": {"errors", "recording"},
-    "sim": {"errors", "geometry", "writing"},
+    "sim": {"errors", "geometry", "writing", "recording"},
     "survey": {"errors", "demo", "extract", "parallel", "recording"},
     "view": {"errors", "geometry", "demo", "model", "query", "fingerprint"},
+    "live": {"errors", "geometry", "recording", "writing", "extract", "demo", "model", "query"},
 }
 #: Third-party libraries and the only places that may import them.
 LIBRARIES = {
@@ -33,7 +34,8 @@ LIBRARIES = {
     "rosbags": {"recording", "writing"},
     "typer": {"cli"},
     "rich": {"cli"},
-    "foxglove": {"view"},
+    "foxglove": {"view", "sim"},
+    "websockets": {"live"},
     "matplotlib": {"view"},
 }
 

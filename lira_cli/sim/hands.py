@@ -1,0 +1,129 @@
+"""The simulated robot's teacher: a person who pushes or moves the compliant arm.
+
+:class:`ScriptedTeacher` knows where each carried object should go (on top of
+another one) and, when the robot heads for another place, corrects it the way
+the paper's teacher does: a push towards the right place once the arm holds
+the wrong goal, or a move of the arm to the right place, held until the robot
+is sent there. It never answers in words; lira has to feel it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ..geometry.transforms import FloatArray
+
+Hands = Literal["push", "move", "none"]
+
+#: How far (m) the teacher pushes the arm, and for how long (s).
+PUSH_DEPTH = 0.03
+PUSH_TIME = 0.8
+#: How fast (m/s) the teacher moves the arm.
+MOVE_SPEED = 0.2
+#: A goal this close (m) to the teacher's is right.
+RIGHT = 0.01
+#: The teacher waits this long (s) after the arm holds a wrong goal.
+REACTION = 0.3
+
+
+@dataclass
+class Touch:
+    """What the teacher's hand does to the arm now: an offset from where the controller
+    holds it, or the position where the hand holds it (overriding the controller)."""
+
+    offset: FloatArray = field(default_factory=lambda: np.zeros(3))
+    held_at: FloatArray | None = None
+
+
+@dataclass
+class ScriptedTeacher:
+    """A teacher who means ``intended[carried] = target``: put the carried object on the target.
+
+    Args:
+        intended: Carried object to the object it goes on.
+        hands: ``push`` or ``move`` (``none``: never touches the arm).
+        heights: Object heights (m), default 5 cm (a box of the samples).
+    """
+
+    intended: dict[str, str]
+    hands: Hands = "push"
+    heights: dict[str, float] = field(default_factory=dict)
+    #: The robot's control period (s), set by the robot.
+    dt: float = 0.01
+    _pushed: list[FloatArray] = field(default_factory=list)
+    _push_start: float | None = None
+    _push_dir: FloatArray = field(default_factory=lambda: np.zeros(3))
+    _wrong_since: float | None = None
+    _held: FloatArray | None = None
+
+    def meant(
+        self, carried: str, objects: dict[str, FloatArray], ee_in_object: FloatArray
+    ) -> FloatArray | None:
+        """Where the end-effector should release ``carried``: on top of its target."""
+        target = self.intended.get(carried)
+        if target is None or target not in objects:
+            return None
+        top = objects[target][:3, 3] + np.array([0.0, 0.0, self.heights.get(carried, 0.05)])
+        return np.asarray(top + ee_in_object, dtype=np.float64)
+
+    def touch(  # noqa: PLR0911 - one return per state of the hand
+        self,
+        t: float,
+        goal: FloatArray | None,
+        ee: FloatArray,
+        at_rest: bool,
+        meant: FloatArray | None,
+    ) -> Touch:
+        """The hand at time ``t``: ``goal`` commanded, ``ee`` where the arm is, ``meant`` the right place."""
+        if self.hands == "none" or meant is None or goal is None:
+            self._held = None
+            return Touch()
+        if np.linalg.norm(goal - meant) < RIGHT:
+            self._held = None  # the robot is sent to the right place: let go
+            self._wrong_since = None
+            return Touch()
+        if self._held is not None:
+            return self._move(ee, meant)
+        if self._push_start is not None:
+            return self._push(t)
+        if not at_rest:
+            self._wrong_since = None
+            return Touch()
+        self._wrong_since = t if self._wrong_since is None else self._wrong_since
+        if t - self._wrong_since < REACTION:
+            return Touch()
+        if self.hands == "move":
+            self._held = ee.copy()
+            return self._move(ee, meant)
+        if any(np.linalg.norm(goal - g) < 1e-4 for g in self._pushed):
+            return Touch()  # pushed at this goal already: wait for lira to propose another
+        self._pushed.append(goal.copy())
+        direction = meant - goal
+        self._push_dir = direction / max(float(np.linalg.norm(direction)), 1e-9)
+        self._push_start = t
+        return self._push(t)
+
+    def _push(self, t: float) -> Touch:
+        assert self._push_start is not None
+        elapsed = t - self._push_start
+        if elapsed > PUSH_TIME:
+            self._push_start = None
+            self._wrong_since = None
+            return Touch()
+        depth = PUSH_DEPTH * min(1.0, elapsed / 0.15)  # pressed in within 0.15 s
+        return Touch(offset=depth * self._push_dir)
+
+    def _move(self, ee: FloatArray, meant: FloatArray) -> Touch:
+        assert self._held is not None
+        dt = self.dt
+        step = meant - self._held
+        distance = float(np.linalg.norm(step))
+        if distance > 1e-9:
+            self._held = self._held + step * min(1.0, MOVE_SPEED * dt / distance)
+        return Touch(held_at=self._held.copy())
+
+
+__all__ = ["Hands", "ScriptedTeacher", "Touch"]

@@ -1,0 +1,435 @@
+"""A simulated robot behind a Foxglove WebSocket server, as ``foxglove_bridge`` serves one.
+
+``python -m lira_cli.sim.robot --task stacking --scene scenario_2`` serves, with
+the Foxglove SDK's server, what a franka setup publishes: motion-capture
+``PoseStamped`` objects (``/vrpn_mocap/NAME/pose`` in ``world``), the
+end-effector on ``/tf`` (``panda_link0 -> panda_hand_tcp``) and, with
+``--franka``, a franka_ros ``FrankaState`` (``O_T_EE``, ``O_F_ext_hat_K``),
+the fingers in ``/joint_states``, ``world -> panda_link0`` on ``/tf_static``;
+ROS 2 types in ``cdr`` (``--ros 2``) or ROS 1 types in ``ros1`` (``--ros 1``).
+It takes published ``geometry_msgs/PoseStamped`` goals (the equilibrium pose
+of a Cartesian impedance controller) and ``std_msgs/String`` actions
+(``grasp``, ``release``), follows goals at a finite speed, closes on the
+nearest object and carries it. A scripted teacher (:mod:`.hands`) pushes or
+moves the arm. Being a Foxglove server, it can be watched in Foxglove itself.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from ..geometry.transforms import FloatArray, invert_transforms, pq_from_transforms
+from ..recording.typesys import SCHEMA_FORMATS, codec_for
+from ..writing.typesys import TypeRegistry
+from .conventions import BASE_IN_WORLD
+from .franka_msgs import ERRORS, FRANKA_STATE, ROS1_TYPES
+from .hands import Hands, ScriptedTeacher
+from .motion import OPEN_WIDTH
+from .tasks import BOX, HOME, TASKS
+
+GOAL_TOPIC = "/cartesian_impedance_example_controller/equilibrium_pose"
+ACTION_TOPIC = "/lira/action"
+FRANKA_TOPIC = "/franka_state_controller/franka_states"
+#: The gripper closes and opens at this speed (m/s).
+FINGER_SPEED = 0.1
+#: Pushing the arm 1 m away from its equilibrium takes this force (N/m): the controller's stiffness.
+STIFFNESS = 500.0
+
+
+def _fields(transform: FloatArray) -> dict[str, Any]:
+    p, q = pq_from_transforms(transform[np.newaxis])
+    return {
+        "position": dict(zip("xyz", map(float, p[0]), strict=True)),
+        "orientation": dict(zip("xyzw", map(float, q[0]), strict=True)),
+    }
+
+
+def _header(t: float, frame: str) -> dict[str, Any]:
+    ns = round(t * 1e9)
+    return {"stamp": {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}, "frame_id": frame}
+
+
+def _tf(t: float, parent: str, child: str, transform: FloatArray) -> dict[str, Any]:
+    f = _fields(transform)
+    return {
+        "header": _header(t, parent),
+        "child_frame_id": child,
+        "transform": {"translation": f["position"], "rotation": f["orientation"]},
+    }
+
+
+@dataclass
+class Arm:
+    """The arm's state: the controller's equilibrium, the end-effector, the gripper, what it carries."""
+
+    equilibrium: FloatArray = field(default_factory=HOME.copy)
+    ee: FloatArray = field(default_factory=HOME.copy)
+    goal: FloatArray | None = None
+    width: float = OPEN_WIDTH
+    target_width: float = OPEN_WIDTH
+    carried: str | None = None
+    carried_in_ee: FloatArray = field(default_factory=lambda: np.eye(4))
+    force: FloatArray = field(default_factory=lambda: np.zeros(3))
+    goals: int = 0
+    actions: list[str] = field(default_factory=list)
+
+
+class SimRobot:
+    """The simulated robot and its server.
+
+    Args:
+        objects: Object frames (top centre) in the base frame.
+        port: The server's port (0: any free one; see :attr:`address`).
+        ros: 1 (ros1 encoding, ros1msg schemas) or 2 (cdr, ros2msg).
+        franka: Also publish a franka_ros FrankaState on ``/franka_state_controller/franka_states``.
+        teacher: Who pushes or moves the arm, if anyone.
+        speed: How fast (m/s) the arm follows a goal.
+        rate: Control and publishing rate (Hz).
+        jitter: Motion-capture noise (m, standard deviation) on every published pose.
+        force_noise: Noise (N, standard deviation) of the force estimate.
+    """
+
+    def __init__(
+        self,
+        objects: dict[str, FloatArray],
+        *,
+        port: int = 0,
+        ros: Literal[1, 2] = 2,
+        franka: bool = False,
+        teacher: ScriptedTeacher | None = None,
+        speed: float = 0.3,
+        rate: float = 100.0,
+        jitter: float = 0.0,
+        force_noise: float = 0.0,
+        seed: int = 0,
+        host: str = "127.0.0.1",
+    ) -> None:
+        self.objects = {k: v.copy() for k, v in objects.items()}
+        self.ros, self.franka, self.teacher = ros, franka, teacher
+        self.speed, self.dt, self.jitter, self.force_noise = speed, 1.0 / rate, jitter, force_noise
+        self.rng = np.random.default_rng(seed)
+        self.arm = Arm()
+        self.lock = threading.Lock()
+        if teacher is not None:
+            teacher.dt = self.dt
+        custom = (
+            dict(ROS1_TYPES)
+            if ros == 1
+            else {"franka_msgs/Errors": ERRORS, "franka_msgs/FrankaState": FRANKA_STATE}
+        )
+        self.registry = TypeRegistry(ros, custom)
+        self.encoding = "ros1" if ros == 1 else "cdr"
+        self._decoders: dict[int, tuple[str, Any]] = {}
+        self._held: FloatArray | None = None
+        foxglove = importlib.import_module("foxglove")
+        websocket = importlib.import_module("foxglove.websocket")
+        self.context = foxglove.Context()
+        self.server = foxglove.start_server(
+            name="lira simulated robot",
+            host=host,
+            port=port,
+            context=self.context,
+            capabilities=[websocket.Capability.ClientPublish],
+            supported_encodings=[self.encoding],
+            server_listener=self,
+        )
+        self.channels: dict[str, tuple[Any, str]] = {}
+        for name in self.objects:
+            self._channel(f"/vrpn_mocap/{name}/pose", "geometry_msgs/PoseStamped")
+        self._channel("/tf", "tf2_msgs/TFMessage")
+        self._channel("/tf_static", "tf2_msgs/TFMessage")
+        self._channel("/joint_states", "sensor_msgs/JointState")
+        if franka:
+            self._channel(FRANKA_TOPIC, "franka_msgs/FrankaState")
+        self._running = True
+        self._thread = threading.Thread(target=self._loop, name="sim robot", daemon=True)
+        self._thread.start()
+
+    @property
+    def address(self) -> str:
+        """``ws://127.0.0.1:PORT``."""
+        return f"ws://127.0.0.1:{self.server.port}"
+
+    def _channel(self, topic: str, msgtype: str) -> None:
+        foxglove = importlib.import_module("foxglove")
+        text, _ = self.registry.definition(msgtype)
+        name = self.registry.fullname(msgtype) if self.ros == 2 else msgtype
+        schema = foxglove.Schema(
+            name=name, encoding="ros2msg" if self.ros == 2 else "ros1msg", data=text.encode()
+        )
+        channel = foxglove.Channel(
+            topic, schema=schema, message_encoding=self.encoding, context=self.context
+        )
+        self.channels[topic] = (channel, msgtype)
+
+    def publish(self, topic: str, fields: dict[str, Any]) -> None:
+        """Publish one message (nested fields) on a topic of the robot."""
+        channel, msgtype = self.channels[topic]
+        channel.log(self.registry.serialize(msgtype, fields))
+
+    # --- the ServerListener protocol: what lira publishes ------------------------------
+
+    def on_client_advertise(self, client: Any, channel: Any) -> None:
+        """Build the decoder of a topic lira advertises."""
+        text = (channel.schema or b"").decode()
+        fmt = SCHEMA_FORMATS.get(channel.schema_encoding or "", "")
+        codec, _ = codec_for(channel.encoding, channel.schema_name, fmt, text)
+        self._decoders[channel.id] = (channel.topic, codec.decode)
+
+    def on_subscribe(self, client: Any, channel: Any) -> None:
+        """Nothing to do: every topic is published all the time."""
+
+    def on_unsubscribe(self, client: Any, channel: Any) -> None:
+        """Nothing to do."""
+
+    def on_client_unadvertise(self, client: Any, client_channel_id: int) -> None:
+        """Forget a topic lira no longer publishes."""
+        self._decoders.pop(client_channel_id, None)
+
+    def on_message_data(self, client: Any, client_channel_id: int, data: bytes) -> None:
+        """A goal or an action from lira."""
+        entry = self._decoders.get(client_channel_id)
+        if entry is None:
+            return
+        _topic, decode = entry
+        msg = decode(data)
+        with self.lock:
+            if hasattr(msg, "data"):
+                self._act(str(msg.data))
+            elif hasattr(msg, "pose"):
+                p, o = msg.pose.position, msg.pose.orientation
+                self.arm.goal = _matrix((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
+                self.arm.goals += 1
+
+    def _act(self, action: str) -> None:
+        arm = self.arm
+        arm.actions.append(action)
+        if action == "grasp":
+            nearest = min(
+                self.objects,
+                key=lambda n: float(np.linalg.norm(self.objects[n][:3, 3] - arm.ee[:3, 3])),
+            )
+            if np.linalg.norm(self.objects[nearest][:3, 3] - arm.ee[:3, 3]) < 0.04:
+                arm.carried = nearest
+                arm.carried_in_ee = invert_transforms(arm.ee[np.newaxis])[0] @ self.objects[nearest]
+                arm.target_width = BOX
+            else:
+                arm.target_width = 0.0
+        elif action == "release":
+            arm.carried = None
+            arm.target_width = OPEN_WIDTH
+
+    # --- the control loop -------------------------------------------------------------
+
+    def _loop(self) -> None:
+        tick = 0
+        next_time = time.monotonic()
+        while self._running:
+            with self.lock:
+                self._step(time.monotonic())
+                messages = self._messages(time.time(), tick)
+            for topic, fields in messages:
+                self.publish(topic, fields)
+            tick += 1
+            next_time += self.dt
+            time.sleep(max(0.0, next_time - time.monotonic()))
+
+    def _step(self, now: float) -> None:
+        arm = self.arm
+        if arm.goal is not None:
+            step = arm.goal[:3, 3] - arm.equilibrium[:3, 3]
+            distance = float(np.linalg.norm(step))
+            arm.equilibrium[:3, :3] = arm.goal[:3, :3]
+            if distance > 1e-12:
+                arm.equilibrium[:3, 3] += step * min(1.0, self.speed * self.dt / distance)
+        at_rest = arm.goal is None or bool(
+            np.linalg.norm(arm.goal[:3, 3] - arm.equilibrium[:3, 3]) < 1e-4
+        )
+        arm.ee = arm.equilibrium.copy()
+        arm.force = np.zeros(3)
+        if self.teacher is not None:
+            meant = None
+            if arm.carried is not None:
+                carried = arm.ee @ arm.carried_in_ee
+                meant = self.teacher.meant(
+                    arm.carried, self.objects, arm.ee[:3, 3] - carried[:3, 3]
+                )
+            goal = arm.goal[:3, 3] if arm.goal is not None else None
+            touch = self.teacher.touch(now, goal, arm.ee[:3, 3], at_rest, meant)
+            if touch.held_at is not None:
+                arm.ee[:3, 3] = touch.held_at
+                self._held = touch.held_at
+            else:
+                held = self._held
+                if (
+                    held is not None
+                ):  # let go: the controller takes over from where the hand left it
+                    arm.equilibrium[:3, 3] = held
+                    arm.ee[:3, 3] = held
+                    self._held = None
+                arm.ee[:3, 3] += touch.offset
+            arm.force = STIFFNESS * (arm.ee[:3, 3] - arm.equilibrium[:3, 3])
+        if arm.carried is not None:
+            self.objects[arm.carried] = arm.ee @ arm.carried_in_ee
+        change = arm.target_width - arm.width
+        arm.width += float(np.clip(change, -FINGER_SPEED * self.dt, FINGER_SPEED * self.dt))
+
+    def _noisy(self, transform: FloatArray) -> FloatArray:
+        if not self.jitter:
+            return transform
+        out = transform.copy()
+        out[:3, 3] += self.rng.normal(0.0, self.jitter, 3)
+        return np.asarray(out, dtype=np.float64)
+
+    def _messages(self, t: float, tick: int) -> list[tuple[str, dict[str, Any]]]:
+        arm = self.arm
+        out: list[tuple[str, dict[str, Any]]] = []
+        for name, transform in self.objects.items():
+            fields = {
+                "header": _header(t, "world"),
+                "pose": _fields(BASE_IN_WORLD @ self._noisy(transform)),
+            }
+            out.append((f"/vrpn_mocap/{name}/pose", fields))
+        ee = self._noisy(arm.ee)
+        out.append(("/tf", {"transforms": [_tf(t, "panda_link0", "panda_hand_tcp", ee)]}))
+        if tick % 20 == 0:  # as a latched topic: late subscribers get it soon
+            out.append(
+                ("/tf_static", {"transforms": [_tf(t, "world", "panda_link0", BASE_IN_WORLD)]})
+            )
+        names = ["panda_finger_joint1", "panda_finger_joint2"]
+        out.append(
+            (
+                "/joint_states",
+                {
+                    "header": _header(t, ""),
+                    "name": names,
+                    "position": [arm.width / 2] * 2,
+                    "velocity": [0.0] * 2,
+                    "effort": [0.0] * 2,
+                },
+            )
+        )
+        if self.franka:
+            force = arm.force + (
+                self.rng.normal(0.0, self.force_noise, 3) if self.force_noise else 0.0
+            )
+            o_t_ee = ee.T.reshape(-1).tolist()
+            out.append(
+                (
+                    FRANKA_TOPIC,
+                    {
+                        "header": _header(t, ""),
+                        "O_T_EE": o_t_ee,
+                        "O_T_EE_d": o_t_ee,
+                        "O_F_ext_hat_K": [*map(float, force), 0.0, 0.0, 0.0],
+                        "robot_mode": 2,
+                    },
+                )
+            )
+        return out
+
+    def stop(self) -> None:
+        """Stop the loop and the server (a client sees the connection close)."""
+        self._running = False
+        self._thread.join(timeout=2.0)
+        self.server.stop()
+
+
+def _matrix(p: tuple[float, float, float], q: tuple[float, float, float, float]) -> FloatArray:
+    from ..geometry.transforms import normalize_quaternions, transforms_from_pq  # noqa: PLC0415
+
+    unit, _ = normalize_quaternions(np.array(q, dtype=np.float64))
+    return np.asarray(transforms_from_pq(np.array(p, dtype=np.float64), unit)[0], dtype=np.float64)
+
+
+def stacking_intent() -> dict[str, str]:
+    """What the stacking sample's teacher means: box 1 on box 2, 3 on 4, 5 on 6."""
+    answer = TASKS["stacking"].answer
+    return {answer[i][0]: answer[i + 1][0] for i in range(0, len(answer) - 1, 2)}
+
+
+def _arguments() -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="python -m lira_cli.sim.robot",
+        description="A simulated robot behind a Foxglove WebSocket server, for lira query --robot.",
+    )
+    parser.add_argument(
+        "--task",
+        default="stacking",
+        choices=sorted(TASKS),
+        help="sample task whose scene to set up",
+    )
+    parser.add_argument(
+        "--scene", default="scenario_2", help="a scene of the task (its name), or a JSON scene file"
+    )
+    parser.add_argument("--port", type=int, default=8765)
+    parser.add_argument("--host", default="127.0.0.1")
+    parser.add_argument(
+        "--ros", type=int, choices=(1, 2), default=2, help="ROS 1 (ros1) or ROS 2 (cdr) messages"
+    )
+    parser.add_argument(
+        "--franka", action="store_true", help="also publish a franka_ros FrankaState"
+    )
+    parser.add_argument(
+        "--hands",
+        choices=("push", "move", "none"),
+        default="none",
+        help="the scripted teacher (stacking: box 1 on 2, 3 on 4, 5 on 6)",
+    )
+    parser.add_argument("--speed", type=float, default=0.3, help="m/s")
+    parser.add_argument("--jitter", type=float, default=0.0, help="motion-capture noise (m)")
+    return parser.parse_args()
+
+
+def main() -> None:
+    """Serve the simulated robot until Ctrl-C."""
+    import json  # noqa: PLC0415
+
+    from ..geometry.transforms import transforms_from_pq  # noqa: PLC0415
+
+    args = _arguments()
+    task = TASKS[args.task]
+    path = Path(args.scene)
+    if path.is_file():
+        frames = json.loads(path.read_text(encoding="utf-8"))["frames"]
+        objects = {
+            n: transforms_from_pq(np.array(f["position"]), np.array(f["orientation"]))[0]
+            for n, f in frames.items()
+        }
+    else:
+        objects = task.scenes[args.scene] if args.scene in task.scenes else task.demos[0]
+    hands: Hands = args.hands
+    teacher = ScriptedTeacher(stacking_intent(), hands) if hands != "none" else None
+    robot = SimRobot(
+        objects,
+        port=args.port,
+        host=args.host,
+        ros=args.ros,
+        franka=args.franka,
+        teacher=teacher,
+        speed=args.speed,
+        jitter=args.jitter,
+    )
+    print(
+        f"simulated robot at {robot.address}; goals on {GOAL_TOPIC}, actions on {ACTION_TOPIC}; Ctrl-C stops",
+        flush=True,
+    )
+    try:
+        while True:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        robot.stop()
+
+
+if __name__ == "__main__":
+    main()

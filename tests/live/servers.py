@@ -1,0 +1,81 @@
+"""Servers the live tests talk to: the Foxglove SDK's own, the simulated robot, and a relay
+that speaks only the original subprotocol name (as foxglove_bridge 0.8 does)."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import threading
+from collections.abc import Iterator
+from typing import Any
+
+import foxglove
+import websockets
+from websockets.asyncio.client import connect
+from websockets.asyncio.server import ServerConnection, serve
+
+from lira_cli.sim.robot import SimRobot
+from lira_cli.sim.tasks import TASKS
+
+
+@contextlib.contextmanager
+def sim_robot(scene: str = "scenario_2", **options: Any) -> Iterator[SimRobot]:
+    """The simulated robot with the stacking sample's scene ``scene``, stopped afterwards."""
+    robot = SimRobot(TASKS["stacking"].scenes[scene], **options)
+    try:
+        yield robot
+    finally:
+        robot.stop()
+
+
+@contextlib.contextmanager
+def sdk_server(**options: Any) -> Iterator[tuple[Any, Any]]:
+    """The Foxglove SDK's WebSocket server on a free port, with its own context."""
+    context = foxglove.Context()
+    server = foxglove.start_server(port=0, context=context, **options)
+    try:
+        yield server, context
+    finally:
+        server.stop()
+
+
+@contextlib.contextmanager
+def old_bridge(target: str) -> Iterator[str]:
+    """A relay on a free port that accepts only ``foxglove.websocket.v1`` and passes every
+    frame to and from ``target`` (which speaks ``foxglove.sdk.v1``, the same protocol)."""
+    loop = asyncio.new_event_loop()
+    ready = threading.Event()
+    address: list[str] = []
+    stop = asyncio.Event()
+
+    async def relay(client: ServerConnection) -> None:
+        async with connect(target, subprotocols=["foxglove.sdk.v1"]) as upstream:  # type: ignore[list-item]
+
+            async def pump(a: Any, b: Any) -> None:
+                with contextlib.suppress(websockets.ConnectionClosed):
+                    async for frame in a:
+                        await b.send(frame)
+
+            await asyncio.wait(
+                [
+                    asyncio.create_task(pump(client, upstream)),
+                    asyncio.create_task(pump(upstream, client)),
+                ],
+                return_when=asyncio.FIRST_COMPLETED,
+            )
+
+    async def main() -> None:
+        async with serve(relay, "127.0.0.1", 0, subprotocols=["foxglove.websocket.v1"]) as server:  # type: ignore[list-item]
+            port = next(iter(server.sockets)).getsockname()[1]
+            address.append(f"ws://127.0.0.1:{port}")
+            ready.set()
+            await stop.wait()
+
+    thread = threading.Thread(target=loop.run_until_complete, args=(main(),), daemon=True)
+    thread.start()
+    ready.wait(5.0)
+    try:
+        yield address[0]
+    finally:
+        loop.call_soon_threadsafe(stop.set)
+        thread.join(5.0)
