@@ -203,6 +203,7 @@ def _help_values() -> dict[str, str]:
 
     from ..demo.settings import Settings
     from ..extract.poses import POSE_READERS
+    from ..live.settings import FeelSettings, RobotSettings
     from ..model.answers import ANSWERS
     from ..model.kinds import Feedback
     from ..query.settings import QuerySettings
@@ -211,6 +212,8 @@ def _help_values() -> dict[str, str]:
     return {
         **_defaults(Settings),
         **_defaults(QuerySettings),
+        **_defaults(RobotSettings),
+        **_defaults(FeelSettings),
         "pose_types": ", ".join(short[:-1]) + " or " + short[-1],
         "feedback_modes": ", ".join(
             f"{mode} ({ANSWERS.offered_text(mode)})" for mode in get_args(Feedback)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import sys
 from dataclasses import dataclass
@@ -13,6 +14,7 @@ import typer
 
 from ..errors import LiraError, UsageError
 from ..model.kinds import Feedback
+from . import live as lv
 from .frontends import Protocol
 from .options import (
     QUERY,
@@ -54,6 +56,7 @@ class QueryRun:
     view: bool
     view_port: int
     force: bool
+    live: lv.LiveRun | None = None
 
     def check(self) -> None:
         """Refuse outputs over inputs, foreign files and channels taken, before anything is read."""
@@ -90,7 +93,7 @@ def query(
         Path,
         typer.Option(
             "--scene",
-            help="The new scene: a JSON scene file (schemas/scene.schema.json) or a recording.",
+            help="The new scene: a JSON scene file (schemas/scene.schema.json), a recording, or ws://HOST:PORT (a robot's foxglove_bridge: each frame's latest pose).",
             show_default=False,
         ),
     ] = ...,  # type: ignore[assignment]  # required: typer's spelling of no default
@@ -184,8 +187,23 @@ def query(
             "--view-port", help="Port of the --view server.", rich_help_panel=VIEW, min=1, max=65535
         ),
     ] = 8765,
+    robot: lv.RobotOption = None,
+    execute: lv.ExecuteOption = False,
+    goal_topic: lv.GoalTopicOption = None,
+    action_topic: lv.ActionTopicOption = None,
+    wait: lv.WaitOption = None,
+    motion_timeout: lv.MotionTimeoutOption = None,
+    event_timeout: lv.EventTimeoutOption = None,
+    workspace_margin: lv.WorkspaceMarginOption = None,
+    push_distance: lv.PushDistanceOption = None,
+    push_force: lv.PushForceOption = None,
+    push_time: lv.PushTimeOption = None,
+    reach_tolerance: lv.ReachToleranceOption = None,
+    move_rest: lv.MoveRestOption = None,
+    answer_wait: lv.AnswerWaitOption = None,
 ) -> None:
     """Resolve the task's goals in a new scene, asking the teacher where they are ambiguous."""
+    flags = dict(locals())
     run = QueryRun(
         task, scene, at, role_spec(ee, None, frame, base), protocol, not no_map,
         out, dry_run, plan, view, view_port, force,
@@ -193,6 +211,7 @@ def query(
     try:
         from ..query import QuerySettings
 
+        run = dataclasses.replace(run, live=lv.live_run(scene, flags))
         check_numbers(
             positive={
                 "--grouping-distance": grouping_distance,
@@ -232,16 +251,25 @@ def _run(run: QueryRun, settings: QuerySettings) -> None:
 
     with locked(run.task) if not run.dry_run else contextlib.nullcontext():
         model = load_model(run.task)
-        the_scene = load_scene(run.scene, run.spec, run.at, model.parameters.max_gap)
+        connected = lv.live_scene(run.live, run.at, model, run.spec)
+        the_scene = (
+            connected.scene
+            if connected
+            else load_scene(run.scene, run.spec, run.at, model.parameters.max_gap)
+        )
         for note in the_scene.notes:
             warning_line(note)
-        session = Session(model, the_scene, settings)
+        session = Session(
+            model, the_scene, settings, live=bool(connected and connected.robot_state)
+        )
         stdin, stdout = stdin_stdout()
         if STDOUT in (run.out, run.plan):
             stdout = (
                 sys.stderr
             )  # standard output carries the task or the plan: the prompt moves aside
         front: FrontEnd = asking_front(run.protocol, stdin, stdout, run.show_map)
+        if connected is not None:
+            front = lv.robotic(front, connected, model, settings.feedback)
         outputs = Outputs(
             run.task, run.out, run.dry_run, run.plan, len(model.history),
             progress_before=list(model.progress),

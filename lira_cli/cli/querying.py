@@ -10,6 +10,7 @@ from pathlib import Path
 from pydantic import BaseModel
 
 from ..errors import LiraError, QuitRequested
+from ..geometry.transforms import FloatArray
 from ..model import Answer, Progress
 from ..model.files import save_together
 from ..query import Done, Event, Session
@@ -57,6 +58,10 @@ class FrontEnd(ABC):
     def finish(self, outcome: Outcome) -> None:
         """Report the end of the query, whatever it was."""
 
+    def observe(self, session: Session) -> dict[str, FloatArray] | None:
+        """Live: the frames' poses after a segment was executed (None: as the session moved them)."""
+        return None
+
     def run(self, session: Session) -> Done | None:
         """Ask until the session is done; None when the teacher quit (or the input ended).
 
@@ -91,6 +96,9 @@ def drive(
     try:
         done = show(session.start())
         while done is None:
+            if session.paused:  # live: the segment was executed; the scene is read again
+                done = show(session.proceed(front.observe(session)))
+                continue
             answer = front.ask(session)
             if isinstance(answer, Quit):
                 return None
@@ -154,6 +162,10 @@ def run_query(session: Session, front: FrontEnd, outputs: Outputs) -> None:
             done = front.run(session)
         except KeyboardInterrupt:
             done = None
+        except LiraError as err:
+            if err.keeps_progress:  # a lost robot: what was resolved is kept, as with a quit
+                outputs.write(session, outcome, complete=False)
+            raise
         if done is None:
             # What was resolved is kept: the same query resumes after it.
             outputs.write(session, outcome, complete=False)

@@ -57,6 +57,9 @@ class Session:
     notes: list[str] = field(default_factory=list)
     remarks: list[str] = field(default_factory=list)
     questions: int = 0
+    #: Live (a robot executes each segment): stop after each segment resolved here, until
+    #: :meth:`proceed` gives the scene as the robot left it.
+    live: bool = False
 
     def __post_init__(self) -> None:
         self.model = _working_copy(self.model)
@@ -87,6 +90,9 @@ class Session:
             if d.segments and d.segments[0].frame_poses
         ]
         self._static = static_frames(poses, starts, self.model.base_frame)
+        #: Live: a segment was resolved and the robot executes it before the next one opens.
+        self.paused = False
+        self._replayed = False
         #: Per segment resolved, the free frames' poses it was resolved in.
         self.scene_at: list[dict[str, FloatArray]] = []
 
@@ -155,12 +161,24 @@ class Session:
             return self._run(self._resolve(q, q.resolution))
         return self._run([])
 
+    def proceed(self, poses: dict[str, FloatArray] | None) -> list[Event]:
+        """Live: the poses of the frames as the robot left them (None: as the session
+        moved them); events up to the next question."""
+        self.paused = False
+        if poses:
+            self.world.observe(poses)
+        return self._run([])
+
     def _run(self, events: list[Event]) -> list[Event]:
         """Resolve what needs no question; stop at the next one (events so far first)."""
         while not self.finished:
             if self._replay and self._question is None:
                 events += self._take_over(self._replay.pop(0))
                 continue
+            if self.live and events and isinstance(events[-1], Resolved) and not self._replayed:
+                self.paused = True  # the robot executes the segment before the next one opens
+                return events
+            self._replayed = False
             q = self._question
             if q is None:
                 try:
@@ -207,7 +225,9 @@ class Session:
 
     def _take_over(self, entry: PlanSegment) -> list[Event]:
         """Settle a segment as the stopped query of this scene did."""
-        return self._settle(entry)
+        events = self._settle(entry)
+        self._replayed = True  # executed before the query stopped: nothing for a robot to do
+        return events
 
     def _settle(self, entry: PlanSegment) -> list[Event]:
         """Record the current segment's plan entry, move the scene on, go to the next segment."""

@@ -40,6 +40,13 @@ class World:
         carried = set(self.carried)
         return {f: p for f, p in self.poses.items() if f not in carried}
 
+    def observe(self, poses: dict[str, FloatArray]) -> None:
+        """Take the frames' poses as observed (live): every known frame not in the gripper."""
+        carried = set(self.carried)
+        for frame, pose in poses.items():
+            if frame in self.poses and frame not in carried:
+                self.poses[frame] = pose
+
     def advance(
         self, segment: Segment, following: Segment | None, goal_pose: Pose | None
     ) -> list[str]:

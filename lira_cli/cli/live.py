@@ -1,0 +1,270 @@
+"""The live flags of ``lira query``: ``--scene ws://HOST:PORT`` and ``--robot ws://HOST:PORT``.
+
+The flags become a :class:`LiveRun` (built before anything is read), which
+connects to the robot's Foxglove bridge, reads the scene live and, with a
+robot, wraps the asking front end in :class:`~.robotic.Robotic`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from ..errors import UsageError
+from .options import check_numbers, given
+
+if TYPE_CHECKING:
+    from ..demo.roles import RoleSpec
+    from ..live.client import FoxgloveClient
+    from ..live.settings import RobotSettings
+    from ..live.state import LiveState
+    from ..model import Feedback, TaskModel
+    from ..query import Scene
+    from .querying import FrontEnd
+
+LIVE = "Live (a robot's Foxglove bridge)"
+
+
+def _option(flag: str, text: str) -> Any:
+    return typer.Option(flag, help=text, rich_help_panel=LIVE, show_default=False)
+
+
+RobotOption = Annotated[
+    str | None,
+    _option(
+        "--robot",
+        "Execute each segment on a robot behind foxglove_bridge at ws://HOST:PORT (with --execute), and read the teacher's push or move from the arm.",
+    ),
+]
+ExecuteOption = Annotated[
+    bool,
+    typer.Option(
+        "--execute",
+        help="Let lira publish goals and actions to the --robot (nothing is published without it).",
+        rich_help_panel=LIVE,
+    ),
+]
+GoalTopicOption = Annotated[
+    str | None,
+    _option(
+        "--goal-topic",
+        "Where goals go, as geometry_msgs/PoseStamped in the base frame. \\[default: {goal_topic}]",
+    ),
+]
+ActionTopicOption = Annotated[
+    str | None,
+    _option(
+        "--action-topic",
+        "Where actions go, as std_msgs/String grasp or release. \\[default: {action_topic}]",
+    ),
+]
+WaitOption = Annotated[
+    float | None,
+    _option(
+        "--wait",
+        "Seconds to wait for the bridge, its topics and every frame's first pose. \\[default: {wait}]",
+    ),
+]
+MotionTimeoutOption = Annotated[
+    float | None,
+    _option(
+        "--motion-timeout", "Seconds a goal may take to be reached. \\[default: {motion_timeout}]"
+    ),
+]
+EventTimeoutOption = Annotated[
+    float | None,
+    _option(
+        "--event-timeout",
+        "Seconds an action may take to show in the gripper stream. \\[default: {event_timeout}]",
+    ),
+]
+WorkspaceMarginOption = Annotated[
+    float | None,
+    _option(
+        "--workspace-margin",
+        "Refuse goals farther (m) outside the box of the demonstrated goals. \\[default: {workspace_margin}]",
+    ),
+]
+PushDistanceOption = Annotated[
+    float | None,
+    _option(
+        "--push-distance",
+        "A push: the end-effector this far (m) from the commanded path... \\[default: {push_distance}]",
+    ),
+]
+PushForceOption = Annotated[
+    float | None,
+    _option(
+        "--push-force",
+        "...or, from a FrankaState, an external force this large (N)... \\[default: {push_force}]",
+    ),
+]
+PushTimeOption = Annotated[
+    float | None,
+    _option("--push-time", "...for at least this long (s). \\[default: {push_time}]"),
+]
+ReachToleranceOption = Annotated[
+    float | None,
+    _option(
+        "--reach-tolerance",
+        "A goal is reached when the arm rests this close (m) to it. \\[default: {reach_tolerance}]",
+    ),
+]
+MoveRestOption = Annotated[
+    float | None,
+    _option(
+        "--move-rest",
+        "A move ends when the arm has rested this long (s) away from the goal. \\[default: {move_rest}]",
+    ),
+]
+AnswerWaitOption = Annotated[
+    float | None,
+    _option(
+        "--answer-wait",
+        "Push or move feedback: a goal held this long (s) untouched is a yes. \\[default: {answer_wait}]",
+    ),
+]
+
+_FEEL = ("push_distance", "push_force", "push_time", "reach_tolerance", "move_rest", "answer_wait")
+_ROBOT = (
+    "goal_topic",
+    "action_topic",
+    "wait",
+    "motion_timeout",
+    "event_timeout",
+    "workspace_margin",
+)
+
+
+def ws_address(scene: Path | str | None) -> str | None:
+    """``ws://HOST:PORT`` when ``scene`` is a WebSocket address (a Path keeps one slash)."""
+    if scene is None:
+        return None
+    text = str(scene)
+    for scheme in ("ws:", "wss:"):
+        if text.startswith(scheme + "/"):
+            return f"{scheme}//{text[len(scheme) :].lstrip('/')}"
+    return None
+
+
+@dataclass(frozen=True)
+class LiveRun:
+    """Where the live scene and the robot are, and how lira treats them."""
+
+    scene: str
+    robot: str | None
+    settings: RobotSettings
+
+
+def live_run(scene: Path, flags: dict[str, Any]) -> LiveRun | None:
+    """The live part of a query from its flags (``locals()`` of the command); None for a file scene.
+
+    Raises:
+        UsageError: A robot without ``--execute``, a robot with a scene file, a bad number.
+    """
+    from ..live.settings import FeelSettings, RobotSettings
+
+    address, robot = ws_address(scene), flags.get("robot")
+    numbers = {f"--{k.replace('_', '-')}": flags.get(k) for k in (*_FEEL, *_ROBOT[2:])}
+    check_numbers(positive=numbers)
+    if robot is not None and ws_address(robot) is None:
+        msg = f"--robot {robot}: give the robot's Foxglove bridge as ws://HOST:PORT"
+        raise UsageError(msg)
+    if robot is not None and not flags.get("execute"):
+        msg = "--robot moves the arm: add --execute to let lira publish goals and actions (nothing is published without it); --scene ws://HOST:PORT alone reads the scene without moving anything"
+        raise UsageError(msg)
+    if address is None:
+        if robot is not None:
+            msg = "--robot reads the scene of every segment live: give --scene ws://HOST:PORT (the robot's bridge, or the one serving the frames)"
+            raise UsageError(msg)
+        return None
+    feel = FeelSettings(**given(**{k: flags.get(k) for k in _FEEL}))
+    settings = replace(RobotSettings(**given(**{k: flags.get(k) for k in _ROBOT})), feel=feel)
+    return LiveRun(address, ws_address(robot) if robot else None, settings)
+
+
+@dataclass
+class Connected:
+    """The live connections of a query: the scene's and, with a robot, the robot's."""
+
+    scene: Scene
+    scene_state: LiveState
+    robot_state: LiveState | None
+    clients: list[FoxgloveClient]
+    settings: RobotSettings
+
+    def close(self) -> None:
+        """Close every connection."""
+        for client in self.clients:
+            client.close()
+
+
+def connect(live: LiveRun, model: TaskModel, spec: RoleSpec) -> Connected:
+    """Connect, subscribe, and wait for every frame's first pose.
+
+    Raises:
+        LiveError: No server, a topic that cannot be decoded, frames still missing after ``--wait``.
+    """
+    from ..live.client import FoxgloveClient
+    from ..live.state import LiveState, task_roles
+
+    roles = task_roles(model, spec)
+    wait = live.settings.wait
+    clients = [FoxgloveClient(live.scene, timeout=wait)]
+    try:
+        same = live.robot == live.scene
+        scene_state = LiveState(clients[0], roles, robot=same)
+        scene_state.subscribe(wait)
+        robot_state = scene_state if same else None
+        if live.robot is not None and not same:
+            clients.append(FoxgloveClient(live.robot, timeout=wait))
+            robot_state = LiveState(clients[1], roles, robot=True)
+            robot_state.subscribe(wait)
+        scene = scene_state.wait_scene(wait, live.scene)
+    except BaseException:
+        for client in clients:
+            client.close()
+        raise
+    return Connected(scene, scene_state, robot_state, clients, live.settings)
+
+
+def live_scene(
+    live: LiveRun | None, at: float | None, model: TaskModel, spec: RoleSpec
+) -> Connected | None:
+    """``--scene ws://``: connect and read the scene (None for a file scene); without a
+    robot, the connection is closed once the scene is read."""
+    if live is None:
+        return None
+    if at is not None:
+        msg = "--at applies to a recording, not to a live scene"
+        raise UsageError(msg)
+    connected = connect(live, model, spec)
+    if live.robot is None:
+        connected.close()
+    return connected
+
+
+def robotic(front: FrontEnd, connected: Connected, model: TaskModel, mode: Feedback) -> FrontEnd:
+    """With ``--robot``: the front end that executes on the robot; else ``front`` itself."""
+    if connected.robot_state is None:
+        return front
+    from ..live.robot import Robot
+    from .robotic import Robotic
+
+    robot = Robot(connected.robot_state, model, connected.settings, Robotic.reporter(front))
+    return Robotic(front, connected, robot, mode)
+
+
+__all__ = [
+    "LIVE",
+    "Connected",
+    "LiveRun",
+    "connect",
+    "live_run",
+    "live_scene",
+    "robotic",
+    "ws_address",
+]

@@ -1,0 +1,103 @@
+"""The robot as a front end of a query (``lira query --robot ws://... --execute``).
+
+:class:`Robotic` wraps the front end that asks (text prompt or JSON lines):
+a question's goal is sent to the robot; with label feedback the robot moves
+there and the inner front end asks; with push or move feedback the answer is
+felt in the arm. A resolved goal is executed (reached, then the action at
+the segment's end, then the gripper event), and the scene of the next
+segment is read again from the live topics. Whatever ends the query, the
+robot is told to hold where it is, and the connections are closed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..geometry.transforms import FloatArray
+from ..live.robot import Robot
+from ..model import Answer, Feedback
+from ..query import Ask, Event, Resolved, Session
+from .answers import Quit
+from .jsonl import JsonLines
+from .live import Connected
+from .output import note_line
+from .querying import FrontEnd, Outcome
+
+
+def _text(payload: dict[str, Any]) -> str:
+    """A robot event for people: ``robot: goal_sent segment 2 ...``."""
+    parts = [f"{k} {v}" for k, v in payload.items() if k != "event"]
+    return f"robot: {payload['event'].replace('_', ' ')}: " + ", ".join(parts)
+
+
+class Robotic(FrontEnd):
+    """Executes the session's goals on a robot and feels the teacher's corrections.
+
+    Args:
+        inner: The front end that asks and shows (the protocol is unchanged).
+        connected: The live connections; the robot's state must be among them.
+        robot: The robot.
+        mode: The feedback mode.
+    """
+
+    def __init__(self, inner: FrontEnd, connected: Connected, robot: Robot, mode: Feedback) -> None:
+        self.inner = inner
+        self.connected = connected
+        self.robot = robot
+        self.mode = mode
+        self.at: tuple[float, ...] | None = None  # the goal the robot was last sent
+
+    @staticmethod
+    def reporter(inner: FrontEnd) -> Any:
+        """Where the robot's events go: protocol lines with JSON lines, notes otherwise."""
+        if isinstance(inner, JsonLines):
+            return inner.emit
+        return lambda payload: note_line(_text(payload))
+
+    def _go(self, segment: int, goal: Any) -> None:
+        if self.at != tuple(goal.position):
+            self.robot.send(segment, goal)
+            self.at = tuple(goal.position)
+
+    def show(self, event: Event, session: Session) -> None:
+        """Send a question's goal (label: wait until it is reached); execute a resolved goal."""
+        if isinstance(event, Ask):
+            self._go(event.segment, event.goal)
+            if self.mode == "label":
+                self.robot.reach(event.segment)
+            self.inner.show(event, session)
+            return
+        self.inner.show(event, session)
+        if isinstance(event, Resolved) and event.goal is not None:
+            if event.segment <= session.resumed:
+                return  # executed before the query stopped
+            self._go(event.segment, event.goal)
+            self.robot.reach(event.segment)
+            action = session.model.segments[event.segment - 1].action_at_end
+            self.robot.act(event.segment, action)
+
+    def ask(self, session: Session) -> Answer | Quit:
+        """Label: the inner front end's answer; push and move: felt in the arm."""
+        if self.mode == "label":
+            return self.inner.ask(session)
+        pending = session.pending
+        assert pending is not None
+        answer = self.robot.feel(pending.segment, self.mode)
+        if answer.kind == "yes":
+            self.at = tuple(pending.goal.position)
+        return answer
+
+    def observe(self, session: Session) -> dict[str, FloatArray] | None:
+        """The frames where they are now, after the segment was executed."""
+        return self.connected.scene_state.frames_in_base()
+
+    def finish(self, outcome: Outcome) -> None:
+        """Hold the arm where it is, report the end, close the connections."""
+        try:
+            self.robot.hold()
+            self.inner.finish(outcome)
+        finally:
+            self.connected.close()
+
+
+__all__ = ["Robotic"]

@@ -1,0 +1,68 @@
+"""Telling a teacher's hand on the arm from sensor noise: pushes, moves, rest.
+
+Pure functions of sampled arrays (times in seconds, positions in metres,
+forces in newtons, all in the base frame), so that the thresholds can be
+tested on synthetic noise:
+
+- a *push* is a signal (the end-effector's displacement away from the
+  commanded path, or the arm's estimate of the external force) whose size
+  stays above a threshold for a minimum time; its direction is the mean of
+  the signal over that run;
+- the arm is *at rest* when its positions over a window stay within a small
+  radius of their mean; a *move* is the arm at rest away from the goal.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..geometry.transforms import FloatArray
+
+
+def path_deviation(positions: FloatArray, start: FloatArray, goal: FloatArray) -> FloatArray:
+    """``(n, 3)`` displacement of each position from the nearest point of the segment start-goal."""
+    line = goal - start
+    length2 = float(line @ line)
+    if length2 < 1e-12:
+        return np.asarray(positions - goal, dtype=np.float64)
+    u = np.clip((positions - start) @ line / length2, 0.0, 1.0)
+    return np.asarray(positions - (start + u[:, np.newaxis] * line), dtype=np.float64)
+
+
+def find_push(
+    times: FloatArray, signal: FloatArray, threshold: float, min_time: float
+) -> tuple[float, FloatArray] | None:
+    """The first push in a signal: ``(time it is taken, unit direction)``, None when there is none.
+
+    A push is a run of samples whose norm stays above ``threshold`` for at
+    least ``min_time``; it is taken at the sample that completes that time.
+    """
+    if len(times) == 0:
+        return None
+    above = np.linalg.norm(signal, axis=1) > threshold
+    start: int | None = None
+    for i, is_above in enumerate(above):
+        if not is_above:
+            start = None
+            continue
+        start = i if start is None else start
+        if times[i] - times[start] >= min_time:
+            mean = signal[start : i + 1].mean(axis=0)
+            return float(times[i]), np.asarray(mean / np.linalg.norm(mean), dtype=np.float64)
+    return None
+
+
+def resting_at(
+    times: FloatArray, positions: FloatArray, window: float, radius: float
+) -> FloatArray | None:
+    """Where the arm has rested over the last ``window`` seconds (the mean), None if it moved."""
+    if len(times) < 2 or times[-1] - times[0] < window:
+        return None
+    recent = positions[times >= times[-1] - window]
+    mean = recent.mean(axis=0)
+    if float(np.linalg.norm(recent - mean, axis=1).max()) > radius:
+        return None
+    return np.asarray(mean, dtype=np.float64)
+
+
+__all__ = ["find_push", "path_deviation", "resting_at"]

@@ -1,0 +1,285 @@
+"""The robot of ``lira query --robot``: send a goal, wait until it is reached, act, feel the teacher.
+
+Goals go out as ``geometry_msgs/PoseStamped`` in the base frame on the goal
+topic (the equilibrium pose of a Cartesian impedance controller); actions as
+``std_msgs/String`` (``grasp``, ``release``) on the action topic. A goal
+counts as reached when the measured end-effector rests within the reach
+tolerance of it; an action is done when the gripper event is seen in the live
+gripper stream, by the same detection as ``lira learn``. Nothing is
+published unless the robot was made with ``execute``; a goal outside the
+workspace is never sent. Every step is reported through ``report`` (the
+JSON-lines events ``goal_sent``, ``goal_reached``, ``push``, ``moved``,
+``action``, ``gripper``, ``hold``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..demo.events import Thresholds, detect_events
+from ..geometry.transforms import FloatArray, pq_from_transforms
+from ..model import Answer, Feedback, Pose, TaskModel
+from .client import LiveError
+from .feel import find_push, path_deviation, resting_at
+from .settings import ACTION_TOPIC, GOAL_TOPIC, RobotSettings
+from .state import LiveState
+
+#: How often (s) the robot loop looks at the live state.
+TICK = 0.02
+
+
+def workspace(model: TaskModel, margin: float) -> tuple[FloatArray, FloatArray]:
+    """The box (lower, upper corners) around every demonstrated end-effector goal, with a margin."""
+    goals = [s.ee_goal.position for d in model.demonstrations for s in d.segments]
+    points = np.array(goals, dtype=np.float64).reshape(-1, 3)
+    return points.min(axis=0) - margin, points.max(axis=0) + margin
+
+
+def _pose_fields(position: Any, orientation: Any, base: str) -> dict[str, Any]:
+    ns = time.time_ns()
+    return {
+        "header": {"stamp": {"sec": ns // 10**9, "nanosec": ns % 10**9}, "frame_id": base},
+        "pose": {
+            "position": dict(zip("xyz", map(float, position), strict=True)),
+            "orientation": dict(zip("xyzw", map(float, orientation), strict=True)),
+        },
+    }
+
+
+class Robot:
+    """A robot behind a Foxglove WebSocket server.
+
+    Args:
+        state: The live state (its client is the robot's connection).
+        model: The task (base frame, workspace, gripper thresholds).
+        settings: Topics, timeouts, thresholds.
+        report: Where the robot's events go (a dict per event).
+    """
+
+    def __init__(
+        self,
+        state: LiveState,
+        model: TaskModel,
+        settings: RobotSettings,
+        report: Callable[[dict[str, Any]], None],
+    ) -> None:
+        self.state = state
+        self.client = state.client
+        self.base = model.base_frame
+        self.settings = settings
+        self.report = report
+        self.bounds = workspace(model, settings.workspace_margin)
+        p = model.parameters
+        self.thresholds = Thresholds(p.closed_below, p.open_above, p.width_change)
+        self.min_dwell = p.min_dwell
+        self.sent: FloatArray | None = None
+        self.start: FloatArray | None = None
+        self.sent_at = 0.0
+        self.client.advertise(settings.goal_topic, "geometry_msgs/PoseStamped")
+        self.client.advertise(settings.action_topic, "std_msgs/String")
+
+    def ee(self) -> FloatArray:
+        """The latest end-effector pose (waits for the first one).
+
+        Raises:
+            LiveError: No end-effector pose within the motion timeout.
+        """
+        deadline = time.monotonic() + self.settings.motion_timeout
+        while not self.state.ee.values:
+            self.client.check()
+            if time.monotonic() > deadline:
+                msg = f"{self.client.url}: no end-effector pose from {self.state.roles.ee} within {self.settings.motion_timeout:g} s"
+                raise LiveError(msg)
+            time.sleep(TICK)
+        return np.asarray(self.state.ee.values[-1], dtype=np.float64)
+
+    def send(self, segment: int, goal: Pose) -> None:
+        """Publish a goal the candidates predict, once it is inside the workspace.
+
+        Raises:
+            LiveError: The goal lies outside the workspace (nothing is sent).
+        """
+        position = np.array(goal.position, dtype=np.float64)
+        low, high = self.bounds
+        if (position < low).any() or (position > high).any():
+            where = " ".join(f"{v:.3f}" for v in position)
+            box = f"{' '.join(f'{v:.2f}' for v in low)} to {' '.join(f'{v:.2f}' for v in high)}"
+            msg = f"segment {segment}: the goal {where} lies outside the workspace ({box} m, the demonstrated goals with --workspace-margin {self.settings.workspace_margin:g}); nothing was sent there"
+            raise LiveError(msg)
+        self.start = self.ee()[:3, 3].copy()
+        self.client.publish(
+            self.settings.goal_topic, _pose_fields(goal.position, goal.orientation, self.base)
+        )
+        self.sent = position
+        self.sent_at = time.monotonic()
+        self.report(
+            {"event": "goal_sent", "segment": segment, "topic": self.settings.goal_topic,
+             "goal": {"position": list(goal.position), "orientation": list(goal.orientation)}}
+        )  # fmt: skip
+
+    def _recent(self, since: float) -> tuple[FloatArray, FloatArray]:
+        times, values = self.state.ee.since(since)
+        positions = np.array([v[:3, 3] for v in values], dtype=np.float64).reshape(-1, 3)
+        return times, positions
+
+    def reached(self, window: float = 0.3) -> bool:
+        """The arm rests within the reach tolerance of the goal sent."""
+        assert self.sent is not None
+        times, positions = self._recent(time.monotonic() - window - 0.1)
+        rest = resting_at(times, positions, window, self.settings.feel.rest_radius)
+        tolerance = self.settings.feel.reach_tolerance
+        return rest is not None and float(np.linalg.norm(rest - self.sent)) <= tolerance
+
+    def _timed_out(self, segment: int) -> None:
+        if time.monotonic() - self.sent_at > self.settings.motion_timeout:
+            msg = f"segment {segment}: the robot did not reach the goal within {self.settings.motion_timeout:g} s (--motion-timeout)"
+            raise LiveError(msg)
+
+    def reach(self, segment: int) -> None:
+        """Wait until the goal sent is reached.
+
+        Raises:
+            LiveError: Not within the motion timeout, or the connection is lost.
+        """
+        while not self.reached():
+            self.client.check()
+            self._timed_out(segment)
+            time.sleep(TICK)
+        self._say_reached(segment)
+
+    def _say_reached(self, segment: int) -> None:
+        assert self.sent is not None
+        error = float(np.linalg.norm(self.ee()[:3, 3] - self.sent))
+        self.report({"event": "goal_reached", "segment": segment, "error": round(error, 4)})
+
+    def act(self, segment: int, action: str) -> None:
+        """Publish the segment's action and wait for its gripper event.
+
+        Raises:
+            LiveError: No such event within the event timeout.
+        """
+        if action not in ("grasp", "release"):
+            return
+        sent = time.monotonic()
+        self.client.publish(self.settings.action_topic, {"data": action})
+        self.report(
+            {
+                "event": "action",
+                "segment": segment,
+                "action": action,
+                "topic": self.settings.action_topic,
+            }
+        )
+        while True:
+            self.client.check()
+            _, events = detect_events(
+                self.state.gripper_track(sent - 0.2), self.thresholds, self.min_dwell
+            )
+            if any(kind == action for _, kind in events):
+                self.report({"event": "gripper", "segment": segment, "kind": action})
+                return
+            if time.monotonic() - sent > self.settings.event_timeout:
+                msg = f"segment {segment}: no {action} seen on {self.state.roles.gripper} within {self.settings.event_timeout:g} s of publishing it on {self.settings.action_topic} (--event-timeout)"
+                raise LiveError(msg)
+            time.sleep(TICK)
+
+    def _push_signal(self, since: float) -> tuple[FloatArray, FloatArray, float, str]:
+        feel = self.settings.feel
+        if self.state.has_force:
+            times, values = self.state.force.since(since)
+            forces = np.array(values, dtype=np.float64).reshape(-1, 3)
+            return times, forces, feel.push_force, "force"
+        assert self.start is not None
+        assert self.sent is not None
+        times, positions = self._recent(since)
+        return (
+            times,
+            path_deviation(positions, self.start, self.sent),
+            feel.push_distance,
+            "displacement",
+        )
+
+    def feel(self, segment: int, mode: Feedback) -> Answer:
+        """The teacher's answer felt in the arm: a push, a move, or the goal held untouched (yes)."""
+        feel = self.settings.feel
+        since = self.sent_at
+        reached_at: float | None = None
+        while True:
+            self.client.check()
+            now = time.monotonic()
+            if mode == "push":
+                times, signal, threshold, kind = self._push_signal(since)
+                push = find_push(times, signal, threshold, feel.push_time)
+                if push is not None:
+                    return self._pushed(segment, push[1], kind, threshold)
+            else:
+                times, positions = self._recent(since)
+                rest = resting_at(times, positions, feel.move_rest, feel.rest_radius)
+                assert self.sent is not None
+                if rest is not None and np.linalg.norm(rest - self.sent) > max(
+                    feel.push_distance, 2 * feel.reach_tolerance
+                ):
+                    self.report(
+                        {
+                            "event": "moved",
+                            "segment": segment,
+                            "position": [round(float(v), 4) for v in rest],
+                        }
+                    )
+                    return Answer(
+                        kind="move", position=(float(rest[0]), float(rest[1]), float(rest[2]))
+                    )
+            if self.reached():
+                if reached_at is None:
+                    self._say_reached(segment)
+                reached_at = reached_at or now
+                if now - reached_at >= feel.answer_wait:
+                    return Answer(kind="yes")
+            else:
+                reached_at = None
+                self._timed_out(segment)
+            time.sleep(TICK)
+
+    def _pushed(self, segment: int, direction: FloatArray, kind: str, threshold: float) -> Answer:
+        self.report(
+            {
+                "event": "push",
+                "segment": segment,
+                "direction": [round(float(v), 4) for v in direction],
+                "signal": kind,
+            }
+        )
+        # The answer is given when the hand lets go, so that the push is not felt again.
+        deadline = time.monotonic() + self.settings.motion_timeout
+        while time.monotonic() < deadline:
+            self.client.check()
+            times, signal, _, _ = self._push_signal(time.monotonic() - 0.1)
+            if len(times) and float(np.linalg.norm(signal, axis=1).max()) < threshold / 2:
+                break
+            time.sleep(TICK)
+        d = (float(direction[0]), float(direction[1]), float(direction[2]))
+        return Answer(kind="push", direction=d)
+
+    def hold(self) -> None:
+        """Command the arm to stay where it is (after a stop, an error or the end)."""
+        if self.client.lost is not None or not self.state.ee.values:
+            return
+        p, q = pq_from_transforms(np.asarray(self.state.ee.values[-1])[np.newaxis])
+        try:
+            self.client.publish(self.settings.goal_topic, _pose_fields(p[0], q[0], self.base))
+        except LiveError:
+            return
+        self.report(
+            {
+                "event": "hold",
+                "position": [round(float(v), 4) for v in p[0]],
+                "topic": self.settings.goal_topic,
+            }
+        )
+
+
+__all__ = ["ACTION_TOPIC", "GOAL_TOPIC", "Robot", "RobotSettings", "workspace"]

@@ -1,0 +1,96 @@
+"""lira query --robot against the simulated robot: the user study's scenarios 2 to 4 resolved live,
+in each feedback mode, by a teacher who only answers at the protocol (label) or only pushes and
+moves the arm (push, move)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from lira_cli.demo.roles import RoleSpec
+from lira_cli.model import Feedback, load_model
+from lira_cli.query import QuerySettings, Session, load_scene
+from lira_cli.sim.hands import ScriptedTeacher
+from lira_cli.sim.robot import SimRobot, stacking_intent
+from lira_cli.sim.tasks import BOX
+from tests.live.servers import sim_robot
+from tests.query.teacher import answer, truth
+from tests.support import SAMPLES, Lira, copy_task
+
+SCENARIOS = ("scenario_2", "scenario_3", "scenario_4")
+#: Faster than a person would let a robot move, so that the tests take seconds.
+FAST = ("--answer-wait", "1.0", "--move-rest", "0.6")
+
+
+def file_answers(task: Path, mode: Feedback) -> list[tuple[int, list[dict[str, Any]]]]:
+    """The same queries on the JSON scenes, one after the other: questions and protocol answers."""
+    model = load_model(task)
+    out = []
+    for scenario in SCENARIOS:
+        scene = load_scene(SAMPLES / "stacking" / "scenes" / f"{scenario}.json", RoleSpec())
+        session = Session(model, scene, QuerySettings(feedback=mode))
+        session.start()
+        answers = []
+        while session.pending is not None:
+            given = answer(session, session.pending, truth("stacking"), mode)
+            answers.append(
+                given.model_dump(exclude_none=True, exclude={"kind"}) | {"answer": given.kind}
+            )
+            session.answer(given)
+        out.append((session.questions, answers))
+        model = session.model
+    return out
+
+
+def events(stdout: str) -> list[dict[str, Any]]:
+    """The protocol's events."""
+    return [json.loads(line) for line in stdout.splitlines() if line.strip()]
+
+
+def assert_stacked(robot: SimRobot) -> None:
+    """Every object ends within 1 cm of where the teacher meant: on top of its target."""
+    for top, bottom in stacking_intent().items():
+        meant = robot.objects[bottom][:3, 3] + [0.0, 0.0, BOX]
+        assert np.linalg.norm(robot.objects[top][:3, 3] - meant) < 0.01, (top, bottom)
+
+
+def run_live(lira: Lira, task: Path, robot: SimRobot, mode: Feedback, stdin: str = "") -> Any:
+    return lira(
+        "query", task, "--scene", robot.address, "--robot", robot.address, "--execute",
+        "--feedback", mode, "--protocol", "jsonl", *FAST, stdin=stdin,
+    )  # fmt: skip
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["label", "push", "move"])
+def test_the_user_study_resolved_live_asks_as_often_as_on_files(
+    lira: Lira, stacking: Path, tmp_path: Path, mode: Feedback
+) -> None:
+    task = copy_task(stacking, tmp_path)
+    expected = file_answers(stacking, mode)
+    for scenario, (questions, answers) in zip(SCENARIOS, expected, strict=True):
+        hands = "none" if mode == "label" else mode
+        teacher = ScriptedTeacher(stacking_intent(), hands)
+        with sim_robot(scenario, teacher=teacher, speed=0.6) as robot:
+            stdin = "".join(json.dumps(a) + "\n" for a in answers) if mode == "label" else ""
+            result = run_live(lira, task, robot, mode, stdin)
+            assert result.exit_code == 0, (scenario, result.stdout[-3000:], result.stderr)
+            said = events(result.stdout)
+            written = (
+                str(task) if questions else None
+            )  # a query that changes nothing writes nothing
+            assert said[-1] == {"event": "done", "questions": questions, "written": written}
+            kinds = [e["event"] for e in said]
+            assert kinds.count("action") == 6
+            assert kinds.count("gripper") == 6
+            if mode == "push" and questions:
+                assert "push" in kinds
+            if mode == "move" and questions:
+                assert "moved" in kinds
+            assert_stacked(robot)
+    history = load_model(task).history
+    assert len(history) == sum(q for q, _ in expected)
