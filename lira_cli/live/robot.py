@@ -79,6 +79,7 @@ class Robot:
         self.sent: FloatArray | None = None
         self.start: FloatArray | None = None
         self.sent_at = 0.0
+        self.held_since: float | None = None
         self.client.advertise(settings.goal_topic, "geometry_msgs/PoseStamped")
         self.client.advertise(settings.action_topic, "std_msgs/String")
 
@@ -116,6 +117,7 @@ class Robot:
         )
         self.sent = position
         self.sent_at = time.monotonic()
+        self.held_since = None
         self.report(
             {"event": "goal_sent", "segment": segment, "topic": self.settings.goal_topic,
              "goal": {"position": list(goal.position), "orientation": list(goal.orientation)}}
@@ -196,9 +198,16 @@ class Robot:
         assert self.start is not None
         assert self.sent is not None
         times, positions = self._recent(since)
+        # Moving, a push takes the arm off its path; holding the goal, off the goal itself.
+        held = times >= self.held_since if self.held_since is not None else times < 0
+        deviation = np.where(
+            held[:, np.newaxis],
+            positions - self.sent,
+            path_deviation(positions, self.start, self.sent),
+        )
         return (
             times,
-            path_deviation(positions, self.start, self.sent),
+            deviation,
             feel.push_distance,
             "displacement",
         )
@@ -237,6 +246,7 @@ class Robot:
                 if reached_at is None:
                     self._say_reached(segment)
                 reached_at = reached_at or now
+                self.held_since = self.held_since or now - 0.3
                 if now - reached_at >= feel.answer_wait:
                     return Answer(kind="yes")
             else:

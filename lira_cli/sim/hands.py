@@ -46,11 +46,14 @@ class ScriptedTeacher:
         intended: Carried object to the object it goes on.
         hands: ``push`` or ``move`` (``none``: never touches the arm).
         heights: Object heights (m), default 5 cm (a box of the samples).
+        spots: Carried object to the end-effector position (base frame) where it goes
+            instead: a place on the table rather than on an object.
     """
 
     intended: dict[str, str]
     hands: Hands = "push"
     heights: dict[str, float] = field(default_factory=dict)
+    spots: dict[str, FloatArray] = field(default_factory=dict)
     #: The robot's control period (s), set by the robot.
     dt: float = 0.01
     _pushed: list[FloatArray] = field(default_factory=list)
@@ -63,6 +66,8 @@ class ScriptedTeacher:
         self, carried: str, objects: dict[str, FloatArray], ee_in_object: FloatArray
     ) -> FloatArray | None:
         """Where the end-effector should release ``carried``: on top of its target."""
+        if carried in self.spots:
+            return np.asarray(self.spots[carried], dtype=np.float64)
         target = self.intended.get(carried)
         if target is None or target not in objects:
             return None

@@ -14,7 +14,7 @@ import pytest
 from lira_cli.demo.roles import RoleSpec
 from lira_cli.model import Feedback, load_model
 from lira_cli.query import QuerySettings, Session, load_scene
-from lira_cli.sim.hands import ScriptedTeacher
+from lira_cli.sim.hands import Hands, ScriptedTeacher
 from lira_cli.sim.robot import SimRobot, stacking_intent
 from lira_cli.sim.tasks import BOX
 from tests.live.servers import sim_robot
@@ -26,17 +26,22 @@ SCENARIOS = ("scenario_2", "scenario_3", "scenario_4")
 FAST = ("--answer-wait", "1.0", "--move-rest", "0.6")
 
 
-def file_answers(task: Path, mode: Feedback) -> list[tuple[int, list[dict[str, Any]]]]:
+def file_answers(
+    task: Path,
+    mode: Feedback,
+    scenarios: tuple[str, ...] = SCENARIOS,
+    meant: dict[int, list[str]] | None = None,
+) -> list[tuple[int, list[dict[str, Any]]]]:
     """The same queries on the JSON scenes, one after the other: questions and protocol answers."""
     model = load_model(task)
     out = []
-    for scenario in SCENARIOS:
+    for scenario in scenarios:
         scene = load_scene(SAMPLES / "stacking" / "scenes" / f"{scenario}.json", RoleSpec())
         session = Session(model, scene, QuerySettings(feedback=mode))
         session.start()
         answers = []
         while session.pending is not None:
-            given = answer(session, session.pending, truth("stacking"), mode)
+            given = answer(session, session.pending, meant or truth("stacking"), mode)
             answers.append(
                 given.model_dump(exclude_none=True, exclude={"kind"}) | {"answer": given.kind}
             )
@@ -51,9 +56,9 @@ def events(stdout: str) -> list[dict[str, Any]]:
     return [json.loads(line) for line in stdout.splitlines() if line.strip()]
 
 
-def assert_stacked(robot: SimRobot) -> None:
+def assert_stacked(robot: SimRobot, intent: dict[str, str] | None = None) -> None:
     """Every object ends within 1 cm of where the teacher meant: on top of its target."""
-    for top, bottom in stacking_intent().items():
+    for top, bottom in (intent or stacking_intent()).items():
         meant = robot.objects[bottom][:3, 3] + [0.0, 0.0, BOX]
         assert np.linalg.norm(robot.objects[top][:3, 3] - meant) < 0.01, (top, bottom)
 
@@ -87,10 +92,46 @@ def test_the_user_study_resolved_live_asks_as_often_as_on_files(
             kinds = [e["event"] for e in said]
             assert kinds.count("action") == 6
             assert kinds.count("gripper") == 6
-            if mode == "push" and questions:
-                assert "push" in kinds
-            if mode == "move" and questions:
-                assert "moved" in kinds
+            felt = {"push": "push", "move": "moved"}.get(mode)
+            if felt:  # every correction was felt in the arm, none was typed
+                assert kinds.count(felt) == sum(a["answer"] == mode for a in answers)
             assert_stacked(robot)
     history = load_model(task).history
     assert len(history) == sum(q for q, _ in expected)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["push", "move"])
+def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
+    lira: Lira, stacking: Path, tmp_path: Path, mode: Feedback
+) -> None:
+    # Box 5 goes where the demonstration put it in the robot's own coordinates (the base
+    # frame's candidate), not on box 6 as the priors propose first.
+    model = load_model(stacking)
+    spot = next(
+        np.array(c.relative_goal.position)
+        for c in model.segments[5].candidates
+        if c.frames == [model.base_frame]
+    )
+    hands: Hands = "push" if mode == "push" else "move"
+    teacher = ScriptedTeacher(stacking_intent(), hands, spots={"box_5": spot})
+    meant = {**truth("stacking"), 6: [model.base_frame]}
+    [(questions, answers)] = file_answers(stacking, mode, ("scenario_2",), meant)
+    corrections = sum(a["answer"] == mode for a in answers)
+    assert corrections >= 1
+    task = copy_task(stacking, tmp_path)
+    with sim_robot("scenario_2", teacher=teacher, speed=0.6) as robot:
+        result = run_live(lira, task, robot, mode)
+        assert result.exit_code == 0, (result.stdout[-3000:], result.stderr)
+        said = events(result.stdout)
+        assert said[-1] == {"event": "done", "questions": questions, "written": str(task)}
+        felt = [e for e in said if e["event"] == ("push" if mode == "push" else "moved")]
+        assert len(felt) == corrections
+        assert_stacked(robot, {k: v for k, v in stacking_intent().items() if k != "box_5"})
+        # Grasped 2 cm below its top: the box's frame stands 2 cm above the end-effector.
+        assert (
+            np.linalg.norm(robot.objects["box_5"][:3, 3] - (spot + np.array([0.0, 0.0, 0.02])))
+            < 0.01
+        )
+    kinds = [h.answer.kind for h in load_model(task).history]
+    assert kinds == [a["answer"] for a in answers]
