@@ -9,7 +9,8 @@ tested on synthetic noise:
   stays above a threshold for a minimum time; its direction is the mean of
   the signal over that run;
 - the arm is *at rest* when its positions over a window stay within a small
-  radius of their mean; a *move* is the arm at rest away from the goal.
+  radius of their mean and do not drift; a *move* is the arm at rest away
+  from the goal.
 """
 
 from __future__ import annotations
@@ -55,12 +56,20 @@ def find_push(
 def resting_at(
     times: FloatArray, positions: FloatArray, window: float, radius: float
 ) -> FloatArray | None:
-    """Where the arm has rested over the last ``window`` seconds (the mean), None if it moved."""
-    if len(times) < 2 or times[-1] - times[0] < window:
+    """Where the arm has rested over the last ``window`` seconds (the mean), None if it moved.
+
+    At rest: nine samples in ten lie within ``radius`` of the mean (sensor jitter may throw
+    the odd one farther), and the first and last thirds of the window agree within half
+    of it (no slow drift).
+    """
+    if len(times) < 6 or times[-1] - times[0] < window:
         return None
     recent = positions[times >= times[-1] - window]
     mean = recent.mean(axis=0)
-    if float(np.linalg.norm(recent - mean, axis=1).max()) > radius:
+    if float(np.quantile(np.linalg.norm(recent - mean, axis=1), 0.9)) > radius:
+        return None
+    third = max(len(recent) // 3, 1)
+    if float(np.linalg.norm(recent[:third].mean(axis=0) - recent[-third:].mean(axis=0))) > radius / 2:
         return None
     return np.asarray(mean, dtype=np.float64)
 

@@ -15,7 +15,7 @@ from lira_cli.demo.roles import RoleSpec
 from lira_cli.model import Feedback, load_model
 from lira_cli.query import QuerySettings, Session, load_scene
 from lira_cli.sim.hands import Hands, ScriptedTeacher
-from lira_cli.sim.robot import SimRobot, stacking_intent
+from lira_cli.sim.robot import FRANKA_TOPIC, SimRobot, stacking_intent
 from lira_cli.sim.tasks import BOX
 from tests.live.servers import sim_robot
 from tests.query.teacher import answer, truth
@@ -63,10 +63,12 @@ def assert_stacked(robot: SimRobot, intent: dict[str, str] | None = None) -> Non
         assert np.linalg.norm(robot.objects[top][:3, 3] - meant) < 0.01, (top, bottom)
 
 
-def run_live(lira: Lira, task: Path, robot: SimRobot, mode: Feedback, stdin: str = "") -> Any:
+def run_live(
+    lira: Lira, task: Path, robot: SimRobot, mode: Feedback, stdin: str = "", *extra: str
+) -> Any:
     return lira(
         "query", task, "--scene", robot.address, "--robot", robot.address, "--execute",
-        "--feedback", mode, "--protocol", "jsonl", *FAST, stdin=stdin,
+        "--feedback", mode, "--protocol", "jsonl", *FAST, *extra, stdin=stdin,
     )  # fmt: skip
 
 
@@ -101,9 +103,11 @@ def test_the_user_study_resolved_live_asks_as_often_as_on_files(
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mode", ["push", "move"])
+@pytest.mark.parametrize(
+    ("mode", "signal"), [("push", "displacement"), ("push", "force"), ("move", None)]
+)
 def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
-    lira: Lira, stacking: Path, tmp_path: Path, mode: Feedback
+    lira: Lira, stacking: Path, tmp_path: Path, mode: Feedback, signal: str | None
 ) -> None:
     # Box 5 goes where the demonstration put it in the robot's own coordinates (the base
     # frame's candidate), not on box 6 as the priors propose first.
@@ -120,13 +124,19 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
     corrections = sum(a["answer"] == mode for a in answers)
     assert corrections >= 1
     task = copy_task(stacking, tmp_path)
-    with sim_robot("scenario_2", teacher=teacher, speed=0.6) as robot:
-        result = run_live(lira, task, robot, mode)
+    # With a FrankaState end-effector, the arm's force estimate is the push (noisy, as is mocap).
+    force = signal == "force"
+    noisy = {"franka": True, "force_noise": 1.0, "jitter": 0.001} if force else {}
+    extra = ("--ee", FRANKA_TOPIC) if force else ()
+    with sim_robot("scenario_2", teacher=teacher, speed=0.6, **noisy) as robot:
+        result = run_live(lira, task, robot, mode, "", *extra)
         assert result.exit_code == 0, (result.stdout[-3000:], result.stderr)
         said = events(result.stdout)
         assert said[-1] == {"event": "done", "questions": questions, "written": str(task)}
         felt = [e for e in said if e["event"] == ("push" if mode == "push" else "moved")]
         assert len(felt) == corrections
+        if signal:
+            assert {e["signal"] for e in felt} == {signal}
         assert_stacked(robot, {k: v for k, v in stacking_intent().items() if k != "box_5"})
         # Grasped 2 cm below its top: the box's frame stands 2 cm above the end-effector.
         assert (

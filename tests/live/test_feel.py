@@ -1,0 +1,78 @@
+"""A noisy arm is never taken for a push; a real push is, within half a second, in its direction."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lira_cli.live.feel import find_push, path_deviation, resting_at
+from lira_cli.live.settings import FeelSettings
+
+RATE = 125.0
+FEEL = FeelSettings()
+
+
+def _times(seconds: float) -> np.ndarray:
+    return np.arange(0.0, seconds, 1.0 / RATE)
+
+
+def _ramp(times: np.ndarray, onset: float, size: float, rise: float = 0.1) -> np.ndarray:
+    """A hand pressing in from ``onset``, reaching ``size`` after ``rise`` seconds."""
+    return size * np.clip((times - onset) / rise, 0.0, 1.0)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_mocap_jitter_of_1_mm_and_force_noise_of_1_n_are_never_a_push(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    times = _times(120.0)  # two minutes of holding a goal
+    goal = np.array([0.4, 0.0, 0.1])
+    positions = goal + rng.normal(0.0, 0.001, (len(times), 3))
+    assert find_push(times, positions - goal, FEEL.push_distance, FEEL.push_time) is None
+    forces = rng.normal(0.0, 1.0, (len(times), 3))
+    assert find_push(times, forces, FEEL.push_force, FEEL.push_time) is None
+    # Moving along the commanded path, with the same jitter: not a push either.
+    start = np.array([0.55, 0.2, 0.3])
+    along = np.clip(times / 2.0, 0.0, 1.0)[:, np.newaxis]
+    moving = start + along * (goal - start) + rng.normal(0.0, 0.001, (len(times), 3))
+    deviation = path_deviation(moving, start, goal)
+    assert find_push(times, deviation, FEEL.push_distance, FEEL.push_time) is None
+    # And the jittering arm holding still is at rest.
+    assert resting_at(times, positions, FEEL.move_rest, FEEL.rest_radius) is not None
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize(
+    ("signal", "size", "noise", "threshold"),
+    [("displacement", 0.03, 0.001, FEEL.push_distance), ("force", 10.0, 1.0, FEEL.push_force)],
+)
+def test_a_push_of_3_cm_or_10_n_is_taken_within_half_a_second_in_its_direction(
+    seed: int, signal: str, size: float, noise: float, threshold: float
+) -> None:
+    rng = np.random.default_rng(seed)
+    times = _times(5.0)
+    direction = rng.normal(size=3)
+    direction /= np.linalg.norm(direction)
+    onset = 2.0
+    values = _ramp(times, onset, size)[:, np.newaxis] * direction
+    values += rng.normal(0.0, noise, values.shape)
+    push = find_push(times, values, threshold, FEEL.push_time)
+    assert push is not None, signal
+    taken, felt = push
+    assert onset < taken <= onset + 0.5
+    assert np.degrees(np.arccos(np.clip(felt @ direction, -1.0, 1.0))) < 10.0
+
+
+def test_a_push_while_moving_is_taken_off_the_path() -> None:
+    times = _times(3.0)
+    start, goal = np.array([0.55, 0.2, 0.3]), np.array([0.4, 0.0, 0.1])
+    along = np.clip(times / 2.0, 0.0, 1.0)[:, np.newaxis]
+    sideways = np.array([0.0, 0.0, 1.0])  # up, across the path
+    positions = start + along * (goal - start) + _ramp(times, 1.0, 0.03)[:, np.newaxis] * sideways
+    push = find_push(times, path_deviation(positions, start, goal), 0.015, 0.15)
+    assert push is not None
+    taken, felt = push
+    assert 1.0 < taken < 1.5
+    # Felt as the part of the push across the path (along it, it looks like the motion).
+    path = (goal - start) / np.linalg.norm(goal - start)
+    across = sideways - (sideways @ path) * path
+    assert felt @ (across / np.linalg.norm(across)) > np.cos(np.radians(10.0))
