@@ -171,7 +171,7 @@ def run_query(session: Session, front: FrontEnd, outputs: Outputs) -> None:
             outputs.write(session, outcome, complete=False)
             said = f"stopped after {plural(session.questions, 'question')}"
             if outcome.written:
-                msg = f"{said}; wrote {outcome.written}: the same query resumes after segment {len(session.plan)}"
+                msg = f"{said}; wrote {outcome.written}: the same query resumes after segment {len(session.executed)}"
             else:
                 msg = f"{said}; nothing written"
             raise QuitRequested(msg)

@@ -69,7 +69,10 @@ def resting_at(
     if float(np.quantile(np.linalg.norm(recent - mean, axis=1), 0.9)) > radius:
         return None
     third = max(len(recent) // 3, 1)
-    if float(np.linalg.norm(recent[:third].mean(axis=0) - recent[-third:].mean(axis=0))) > radius / 2:
+    if (
+        float(np.linalg.norm(recent[:third].mean(axis=0) - recent[-third:].mean(axis=0)))
+        > radius / 2
+    ):
         return None
     return np.asarray(mean, dtype=np.float64)
 

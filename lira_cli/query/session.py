@@ -128,11 +128,17 @@ class Session:
         """Events up to the first question (or to the end, when nothing is ambiguous)."""
         return self._run([])
 
+    @property
+    def executed(self) -> list[PlanSegment]:
+        """The segments handled: live, the one resolved last only once the robot executed it."""
+        return list(self.plan[:-1] if self.live and self.paused else self.plan)
+
     def saved_model(self) -> TaskModel:
         """The task to write: the answers so far, and where to resume if the query stopped early."""
         progress = [p for p in self.model.progress if p.scene != self.scene.source]
-        if not self.finished and self.plan:
-            progress.append(Progress(scene=self.scene.source, segments=list(self.plan)))
+        done = self.executed
+        if done and len(done) < len(self.model.segments):
+            progress.append(Progress(scene=self.scene.source, segments=done))
         return self.model.model_copy(update={"progress": progress})
 
     def answer(self, answer: Answer) -> list[Event]:
@@ -200,6 +206,9 @@ class Session:
             self.questions += 1
             self.pending = q.ask(self.settings.feedback)
             events.append(self.pending)
+            return events
+        if self.live and events and isinstance(events[-1], Resolved) and not self._replayed:
+            self.paused = True  # the last segment is executed before the query is done
             return events
         events.append(Done(self.questions))
         return events

@@ -141,6 +141,7 @@ class SimRobot:
             supported_encodings=[self.encoding],
             server_listener=self,
         )
+        self._address = f"ws://127.0.0.1:{self.server.port}"
         self.channels: dict[str, tuple[Any, str]] = {}
         for name in self.objects:
             self._channel(f"/vrpn_mocap/{name}/pose", "geometry_msgs/PoseStamped")
@@ -155,8 +156,8 @@ class SimRobot:
 
     @property
     def address(self) -> str:
-        """``ws://127.0.0.1:PORT``."""
-        return f"ws://127.0.0.1:{self.server.port}"
+        """``ws://127.0.0.1:PORT`` (also once the server is stopped)."""
+        return self._address
 
     def _channel(self, topic: str, msgtype: str) -> None:
         foxglove = importlib.import_module("foxglove")

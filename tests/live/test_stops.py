@@ -1,0 +1,166 @@
+"""Live queries that cannot go on: each is one line, the arm is told to hold where it is (when
+still connected), and the task keeps every answer given."""
+
+from __future__ import annotations
+
+import _thread
+import json
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import foxglove
+import numpy as np
+
+from lira_cli.model import load_model
+from lira_cli.sim.robot import SimRobot
+from lira_cli.sim.tasks import HOME, TASKS
+from tests.live.servers import sim_robot
+from tests.support import Lira, copy_task
+
+YES = '{"answer": "yes"}\n' * 6
+
+
+def _when(condition: Callable[[], bool], then: Callable[[], None]) -> threading.Thread:
+    """Do ``then`` (once) as soon as ``condition`` holds, from another thread (at most 60 s)."""
+
+    def watch() -> None:
+        deadline = time.monotonic() + 60.0
+        while not condition() and time.monotonic() < deadline:
+            time.sleep(0.005)
+        if condition():
+            then()
+
+    thread = threading.Thread(target=watch, daemon=True)
+    thread.start()
+    return thread
+
+
+def _query(lira: Lira, task: Path, address: str, *extra: str, stdin: str = YES) -> Any:
+    return lira(
+        "query", task, "--scene", address, "--robot", address, "--execute",
+        "--protocol", "jsonl", "--wait", "2", *extra, stdin=stdin,
+    )  # fmt: skip
+
+
+def _error_lines(stderr: str) -> list[str]:
+    return [line for line in stderr.splitlines() if line.startswith("lira: error:")]
+
+
+def _events(stdout: str) -> list[dict[str, Any]]:
+    return [json.loads(line) for line in stdout.splitlines() if line.strip()]
+
+
+def test_a_connection_dropped_during_a_motion_keeps_the_answers(
+    lira: Lira, stacking: Path, tmp_path: Path
+) -> None:
+    task = copy_task(stacking, tmp_path)
+    with sim_robot(speed=0.3) as robot:
+        # Goals: segment 1, the question of segment 2; the third is segment 3's, after the yes.
+        _when(lambda: robot.arm.goals >= 3, robot.server.stop)
+        result = _query(lira, task, robot.address)
+    assert result.exit_code == 1
+    [line] = _error_lines(result.stderr)
+    assert robot.address in line
+    assert "connection was lost" in line or "closed the connection" in line
+    model = load_model(task)
+    assert [h.answer.kind for h in model.history] == ["yes"]
+    [progress] = model.progress
+    assert progress.scene == robot.address
+    assert [p.index for p in progress.segments] == [1, 2]
+
+
+def test_ctrl_c_while_moving_holds_the_arm_where_it_is(
+    lira: Lira, stacking: Path, tmp_path: Path
+) -> None:
+    task = copy_task(stacking, tmp_path)
+    with sim_robot(speed=0.1) as robot:
+
+        def ctrl_c() -> None:  # half a second into the motion (5 cm at 0.1 m/s)
+            time.sleep(0.5)
+            _thread.interrupt_main()
+
+        _when(lambda: robot.arm.goals >= 1, ctrl_c)
+        result = _query(lira, task, robot.address)
+        time.sleep(0.3)
+        assert robot.arm.goals == 2  # the goal of segment 1, then the hold
+        assert robot.arm.goal is not None
+        held = robot.arm.goal[:3, 3]
+        # Held on the way: neither at home nor at the goal of segment 1.
+        assert 0.001 < np.linalg.norm(held - HOME[:3, 3]) < 0.1
+        assert np.linalg.norm(robot.arm.ee[:3, 3] - held) < 0.005
+    assert result.exit_code == 130
+    said = _events(result.stdout)
+    assert [e["event"] for e in said][-2:] == ["hold", "done"]
+    assert "stopped after 0 questions" in result.stderr
+
+
+def test_a_goal_outside_the_workspace_is_never_sent(
+    lira: Lira, stacking: Path, tmp_path: Path
+) -> None:
+    layout = dict(TASKS["stacking"].scenes["scenario_2"])
+    far = layout["box_1"].copy()
+    far[0, 3] = 0.95  # beyond every demonstrated goal
+    layout["box_1"] = far
+    task = copy_task(stacking, tmp_path)
+    robot = SimRobot(layout)
+    try:
+        result = _query(lira, task, robot.address)
+        time.sleep(0.2)
+        assert robot.arm.goals == 1  # only the hold
+        assert robot.arm.goal is not None
+        assert np.allclose(robot.arm.goal[:3, 3], HOME[:3, 3])
+    finally:
+        robot.stop()
+    assert result.exit_code == 1
+    [line] = _error_lines(result.stderr)
+    assert "segment 1: the goal 0.950" in line
+    assert "outside the workspace" in line
+    assert [e["event"] for e in _events(result.stdout)][-3:] == ["hold", "error", "done"]
+
+
+def test_a_frame_that_never_publishes_is_named_after_the_wait(
+    lira: Lira, stacking: Path, tmp_path: Path
+) -> None:
+    layout = dict(TASKS["stacking"].scenes["scenario_2"])
+    del layout["box_3"]
+    robot = SimRobot(layout)
+    try:
+        # Advertised, as a bridge does for a topic with a publisher, but never published.
+        silent = foxglove.Channel("/vrpn_mocap/box_3/pose", context=robot.context)
+        result = lira("query", stacking, "--scene", robot.address, "--wait", "1", "--dry-run")
+        silent.close()
+    finally:
+        robot.stop()
+    assert result.exit_code == 1
+    [line] = _error_lines(result.stderr)
+    assert "no pose within 1 s for frames box_3 (/vrpn_mocap/box_3/pose: no message yet)" in line
+    assert "--wait" in line
+
+
+def test_an_undecodable_frame_topic_is_one_line(lira: Lira, stacking: Path) -> None:
+    layout = dict(TASKS["stacking"].scenes["scenario_2"])
+    del layout["box_3"]
+    robot = SimRobot(layout)
+    try:
+        schema = foxglove.Schema(name="mocap_msgs/msg/RigidBody", encoding="ros2msg", data=b"!!")
+        broken = foxglove.Channel(
+            "/vrpn_mocap/box_3/pose", schema=schema, message_encoding="cdr", context=robot.context
+        )
+        result = lira("query", stacking, "--scene", robot.address, "--wait", "1", "--dry-run")
+        broken.close()
+    finally:
+        robot.stop()
+    assert result.exit_code == 1
+    [line] = _error_lines(result.stderr)
+    assert "topic /vrpn_mocap/box_3/pose (mocap_msgs/msg/RigidBody, cdr) cannot be decoded" in line
+
+
+def test_a_robot_without_execute_publishes_nothing(lira: Lira, stacking: Path) -> None:
+    with sim_robot() as robot:
+        result = lira("query", stacking, "--scene", robot.address, "--robot", robot.address)
+        assert robot.arm.goals == 0
+    assert result.exit_code == 2
+    assert "add --execute" in result.stderr
