@@ -18,6 +18,7 @@ from lira_cli.model import load_model
 from lira_cli.sim.robot import SimRobot
 from lira_cli.sim.tasks import HOME, TASKS
 from tests.live.servers import sim_robot
+from tests.live.test_robot import assert_stacked
 from tests.support import Lira, copy_task
 
 YES = '{"answer": "yes"}\n' * 6
@@ -70,6 +71,21 @@ def test_a_connection_dropped_during_a_motion_keeps_the_answers(
     [progress] = model.progress
     assert progress.scene == robot.address
     assert [p.index for p in progress.segments] == [1, 2]
+    # The bridge is back, the boxes where the robot left them: the query resumes at segment 3.
+    port = int(robot.address.rsplit(":", 1)[1])
+    again = SimRobot(robot.objects, port=port)
+    try:
+        again.arm.ee = robot.arm.ee.copy()
+        again.arm.equilibrium = robot.arm.ee.copy()
+        resumed = _query(lira, task, again.address)
+        assert resumed.exit_code == 0, resumed.stderr
+        said = _events(resumed.stdout)
+        assert next(e["segment"] for e in said if e["event"] == "goal_sent") == 3
+        assert sum(e["event"] == "action" for e in said) == 4
+        assert_stacked(again)
+    finally:
+        again.stop()
+    assert load_model(task).progress == []
 
 
 def test_ctrl_c_while_moving_holds_the_arm_where_it_is(
