@@ -24,9 +24,17 @@ from .output import note_line
 from .querying import FrontEnd, Outcome
 
 
+def _value(value: Any) -> str:
+    if isinstance(value, dict) and "position" in value:
+        value = value["position"]
+    if isinstance(value, list | tuple):
+        return " ".join(f"{float(v):.3f}" for v in value)
+    return str(value)
+
+
 def _text(payload: dict[str, Any]) -> str:
-    """A robot event for people: ``robot: goal_sent segment 2 ...``."""
-    parts = [f"{k} {v}" for k, v in payload.items() if k != "event"]
+    """A robot event for people: ``robot: goal sent: segment 2, goal 0.400 0.000 0.080, ...``."""
+    parts = [f"{k} {_value(v)}" for k, v in payload.items() if k != "event"]
     return f"robot: {payload['event'].replace('_', ' ')}: " + ", ".join(parts)
 
 

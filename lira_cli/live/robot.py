@@ -80,6 +80,7 @@ class Robot:
         self.start: FloatArray | None = None
         self.sent_at = 0.0
         self.held_since: float | None = None
+        self.said_reached = False
         self.client.advertise(settings.goal_topic, "geometry_msgs/PoseStamped")
         self.client.advertise(settings.action_topic, "std_msgs/String")
 
@@ -118,6 +119,7 @@ class Robot:
         self.sent = position
         self.sent_at = time.monotonic()
         self.held_since = None
+        self.said_reached = False
         self.report(
             {"event": "goal_sent", "segment": segment, "topic": self.settings.goal_topic,
              "goal": {"position": list(goal.position), "orientation": list(goal.orientation)}}
@@ -155,6 +157,9 @@ class Robot:
 
     def _say_reached(self, segment: int) -> None:
         assert self.sent is not None
+        if self.said_reached:
+            return  # once per goal sent
+        self.said_reached = True
         error = float(np.linalg.norm(self.ee()[:3, 3] - self.sent))
         self.report({"event": "goal_reached", "segment": segment, "error": round(error, 4)})
 
