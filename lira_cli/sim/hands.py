@@ -10,7 +10,7 @@ is sent there. It never answers in words; lira has to feel it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, Protocol
 
 import numpy as np
 
@@ -131,4 +131,101 @@ class ScriptedTeacher:
         return Touch(held_at=self._held.copy())
 
 
-__all__ = ["Hands", "ScriptedTeacher", "Touch"]
+class Hand(Protocol):
+    """What the simulated robot asks of a teacher, every control period."""
+
+    dt: float
+
+    def meant(
+        self, carried: str, objects: dict[str, FloatArray], ee_in_object: FloatArray
+    ) -> FloatArray | None:
+        """Where the end-effector should release ``carried``, if the teacher knows."""
+
+    def touch(
+        self,
+        t: float,
+        goal: FloatArray | None,
+        ee: FloatArray,
+        at_rest: bool,
+        meant: FloatArray | None,
+    ) -> Touch:
+        """The hand on the arm now."""
+
+
+#: Directions a person types: ``push +x`` and so on.
+AXES = {
+    f"{sign}{axis}": (1.0 if sign == "+" else -1.0) * np.eye(3)[i]
+    for i, axis in enumerate("xyz")
+    for sign in "+-"
+}
+
+
+@dataclass
+class KeyboardTeacher:
+    """A person at the simulated robot's keyboard (``--hands keyboard``).
+
+    ``push +x`` (``-x``, ``+y``, ... or ``push DX DY DZ``) pushes the arm 3 cm that
+    way for 0.8 s; ``move X Y Z`` (base frame, m) takes the arm there and holds it
+    until lira sends it a goal within 1 cm (or ``let go``).
+    """
+
+    dt: float = 0.01
+    _push: FloatArray | None = None
+    _push_start: float | None = None
+    _target: FloatArray | None = None
+    _held: FloatArray | None = None
+
+    def command(self, line: str) -> str:
+        """Take one typed line; what the teacher does, or how to type it."""
+        words = line.split()
+        try:
+            if words[:1] == ["push"] and len(words) in (2, 4):
+                d = AXES[words[1]] if len(words) == 2 else np.array([float(w) for w in words[1:]])
+                self._push = d / max(float(np.linalg.norm(d)), 1e-9)
+                return f"pushing towards {' '.join(f'{v:+.2f}' for v in self._push)}"
+            if words[:1] == ["move"] and len(words) == 4:
+                self._target = np.array([float(w) for w in words[1:]])
+                return "moving the arm there; it stays there until lira sends it a goal within 1 cm"
+        except (KeyError, ValueError):
+            pass
+        if words == ["let", "go"]:
+            self._target = None
+            return "let go"
+        return "type push +x|-x|+y|-y|+z|-z, push DX DY DZ, move X Y Z (m, base frame) or let go"
+
+    def meant(
+        self, carried: str, objects: dict[str, FloatArray], ee_in_object: FloatArray
+    ) -> FloatArray | None:
+        """A person says where by moving the arm, not in advance."""
+        return None
+
+    def touch(
+        self,
+        t: float,
+        goal: FloatArray | None,
+        ee: FloatArray,
+        at_rest: bool,
+        meant: FloatArray | None,
+    ) -> Touch:
+        """The hand as typed: a push under way, or the arm held at the place moved to."""
+        if self._push is not None and self._push_start is None:
+            self._push_start = t
+        if self._push_start is not None:
+            elapsed = t - self._push_start
+            if elapsed <= PUSH_TIME and self._push is not None:
+                return Touch(offset=PUSH_DEPTH * min(1.0, elapsed / 0.15) * self._push)
+            self._push, self._push_start = None, None
+        target = self._target
+        if target is None or (goal is not None and np.linalg.norm(goal - target) < RIGHT):
+            self._target, self._held = None, None
+            return Touch()
+        held = ee.copy() if self._held is None else self._held
+        step = target - held
+        distance = float(np.linalg.norm(step))
+        if distance > 1e-9:
+            held = held + step * min(1.0, MOVE_SPEED * self.dt / distance)
+        self._held = held
+        return Touch(held_at=held.copy())
+
+
+__all__ = ["Hand", "Hands", "KeyboardTeacher", "ScriptedTeacher", "Touch"]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -31,7 +32,7 @@ from ..recording.typesys import SCHEMA_FORMATS, codec_for
 from ..writing.typesys import TypeRegistry
 from .conventions import BASE_IN_WORLD
 from .franka_msgs import ERRORS, FRANKA_STATE, ROS1_TYPES
-from .hands import Hands, ScriptedTeacher
+from .hands import Hand, KeyboardTeacher, ScriptedTeacher
 from .motion import OPEN_WIDTH
 from .tasks import BOX, HOME, TASKS
 
@@ -104,7 +105,7 @@ class SimRobot:
         port: int = 0,
         ros: Literal[1, 2] = 2,
         franka: bool = False,
-        teacher: ScriptedTeacher | None = None,
+        teacher: Hand | None = None,
         speed: float = 0.3,
         rate: float = 100.0,
         jitter: float = 0.0,
@@ -381,9 +382,9 @@ def _arguments() -> argparse.Namespace:
     )
     parser.add_argument(
         "--hands",
-        choices=("push", "move", "none"),
+        choices=("push", "move", "keyboard", "none"),
         default="none",
-        help="the scripted teacher (stacking: box 1 on 2, 3 on 4, 5 on 6)",
+        help="the scripted teacher (stacking: box 1 on 2, 3 on 4, 5 on 6), or keyboard: type push +x, move X Y Z, let go",
     )
     parser.add_argument("--speed", type=float, default=0.3, help="m/s")
     parser.add_argument("--jitter", type=float, default=0.0, help="motion-capture noise (m)")
@@ -407,8 +408,10 @@ def main() -> None:
         }
     else:
         objects = task.scenes[args.scene] if args.scene in task.scenes else task.demos[0]
-    hands: Hands = args.hands
-    teacher = ScriptedTeacher(stacking_intent(), hands) if hands != "none" else None
+    keyboard = KeyboardTeacher() if args.hands == "keyboard" else None
+    teacher: Hand | None = keyboard
+    if args.hands in ("push", "move"):
+        teacher = ScriptedTeacher(stacking_intent(), args.hands)
     robot = SimRobot(
         objects,
         port=args.port,
@@ -424,8 +427,12 @@ def main() -> None:
         flush=True,
     )
     try:
-        while True:
-            time.sleep(0.5)
+        if keyboard is None:
+            while True:
+                time.sleep(0.5)
+        print(keyboard.command("help"), flush=True)
+        for line in sys.stdin:
+            print(keyboard.command(line), flush=True)
     except KeyboardInterrupt:
         pass
     finally:

@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import _thread
 import json
+import signal
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -17,8 +20,8 @@ import numpy as np
 from lira_cli.model import load_model
 from lira_cli.sim.robot import SimRobot
 from lira_cli.sim.tasks import HOME, TASKS
-from tests.live.servers import sim_robot
-from tests.live.test_robot import assert_stacked
+from tests.live.servers import old_bridge, sim_robot
+from tests.live.test_robot import assert_stacked, file_answers
 from tests.support import Lira, copy_task
 
 YES = '{"answer": "yes"}\n' * 6
@@ -180,3 +183,63 @@ def test_a_robot_without_execute_publishes_nothing(lira: Lira, stacking: Path) -
         assert robot.arm.goals == 0
     assert result.exit_code == 2
     assert "add --execute" in result.stderr
+
+
+def test_a_robot_that_does_not_get_there_or_does_not_grip_times_out(
+    lira: Lira, stacking: Path, tmp_path: Path
+) -> None:
+    task = copy_task(stacking, tmp_path)
+    with sim_robot(speed=0.001) as robot:
+        result = _query(lira, task, robot.address, "--motion-timeout", "1")
+    assert result.exit_code == 1
+    [line] = _error_lines(result.stderr)
+    assert "segment 1: the robot did not reach the goal within 1 s (--motion-timeout)" in line
+    assert [e["event"] for e in _events(result.stdout)][-3:] == ["hold", "error", "done"]
+    with sim_robot() as robot:
+        robot._act = lambda action: None  # type: ignore[method-assign]  # a gripper that ignores lira
+        result = _query(lira, task, robot.address, "--event-timeout", "1")
+    assert result.exit_code == 1
+    [line] = _error_lines(result.stderr)
+    assert "segment 1: no grasp seen on /joint_states within 1 s" in line
+
+
+def test_sigterm_while_moving_stops_as_ctrl_c_does(stacking: Path, tmp_path: Path) -> None:
+    task = copy_task(stacking, tmp_path)
+    with sim_robot(speed=0.1) as robot:
+        process = subprocess.Popen(
+            [sys.executable, "-m", "lira_cli", "query", str(task), "--scene", robot.address,
+             "--robot", robot.address, "--execute", "--protocol", "jsonl"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        deadline = time.monotonic() + 30.0
+        while robot.arm.goals < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.5)
+        process.send_signal(signal.SIGTERM)
+        stdout, stderr = process.communicate(timeout=30)
+        time.sleep(0.2)
+        assert robot.arm.goals == 2  # segment 1's goal, then the hold
+        assert robot.arm.goal is not None
+        assert np.linalg.norm(robot.arm.ee[:3, 3] - robot.arm.goal[:3, 3]) < 0.005
+    assert process.returncode == 130, stderr
+    assert [e["event"] for e in _events(stdout)][-2:] == ["hold", "done"]
+    assert "stopped after 0 questions" in stderr
+    assert "Traceback" not in stderr
+
+
+def test_the_scene_from_one_bridge_and_the_robot_behind_another(
+    lira: Lira, stacking: Path, tmp_path: Path
+) -> None:
+    task = copy_task(stacking, tmp_path)
+    [(questions, answers)] = file_answers(stacking, "label", ("scenario_4",))
+    stdin = "".join(json.dumps(a) + "\n" for a in answers)
+    with sim_robot("scenario_4", speed=0.6) as robot, old_bridge(robot.address) as relay:
+        result = lira(
+            "query", task, "--scene", robot.address, "--robot", relay, "--execute",
+            "--protocol", "jsonl", stdin=stdin,
+        )  # fmt: skip
+        assert result.exit_code == 0, result.stderr
+        assert_stacked(robot)
+    said = _events(result.stdout)
+    assert said[-1] == {"event": "done", "questions": questions, "written": str(task)}
+    assert sum(e["event"] == "gripper" for e in said) == 6

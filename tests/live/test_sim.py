@@ -1,0 +1,90 @@
+"""The simulated robot: a person's keyboard hand, its command line, and decoding ros2idl schemas."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import foxglove
+import numpy as np
+from rosbags.typesys import Stores, get_types_from_idl, get_typestore
+
+from lira_cli.live.client import FoxgloveClient
+from lira_cli.sim.hands import KeyboardTeacher
+from lira_cli.sim.tasks import HOME
+from tests.live.servers import sdk_server, sim_robot
+
+IDL = """module lab_msgs {
+  module msg {
+    struct Point3 {
+      double x;
+      double y;
+      double z;
+    };
+  };
+};
+"""
+
+
+def test_a_typed_push_and_move_act_on_the_simulated_arm() -> None:
+    teacher = KeyboardTeacher()
+    with sim_robot(teacher=teacher) as robot:
+        assert teacher.command("push +y").startswith("pushing towards")
+        time.sleep(0.4)
+        assert robot.arm.ee[1, 3] - HOME[1, 3] > 0.02  # pressed 3 cm towards +y
+        time.sleep(0.8)
+        assert np.allclose(robot.arm.ee[:3, 3], HOME[:3, 3])  # let go: back where it was held
+        assert "moving the arm" in teacher.command("move 0.4 0.1 0.3")
+        time.sleep(1.5)
+        assert np.allclose(robot.arm.ee[:3, 3], [0.4, 0.1, 0.3], atol=1e-6)
+        assert teacher.command("let go") == "let go"
+        assert "type push" in teacher.command("jump")
+
+
+def test_the_simulated_robot_runs_from_the_command_line() -> None:
+    process = subprocess.Popen(
+        [sys.executable, "-m", "lira_cli.sim.robot", "--port", "0", "--hands", "keyboard"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert process.stdout is not None
+        assert process.stdin is not None
+        first = process.stdout.readline()
+        assert first.startswith("simulated robot at ws://127.0.0.1:")
+        address = first.split()[3].rstrip(";")
+        client = FoxgloveClient(address)
+        assert "/vrpn_mocap/box_1/pose" in client.channels or client.wait_for(["/tf"], 3.0) == []
+        client.close()
+        assert "type push" in process.stdout.readline()
+        process.stdin.write("push +x\n")
+        process.stdin.flush()
+        assert process.stdout.readline().startswith("pushing towards +1.00")
+    finally:
+        process.terminate()
+        process.wait(10)
+
+
+def test_a_ros2idl_channel_decodes() -> None:
+    store = get_typestore(Stores.EMPTY)
+    store.register(get_types_from_idl(IDL))
+    point = store.types["lab_msgs/msg/Point3"](x=1.0, y=2.0, z=3.0)
+    payload = bytes(store.serialize_cdr(point, "lab_msgs/msg/Point3"))
+    with sdk_server() as (server, context):
+        schema = foxglove.Schema(name="lab_msgs/msg/Point3", encoding="ros2idl", data=IDL.encode())
+        channel = foxglove.Channel("/point", schema=schema, message_encoding="cdr", context=context)
+        client = FoxgloveClient(f"ws://127.0.0.1:{server.port}")
+        assert client.wait_for(["/point"], 3.0) == []
+        got: list[tuple[str, object]] = []
+        client.subscribe("/point", lambda msgtype, msg, at: got.append((msgtype, msg)))
+        time.sleep(0.2)
+        channel.log(payload)
+        deadline = time.monotonic() + 3.0
+        while not got and time.monotonic() < deadline:
+            time.sleep(0.02)
+        client.close()
+    [(msgtype, msg)] = got
+    assert msgtype == "lab_msgs/Point3"
+    assert (msg.x, msg.y, msg.z) == (1.0, 2.0, 3.0)  # type: ignore[attr-defined]
