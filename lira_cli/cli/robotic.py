@@ -90,6 +90,14 @@ class Robotic(FrontEnd):
             return self.inner.ask(session)
         pending = session.pending
         assert pending is not None
+        if not isinstance(self.inner, JsonLines):
+            how = (
+                "push the arm towards the right goal"
+                if self.mode == "push"
+                else "move the arm to the right goal and hold it there"
+            )
+            wait = self.robot.settings.feel.answer_wait
+            note_line(f"robot: {how}, or leave it at this goal for {wait:g} s for a yes")
         answer = self.robot.feel(pending.segment, self.mode)
         if answer.kind == "yes":
             self.at = tuple(pending.goal.position)

@@ -243,3 +243,33 @@ def test_the_scene_from_one_bridge_and_the_robot_behind_another(
     said = _events(result.stdout)
     assert said[-1] == {"event": "done", "questions": questions, "written": str(task)}
     assert sum(e["event"] == "gripper" for e in said) == 6
+
+
+def test_live_flags_that_cannot_work_are_usage_errors(lira: Lira, stacking: Path) -> None:
+    scene = Path(__file__).parents[2] / "sample_data" / "stacking" / "scenes" / "scenario_2.json"
+    cases = {
+        (
+            "--scene",
+            str(scene),
+            "--robot",
+            "ws://127.0.0.1:9",
+            "--execute",
+        ): "give --scene ws://HOST:PORT",
+        (
+            "--scene",
+            "ws://127.0.0.1:9",
+            "--robot",
+            "robot:9",
+            "--execute",
+        ): "give the robot's Foxglove bridge as ws://HOST:PORT",
+        ("--scene", "ws://127.0.0.1:9", "--push-time", "-1"): "--push-time must be greater than 0",
+    }
+    for flags, said in cases.items():
+        result = lira("query", stacking, *flags)
+        assert result.exit_code == 2, flags
+        assert said in result.stderr
+    result = lira("query", stacking, "--scene", "ws://127.0.0.1:9", "--wait", "1")
+    assert result.exit_code == 1
+    [line] = _error_lines(result.stderr)
+    assert line.startswith("lira: error: ws://127.0.0.1:9: cannot connect (")
+    assert line.endswith("is foxglove_bridge (or lira's simulated robot) running there?")
