@@ -81,6 +81,8 @@ class Robot:
         self.sent_at = 0.0
         self.held_since: float | None = None
         self.said_reached = False
+        #: Until when the arm was felt: an answer asked again is felt anew, not from the same push.
+        self.felt_until = 0.0
         self.client.advertise(settings.goal_topic, "geometry_msgs/PoseStamped")
         self.client.advertise(settings.action_topic, "std_msgs/String")
 
@@ -219,8 +221,15 @@ class Robot:
 
     def feel(self, segment: int, mode: Feedback) -> Answer:
         """The teacher's answer felt in the arm: a push, a move, or the goal held untouched (yes)."""
+        try:
+            return self._feel(segment, mode)
+        finally:
+            self.felt_until = time.monotonic()
+
+    def _feel(self, segment: int, mode: Feedback) -> Answer:
+        """Watch the arm from the goal sent (or the last answer felt) until it answers."""
         feel = self.settings.feel
-        since = self.sent_at
+        since = max(self.sent_at, self.felt_until)
         reached_at: float | None = None
         while True:
             self.client.check()
