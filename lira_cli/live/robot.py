@@ -30,6 +30,8 @@ from .state import LiveState
 
 #: How often (s) the robot loop looks at the live state.
 TICK = 0.02
+#: How long (s) after a gripper event the next segment waits.
+SETTLE = 0.3
 
 
 def workspace(model: TaskModel, margin: float) -> tuple[FloatArray, FloatArray]:
@@ -83,6 +85,7 @@ class Robot:
         self.said_reached = False
         #: Until when the arm was felt: an answer asked again is felt anew, not from the same push.
         self.felt_until = 0.0
+        self.force_bias = np.zeros(3)
         self.client.advertise(settings.goal_topic, "geometry_msgs/PoseStamped")
         self.client.advertise(settings.action_topic, "std_msgs/String")
 
@@ -115,6 +118,7 @@ class Robot:
             msg = f"segment {segment}: the goal {where} lies outside the workspace ({box} m, the demonstrated goals with --workspace-margin {self.settings.workspace_margin:g}); nothing was sent there"
             raise LiveError(msg)
         self.start = self.ee()[:3, 3].copy()
+        self.force_bias = self._force_now()
         self.client.publish(
             self.settings.goal_topic, _pose_fields(goal.position, goal.orientation, self.base)
         )
@@ -190,17 +194,26 @@ class Robot:
             )
             if any(kind == action for _, kind in events):
                 self.report({"event": "gripper", "segment": segment, "kind": action})
+                time.sleep(SETTLE)  # the fingers close (or open) fully; the scene settles
                 return
             if time.monotonic() - sent > self.settings.event_timeout:
                 msg = f"segment {segment}: no {action} seen on {self.state.roles.gripper} within {self.settings.event_timeout:g} s of publishing it on {self.settings.action_topic} (--event-timeout)"
                 raise LiveError(msg)
             time.sleep(TICK)
 
+    def _force_now(self) -> FloatArray:
+        """The force estimate just before a goal is sent (median of 0.3 s): its bias, say the
+        weight of what the arm carries, is no push."""
+        _, values = self.state.force.since(time.monotonic() - 0.3)
+        if not values:
+            return np.zeros(3)
+        return np.asarray(np.median(np.array(values, dtype=np.float64), axis=0), dtype=np.float64)
+
     def _push_signal(self, since: float) -> tuple[FloatArray, FloatArray, float, str]:
         feel = self.settings.feel
         if self.state.has_force:
             times, values = self.state.force.since(since)
-            forces = np.array(values, dtype=np.float64).reshape(-1, 3)
+            forces = np.array(values, dtype=np.float64).reshape(-1, 3) - self.force_bias
             return times, forces, feel.push_force, "force"
         assert self.start is not None
         assert self.sent is not None
@@ -281,8 +294,12 @@ class Robot:
         deadline = time.monotonic() + self.settings.motion_timeout
         while time.monotonic() < deadline:
             self.client.check()
-            times, signal, _, _ = self._push_signal(time.monotonic() - 0.1)
-            if len(times) and float(np.linalg.norm(signal, axis=1).max()) < threshold / 2:
+            # Let go (most samples of the last 0.4 s well below the threshold): the next
+            # goal's force bias is measured over 0.3 s, with no push in it.
+            since = time.monotonic() - 0.4
+            times, signal, _, _ = self._push_signal(since)
+            settled = len(times) > 3 and times[0] <= since + 0.1
+            if settled and float(np.median(np.linalg.norm(signal, axis=1))) < threshold / 2:
                 break
             time.sleep(TICK)
         d = (float(direction[0]), float(direction[1]), float(direction[2]))

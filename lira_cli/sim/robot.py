@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import sys
 import threading
 import time
@@ -27,10 +28,16 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..geometry.transforms import FloatArray, invert_transforms, pq_from_transforms
+from ..geometry.transforms import (
+    FloatArray,
+    invert_transforms,
+    normalize_quaternions,
+    pq_from_transforms,
+    transforms_from_pq,
+)
 from ..recording.typesys import SCHEMA_FORMATS, codec_for
 from ..writing.typesys import TypeRegistry
-from .conventions import BASE_IN_WORLD
+from .conventions import BASE_IN_WORLD, transform_fields
 from .franka_msgs import ERRORS, FRANKA_STATE, ROS1_TYPES
 from .hands import Hand, KeyboardTeacher, ScriptedTeacher
 from .motion import OPEN_WIDTH
@@ -56,15 +63,6 @@ def _fields(transform: FloatArray) -> dict[str, Any]:
 def _header(t: float, frame: str) -> dict[str, Any]:
     ns = round(t * 1e9)
     return {"stamp": {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}, "frame_id": frame}
-
-
-def _tf(t: float, parent: str, child: str, transform: FloatArray) -> dict[str, Any]:
-    f = _fields(transform)
-    return {
-        "header": _header(t, parent),
-        "child_frame_id": child,
-        "transform": {"translation": f["position"], "rotation": f["orientation"]},
-    }
 
 
 @dataclass
@@ -96,6 +94,8 @@ class SimRobot:
         rate: Control and publishing rate (Hz).
         jitter: Motion-capture noise (m, standard deviation) on every published pose.
         force_noise: Noise (N, standard deviation) of the force estimate.
+        load_weight: What a carried object adds to the force estimate (N, down), as an
+            unmodelled load does on a real arm.
     """
 
     def __init__(
@@ -110,6 +110,7 @@ class SimRobot:
         rate: float = 100.0,
         jitter: float = 0.0,
         force_noise: float = 0.0,
+        load_weight: float = 0.0,
         seed: int = 0,
         host: str = "127.0.0.1",
     ) -> None:
@@ -117,6 +118,7 @@ class SimRobot:
         self.ros, self.franka, self.teacher = ros, franka, teacher
         self.speed, self.dt, self.jitter, self.force_noise = speed, 1.0 / rate, jitter, force_noise
         self.rng = np.random.default_rng(seed)
+        self.load_weight = load_weight
         self.arm = Arm()
         self.lock = threading.Lock()
         if teacher is not None:
@@ -130,6 +132,7 @@ class SimRobot:
         self.encoding = "ros1" if ros == 1 else "cdr"
         self._decoders: dict[int, tuple[str, Any]] = {}
         self._held: FloatArray | None = None
+        self._grasped_at = np.full(3, np.nan)
         foxglove = importlib.import_module("foxglove")
         websocket = importlib.import_module("foxglove.websocket")
         self.context = foxglove.Context()
@@ -221,6 +224,7 @@ class SimRobot:
             )
             if np.linalg.norm(self.objects[nearest][:3, 3] - arm.ee[:3, 3]) < 0.04:
                 arm.carried = nearest
+                self._grasped_at = (arm.goal if arm.goal is not None else arm.ee)[:3, 3].copy()
                 arm.carried_in_ee = invert_transforms(arm.ee[np.newaxis])[0] @ self.objects[nearest]
                 arm.target_width = BOX
             else:
@@ -265,6 +269,8 @@ class SimRobot:
                     arm.carried, self.objects, arm.ee[:3, 3] - carried[:3, 3]
                 )
             goal = arm.goal[:3, 3] if arm.goal is not None else None
+            if goal is not None and np.allclose(goal, self._grasped_at):
+                goal = None  # where it grasped: the teacher judges the goals it is carried to
             touch = self.teacher.touch(now, goal, arm.ee[:3, 3], at_rest, meant)
             if touch.held_at is not None:
                 arm.ee[:3, 3] = touch.held_at
@@ -281,6 +287,7 @@ class SimRobot:
             arm.force = STIFFNESS * (arm.ee[:3, 3] - arm.equilibrium[:3, 3])
         if arm.carried is not None:
             self.objects[arm.carried] = arm.ee @ arm.carried_in_ee
+            arm.force = arm.force + np.array([0.0, 0.0, -self.load_weight])
         change = arm.target_width - arm.width
         arm.width += float(np.clip(change, -FINGER_SPEED * self.dt, FINGER_SPEED * self.dt))
 
@@ -301,10 +308,15 @@ class SimRobot:
             }
             out.append((f"/vrpn_mocap/{name}/pose", fields))
         ee = self._noisy(arm.ee)
-        out.append(("/tf", {"transforms": [_tf(t, "panda_link0", "panda_hand_tcp", ee)]}))
+        out.append(
+            ("/tf", {"transforms": [transform_fields(t, "panda_link0", "panda_hand_tcp", ee)]})
+        )
         if tick % 20 == 0:  # as a latched topic: late subscribers get it soon
             out.append(
-                ("/tf_static", {"transforms": [_tf(t, "world", "panda_link0", BASE_IN_WORLD)]})
+                (
+                    "/tf_static",
+                    {"transforms": [transform_fields(t, "world", "panda_link0", BASE_IN_WORLD)]},
+                )
             )
         names = ["panda_finger_joint1", "panda_finger_joint2"]
         out.append(
@@ -346,8 +358,6 @@ class SimRobot:
 
 
 def _matrix(p: tuple[float, float, float], q: tuple[float, float, float, float]) -> FloatArray:
-    from ..geometry.transforms import normalize_quaternions, transforms_from_pq  # noqa: PLC0415
-
     unit, _ = normalize_quaternions(np.array(q, dtype=np.float64))
     return np.asarray(transforms_from_pq(np.array(p, dtype=np.float64), unit)[0], dtype=np.float64)
 
@@ -393,10 +403,6 @@ def _arguments() -> argparse.Namespace:
 
 def main() -> None:
     """Serve the simulated robot until Ctrl-C."""
-    import json  # noqa: PLC0415
-
-    from ..geometry.transforms import transforms_from_pq  # noqa: PLC0415
-
     args = _arguments()
     task = TASKS[args.task]
     path = Path(args.scene)

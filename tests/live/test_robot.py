@@ -126,7 +126,10 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
     task = copy_task(stacking, tmp_path)
     # With a FrankaState end-effector, the arm's force estimate is the push (noisy, as is mocap).
     force = signal == "force"
-    noisy = {"franka": True, "force_noise": 1.0, "jitter": 0.001} if force else {}
+    # A carried box weighs 8 N in the force estimate (an unmodelled load): no push either.
+    noisy = (
+        {"franka": True, "force_noise": 1.0, "jitter": 0.001, "load_weight": 8.0} if force else {}
+    )
     extra = ("--ee", FRANKA_TOPIC) if force else ()
     with sim_robot("scenario_2", teacher=teacher, speed=0.6, **noisy) as robot:
         result = run_live(lira, task, robot, mode, "", *extra)
