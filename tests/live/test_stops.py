@@ -273,3 +273,25 @@ def test_live_flags_that_cannot_work_are_usage_errors(lira: Lira, stacking: Path
     [line] = _error_lines(result.stderr)
     assert line.startswith("lira: error: ws://127.0.0.1:9: cannot connect (")
     assert line.endswith("is foxglove_bridge (or lira's simulated robot) running there?")
+
+
+def test_a_live_scene_alone_is_queried_as_a_file_and_moves_nothing(
+    lira: Lira, stacking: Path, tmp_path: Path
+) -> None:
+    [(questions, answers)] = file_answers(stacking, "label", ("scenario_2",))
+    stdin = "".join(json.dumps(a) + "\n" for a in answers)
+    plan = tmp_path / "plan.json"
+    with sim_robot("scenario_2") as robot:
+        result = lira(
+            "query", stacking, "--scene", robot.address, "--protocol", "jsonl", "--dry-run",
+            "--plan", plan, stdin=stdin,
+        )  # fmt: skip
+        assert robot.arm.goals == 0
+        assert robot.arm.actions == []
+    assert result.exit_code == 0, result.stderr
+    said = _events(result.stdout)
+    assert said[-1] == {"event": "done", "questions": questions, "written": None}
+    assert not any(e["event"] in ("goal_sent", "hold") for e in said)
+    written = json.loads(plan.read_text())
+    assert written["scene"] == robot.address
+    assert [s["frames"][0] for s in written["segments"]][1::2] == [["box_2"], ["box_4"], ["box_6"]]
