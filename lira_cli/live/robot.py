@@ -86,20 +86,31 @@ class Robot:
         #: Until when the arm was felt: an answer asked again is felt anew, not from the same push.
         self.felt_until = 0.0
         self.force_bias = np.zeros(3)
+        self._check_roles()
         self.client.advertise(settings.goal_topic, "geometry_msgs/PoseStamped")
         self.client.advertise(settings.action_topic, "std_msgs/String")
+
+    def _check_roles(self) -> None:
+        """The robot's own topics must be there before anything is published."""
+        roles = self.state.roles
+        needed = {"end-effector (--ee)": roles.ee.name if roles.ee.kind == "topic" else None,
+                  "gripper": roles.gripper or None}  # fmt: skip
+        for role, topic in needed.items():
+            if topic is not None and topic not in self.client.channels:
+                msg = f"{self.client.url}: the server does not advertise the {role} topic {topic} of the task"
+                raise LiveError(msg)
 
     def ee(self) -> FloatArray:
         """The latest end-effector pose (waits for the first one).
 
         Raises:
-            LiveError: No end-effector pose within the motion timeout.
+            LiveError: No end-effector pose within ``wait`` seconds.
         """
-        deadline = time.monotonic() + self.settings.motion_timeout
+        deadline = time.monotonic() + self.settings.wait
         while not self.state.ee.values:
             self.client.check()
             if time.monotonic() > deadline:
-                msg = f"{self.client.url}: no end-effector pose from {self.state.roles.ee} within {self.settings.motion_timeout:g} s"
+                msg = f"{self.client.url}: no end-effector pose from {self.state.roles.ee} within {self.settings.wait:g} s (the task's ee role; --ee names another, --wait waits longer)"
                 raise LiveError(msg)
             time.sleep(TICK)
         return np.asarray(self.state.ee.values[-1], dtype=np.float64)

@@ -295,3 +295,22 @@ def test_a_live_scene_alone_is_queried_as_a_file_and_moves_nothing(
     written = json.loads(plan.read_text())
     assert written["scene"] == robot.address
     assert [s["frames"][0] for s in written["segments"]][1::2] == [["box_2"], ["box_4"], ["box_6"]]
+
+
+def test_a_robot_without_the_tasks_gripper_topic_is_one_line_before_anything_moves(
+    lira: Lira, stacking: Path, tmp_path: Path
+) -> None:
+    task = copy_task(stacking, tmp_path)
+    with sim_robot() as robot:
+        publish = robot.publish
+        robot.publish = lambda topic, fields: (  # type: ignore[method-assign]
+            None if topic == "/joint_states" else publish(topic, fields)
+        )
+        robot.channels["/joint_states"][0].close()  # unadvertised: no gripper on this bridge
+        result = _query(lira, task, robot.address)
+        assert robot.arm.goals == 0
+    assert result.exit_code == 1
+    [line] = _error_lines(result.stderr)
+    assert line.endswith(
+        "the server does not advertise the gripper topic /joint_states of the task"
+    )
