@@ -210,6 +210,7 @@ def _help_values() -> dict[str, str]:
     from ..demo.events import CHANGE_FRACTION
     from ..demo.settings import Settings
     from ..extract.poses import POSE_READERS
+    from ..live.settings import FeelSettings, RobotSettings
     from ..model.answers import ANSWERS
     from ..model.kinds import Feedback
     from ..parallel import WORKER_BYTES
@@ -222,6 +223,8 @@ def _help_values() -> dict[str, str]:
         "worker_mib": str(WORKER_BYTES // 2**20),
         "move_factor": f"{MOVE_FACTOR:g}",
         "width_change_percent": f"{100 * CHANGE_FRACTION:g}",
+        **_defaults(RobotSettings),
+        **_defaults(FeelSettings),
         "pose_types": ", ".join(short[:-1]) + " or " + short[-1],
         "feedback_modes": ", ".join(
             f"{mode} ({ANSWERS.offered_text(mode)})" for mode in get_args(Feedback)

@@ -1,0 +1,159 @@
+"""lira query --robot against the simulated robot: the user study's scenarios 2 to 4 resolved live,
+in each feedback mode, by a teacher who only answers at the protocol (label) or only pushes and
+moves the arm (push, move)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from lira_cli.demo.roles import RoleSpec
+from lira_cli.model import Feedback, load_model
+from lira_cli.query import QuerySettings, Session, load_scene
+from lira_cli.sim.hands import Hands, ScriptedTeacher
+from lira_cli.sim.robot import FRANKA_TOPIC, SimRobot, stacking_intent
+from lira_cli.sim.tasks import BOX
+from tests.live.servers import sim_robot
+from tests.query.teacher import answer, rule_answer, truth
+from tests.support import SAMPLES, Lira, copy_task
+
+SCENARIOS = ("scenario_2", "scenario_3", "scenario_4")
+#: Faster than a person would let a robot move, so that the tests take seconds.
+FAST = ("--answer-wait", "1.0", "--move-rest", "0.6")
+
+
+def file_answers(
+    task: Path,
+    mode: Feedback,
+    scenarios: tuple[str, ...] = SCENARIOS,
+    meant: dict[int, list[str]] | None = None,
+    rules: bool = False,
+) -> list[tuple[int, list[dict[str, Any]]]]:
+    """The same queries on the JSON scenes, one after the other: questions and protocol answers.
+
+    On a robot lira asks segment by segment (``rules=False``); a live scene without a robot is
+    queried exactly as a file is, rule questions included."""
+    model = load_model(task)
+    meant = meant or truth("stacking")
+    out = []
+    for scenario in scenarios:
+        scene = load_scene(SAMPLES / "stacking" / "scenes" / f"{scenario}.json", RoleSpec())
+        session = Session(model, scene, QuerySettings(feedback=mode, rules=rules))
+        session.start()
+        answers = []
+        while session.pending is not None or session.pending_rule is not None:
+            if session.pending_rule is not None:
+                given = rule_answer(session, session.pending_rule, meant, mode)
+            else:
+                assert session.pending is not None
+                given = answer(session, session.pending, meant, mode)
+            answers.append(
+                given.model_dump(exclude_none=True, exclude={"kind"}) | {"answer": given.kind}
+            )
+            session.answer(given)
+        out.append((session.questions, answers))
+        model = session.model
+    return out
+
+
+def events(stdout: str) -> list[dict[str, Any]]:
+    """The protocol's events."""
+    return [json.loads(line) for line in stdout.splitlines() if line.strip()]
+
+
+def assert_stacked(robot: SimRobot, intent: dict[str, str] | None = None) -> None:
+    """Every object ends within 1 cm of where the teacher meant: on top of its target."""
+    for top, bottom in (intent or stacking_intent()).items():
+        meant = robot.objects[bottom][:3, 3] + [0.0, 0.0, BOX]
+        assert np.linalg.norm(robot.objects[top][:3, 3] - meant) < 0.01, (top, bottom)
+
+
+def run_live(
+    lira: Lira, task: Path, robot: SimRobot, mode: Feedback, stdin: str = "", *extra: str
+) -> Any:
+    return lira(
+        "query", task, "--scene", robot.address, "--robot", robot.address, "--execute",
+        "--feedback", mode, "--protocol", "jsonl", *FAST, *extra, stdin=stdin,
+    )  # fmt: skip
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["label", "push", "move"])
+def test_the_user_study_resolved_live_asks_as_often_as_on_files(
+    lira: Lira, stacking: Path, tmp_path: Path, mode: Feedback
+) -> None:
+    task = copy_task(stacking, tmp_path)
+    expected = file_answers(stacking, mode)
+    for scenario, (questions, answers) in zip(SCENARIOS, expected, strict=True):
+        hands = "none" if mode == "label" else mode
+        teacher = ScriptedTeacher(stacking_intent(), hands)
+        with sim_robot(scenario, teacher=teacher, speed=0.6) as robot:
+            stdin = "".join(json.dumps(a) + "\n" for a in answers) if mode == "label" else ""
+            result = run_live(lira, task, robot, mode, stdin)
+            assert result.exit_code == 0, (scenario, result.stdout[-3000:], result.stderr)
+            said = events(result.stdout)
+            written = (
+                str(task) if questions else None
+            )  # a query that changes nothing writes nothing
+            assert said[-1] == {"event": "done", "questions": questions, "written": written}
+            kinds = [e["event"] for e in said]
+            assert kinds.count("action") == 6
+            assert kinds.count("gripper") == 6
+            felt = {"push": "push", "move": "moved"}.get(mode)
+            if felt:  # every correction was felt in the arm, none was typed
+                assert kinds.count(felt) == sum(a["answer"] == mode for a in answers)
+            assert_stacked(robot)
+    history = load_model(task).history
+    assert len(history) == sum(q for q, _ in expected)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("mode", "signal"), [("push", "displacement"), ("push", "force"), ("move", None)]
+)
+def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
+    lira: Lira, stacking: Path, tmp_path: Path, mode: Feedback, signal: str | None
+) -> None:
+    # Box 5 goes where the demonstration put it in the robot's own coordinates (the base
+    # frame's candidate), not on box 6 as the priors propose first.
+    model = load_model(stacking)
+    spot = next(
+        np.array(c.relative_goal.position)
+        for c in model.segments[5].candidates
+        if c.frames == [model.base_frame]
+    )
+    hands: Hands = "push" if mode == "push" else "move"
+    teacher = ScriptedTeacher(stacking_intent(), hands, spots={"box_5": spot})
+    meant = {**truth("stacking"), 6: [model.base_frame]}
+    [(questions, answers)] = file_answers(stacking, mode, ("scenario_2",), meant)
+    corrections = sum(a["answer"] == mode for a in answers)
+    assert corrections >= 1
+    task = copy_task(stacking, tmp_path)
+    # With a FrankaState end-effector, the arm's force estimate is the push (noisy, as is mocap).
+    force = signal == "force"
+    # A carried box weighs 8 N in the force estimate (an unmodelled load): no push either.
+    noisy = (
+        {"franka": True, "force_noise": 1.0, "jitter": 0.001, "load_weight": 8.0} if force else {}
+    )
+    extra = ("--ee", FRANKA_TOPIC) if force else ()
+    with sim_robot("scenario_2", teacher=teacher, speed=0.6, **noisy) as robot:
+        result = run_live(lira, task, robot, mode, "", *extra)
+        assert result.exit_code == 0, (result.stdout[-3000:], result.stderr)
+        said = events(result.stdout)
+        assert said[-1] == {"event": "done", "questions": questions, "written": str(task)}
+        felt = [e for e in said if e["event"] == ("push" if mode == "push" else "moved")]
+        assert len(felt) == corrections
+        if signal:
+            assert {e["signal"] for e in felt} == {signal}
+        assert_stacked(robot, {k: v for k, v in stacking_intent().items() if k != "box_5"})
+        # Grasped 2 cm below its top: the box's frame stands 2 cm above the end-effector.
+        assert (
+            np.linalg.norm(robot.objects["box_5"][:3, 3] - (spot + np.array([0.0, 0.0, 0.02])))
+            < 0.01
+        )
+    kinds = [h.answer.kind for h in load_model(task).history]
+    assert kinds == [a["answer"] for a in answers]
