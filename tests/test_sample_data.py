@@ -52,7 +52,7 @@ def test_box_stacking_keeps_both_stacked_boxes_and_drops_the_base(
 
 def _leaves(value: Any) -> Iterator[Any]:
     """A decoded message's fields, depth first: numbers, strings and arrays."""
-    if isinstance(value, np.ndarray) or isinstance(value, (str, bytes, int, float)):
+    if isinstance(value, (np.ndarray, str, bytes, int, float)):
         yield value
     elif isinstance(value, (list, tuple)):
         for item in value:
@@ -72,7 +72,8 @@ def _same_messages(shipped: Path, fresh: Path) -> None:
         assert old.topics() == new.topics(), shipped
         topics = [t.topic for t in old.topics()]
         for a, b in zip_longest(old.messages(topics), new.messages(topics)):
-            assert a is not None and b is not None, shipped
+            assert a is not None, (shipped, "made again with a message more")
+            assert b is not None, (shipped, "made again with a message fewer")
             assert (a.topic, a.time, a.msgtype) == (b.topic, b.time, b.msgtype), shipped
             for x, y in zip_longest(_leaves(a.data), _leaves(b.data)):
                 if isinstance(x, (float, np.ndarray)):
