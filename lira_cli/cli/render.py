@@ -231,6 +231,8 @@ def history_table(model: TaskModel) -> Table:
             answer += " (rule confirmed)" if entry.answer.kind == "yes" else " (rule refused)"
         elif entry.by_rule is not None:
             answer += f" (through the rule of answer {numbers.get(entry.by_rule, '?')})"
+        if entry.sent is not None:
+            answer += " (on the robot, at {:.3f} {:.3f} {:.3f})".format(*entry.sent.position)
         table.add_row(
             str(number), entry.timestamp, entry.scene, segment, proposed, answer, eliminated
         )

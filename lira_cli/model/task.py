@@ -289,6 +289,12 @@ class HistoryEntry(_Model):
         ge=1,
         description="A yes given through the confirmed rule with this id, not asked on its own.",
     )
+    sent: Pose | None = Field(
+        default=None,
+        description="On a robot (--robot --execute): the goal sent to the robot for this "
+        "question, in the base frame (the proposed group's goal), at which the answer was given "
+        "or felt; null on a file or a live scene alone.",
+    )
 
 
 class PlanSegment(_Model):

@@ -190,9 +190,12 @@ class Session:
         decision, eliminated = q.apply(answer)
         if isinstance(decision, Refuse):
             return [Invalid(decision.message), self.pending]
-        self.model.history.append(
-            q.history_entry(self.scene.source, self.settings.feedback, proposed, answer, eliminated)
+        entry = q.history_entry(
+            self.scene.source, self.settings.feedback, proposed, answer, eliminated
         )
+        if self.live:  # the robot was sent the proposed goal before the answer
+            entry = entry.model_copy(update={"sent": self.pending.goal})
+        self.model.history.append(entry)
         self.pending = None
         if isinstance(decision, Skip):
             return self._run(self._resolve(q, None))

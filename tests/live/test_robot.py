@@ -84,7 +84,7 @@ def run_live(
 @pytest.mark.slow
 @pytest.mark.parametrize("mode", ["label", "push", "move"])
 def test_the_user_study_resolved_live_asks_as_often_as_on_files(
-    lira: Lira, stacking: Path, tmp_path: Path, mode: Feedback
+    lira: Lira, stacking: Path, tmp_path: Path, mode: Feedback, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     task = copy_task(stacking, tmp_path)
     expected = file_answers(stacking, mode)
@@ -107,8 +107,16 @@ def test_the_user_study_resolved_live_asks_as_often_as_on_files(
             if felt:  # every correction was felt in the arm, none was typed
                 assert kinds.count(felt) == sum(a["answer"] == mode for a in answers)
             assert_stacked(robot)
+            # Each answer of this scene is recorded with the goal the robot was sent for it.
+            sent = [(e["segment"], e["goal"]) for e in said if e["event"] == "goal_sent"]
+            for entry in load_model(task).history[-questions:] if questions else []:
+                assert entry.sent is not None
+                assert (entry.segment, entry.sent.model_dump(mode="json")) in sent
     history = load_model(task).history
     assert len(history) == sum(q for q, _ in expected)
+    monkeypatch.setenv("COLUMNS", "400")  # one line a row
+    shown = lira("history", task)
+    assert shown.stdout.count("(on the robot, at ") == len(history), shown.stdout
 
 
 @pytest.mark.slow
