@@ -17,7 +17,7 @@ from typer.testing import CliRunner, Result
 
 from lira_cli.cli import app
 from lira_cli.geometry.transforms import FloatArray
-from lira_cli.model import Pose
+from lira_cli.model import Parameters, Pose
 from lira_cli.sim import Container, write_recording
 from lira_cli.sim.conventions import Msg, franka_ros1, ros2_tf
 from lira_cli.sim.motion import Demonstrator, Timeline, pose, translate
@@ -141,6 +141,21 @@ def sample_demos(name: str) -> list[Path]:
 def sample_flags(name: str) -> list[str]:
     """Flags each sample is learned with (as in sample_data/README.md)."""
     return ["--pairs"] if name == "cucumber_box" else []
+
+
+def fixed_parameters(variance_tolerance: float = 0.001) -> Parameters:
+    """The learning parameters of hand-built tasks: thresholds given, no pairs."""
+    return Parameters(
+        closed_below=None,
+        open_above=None,
+        width_change=0.01,
+        min_dwell=0.1,
+        min_displacement=0.01,
+        manipulation_distance=0.02,
+        variance_tolerance=variance_tolerance,
+        max_gap=0.5,
+        pairs=False,
+    )
 
 
 # --- The CLI in-process ----------------------------------------------------------

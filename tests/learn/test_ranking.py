@@ -10,9 +10,10 @@ from scipy.special import fdtri
 
 from lira_cli.learn.pipeline import build_segments
 from lira_cli.learn.ranking import keep_ratio
-from lira_cli.model import Demonstration, DemoRoles, DemoSegment, Parameters, Pose
+from lira_cli.model import Demonstration, DemoRoles, DemoSegment, Pose
 from tests.support import (
     Lira,
+    fixed_parameters,
     learn_task,
     load,
     one_box_demo,
@@ -100,17 +101,7 @@ def _placed_demos(variances: dict[str, float], n: int) -> list[Demonstration]:
 
 def _ranked(variances: dict[str, float], n: int, tolerance: float) -> dict[str, tuple[str, object]]:
     """``{frame: (status, reason)}`` of the segment learned from :func:`_placed_demos`."""
-    parameters = Parameters(
-        closed_below=None,
-        open_above=None,
-        width_change=0.01,
-        min_dwell=0.1,
-        min_displacement=0.01,
-        manipulation_distance=0.02,
-        variance_tolerance=tolerance,
-        max_gap=0.5,
-        pairs=False,
-    )
+    parameters = fixed_parameters(tolerance)
     demos = _placed_demos(variances, n)
     (segment,) = build_segments(demos, ["panda_link0", *variances], "panda_link0", parameters)
     found = {c.frames[0]: c for c in segment.candidates}

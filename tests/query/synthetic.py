@@ -13,13 +13,13 @@ from lira_cli.model import (
     Demonstration,
     DemoRoles,
     DemoSegment,
-    Parameters,
     Pose,
     Reason,
     Segment,
     TaskModel,
     save_model,
 )
+from tests.support import fixed_parameters
 
 IDENTITY = (0.0, 0.0, 0.0, 1.0)
 BASE = "base"
@@ -79,17 +79,7 @@ def task(segments: Sequence[tuple[Action, list[Candidate]]], n_demos: int = 1) -
     return TaskModel(
         base_frame=BASE,
         frames=frames,
-        parameters=Parameters(
-            closed_below=None,
-            open_above=None,
-            width_change=0.01,
-            min_dwell=0.1,
-            min_displacement=0.01,
-            manipulation_distance=0.02,
-            variance_tolerance=0.001,
-            max_gap=0.5,
-            pairs=False,
-        ),
+        parameters=fixed_parameters(),
         demonstrations=demos,
         segments=[
             Segment(

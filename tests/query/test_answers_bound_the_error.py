@@ -11,13 +11,13 @@ from lira_cli.model import (
     Demonstration,
     DemoRoles,
     DemoSegment,
-    Parameters,
     Pose,
     Segment,
     TaskModel,
 )
 from lira_cli.query import QuerySettings, Resolved, Scene, Session
 from lira_cli.sim.motion import pose
+from tests.support import fixed_parameters
 
 IDENTITY = (0.0, 0.0, 0.0, 1.0)
 
@@ -59,17 +59,7 @@ def _task(offsets: dict[str, tuple[float, float, float]]) -> TaskModel:
     return TaskModel(
         base_frame="base",
         frames=frames,
-        parameters=Parameters(
-            closed_below=None,
-            open_above=None,
-            width_change=0.01,
-            min_dwell=0.1,
-            min_displacement=0.01,
-            manipulation_distance=0.02,
-            variance_tolerance=0.001,
-            max_gap=0.5,
-            pairs=False,
-        ),
+        parameters=fixed_parameters(),
         demonstrations=[demo],
         segments=[
             Segment(
