@@ -157,6 +157,26 @@ def test_modules_and_functions_stay_small(path: Path) -> None:
         assert body <= most_body, f"{path.relative_to(PACKAGE)}: {name} has a body of {body} lines"
 
 
+@pytest.mark.parametrize("command", [[], ["simulate"], ["history"], ["inspect"]])
+def test_help_is_shown_without_numpy_or_scipy(command: list[str]) -> None:
+    """Help fills in the settings' defaults from modules that load none of the core (typer
+    itself loads pydantic for a command's help; the help of learn, topics and query names the
+    end-effector types of the readers' registry, which loads numpy)."""
+    import subprocess
+    import sys
+
+    heavy = ("numpy", "scipy", "mcap", "rosbags") + (() if command else ("pydantic",))
+    code = (
+        "import sys\nfrom lira_cli.cli import app\n"
+        f"try:\n    app({[*command, '--help']!r})\nexcept SystemExit:\n    pass\n"
+        f"print(sorted(m for m in {heavy!r} if m in sys.modules), file=sys.stderr)"
+    )
+    shown = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert "Usage: lira" in shown.stdout
+    assert "{" not in shown.stdout
+    assert shown.stderr.strip() == "[]"
+
+
 def test_the_command_line_loads_none_of_the_core_before_a_command_runs() -> None:
     """``lira --help`` and parser errors answer before numpy, scipy or pydantic load."""
     import subprocess

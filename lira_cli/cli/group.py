@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import difflib
 import os
+import re
 import signal
 import sys
 import threading
@@ -107,16 +108,19 @@ def _wants_help(argv: Sequence[str]) -> bool:
     )
 
 
-def help_defaults(group: TyperGroup) -> None:
-    """Put the settings' defaults and the registries' names (``{name}``) into every help text."""
-    values = HELP_VALUES()
+def help_defaults(group: TyperGroup, argv: Sequence[str]) -> None:
+    """Put the settings' defaults and the registries' names (``{name}``) into the help texts
+    of the commands named in ``argv`` (``lira --help`` shows no option's help: none)."""
     ctx = typer.Context(group, info_name="lira")
-    for name in group.list_commands(ctx):
-        command = group.get_command(ctx, name)
-        for param in command.params if command is not None else []:
-            text = getattr(param, "help", None)
-            if text and "{" in text:
-                param.help = fill_help(text, values)  # type: ignore[attr-defined]
+    named = [group.get_command(ctx, a) for a in argv if a in group.list_commands(ctx)]
+    params = [(p, getattr(p, "help", None) or "") for c in named if c for p in c.params]
+    wanted = {m for _, text in params for m in re.findall(r"\{(\w+)\}", text)}
+    if not wanted:
+        return
+    values = HELP_VALUES(wanted)
+    for param, text in params:
+        if "{" in text:
+            param.help = fill_help(text, values)  # type: ignore[attr-defined]
 
 
 class LiraGroup(TyperGroup):
@@ -146,7 +150,7 @@ class LiraGroup(TyperGroup):
         use_flags(flag_names(self))
         word_metavars(self)
         if _wants_help(argv):
-            help_defaults(self)
+            help_defaults(self, argv)
         if not argv:
             # No command: the overview, as `lira --help` prints it.
             typer.echo(self.get_help(typer.Context(self, info_name=prog_name or "lira")))

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
@@ -204,20 +204,18 @@ def _defaults(settings: type) -> dict[str, str]:
     }
 
 
-def _help_values() -> dict[str, str]:
+def _help_values(wanted: Collection[str]) -> dict[str, str]:
+    """The values of the ``{name}`` placeholders in ``wanted`` (and the cheap others)."""
     from typing import get_args
 
-    from ..demo.events import CHANGE_FRACTION
-    from ..demo.settings import Settings
-    from ..extract.poses import POSE_READERS
+    from ..demo.settings import CHANGE_FRACTION, Settings
     from ..live.settings import FeelSettings, RobotSettings
     from ..model.answers import ANSWERS
     from ..model.kinds import Feedback
     from ..parallel import WORKER_BYTES
     from ..query.settings import MOVE_FACTOR, QuerySettings
 
-    short = [t.split("/")[-1] for t in POSE_READERS]
-    return {
+    values = {
         **_defaults(Settings),
         **_defaults(QuerySettings),
         "worker_mib": str(WORKER_BYTES // 2**20),
@@ -225,15 +223,20 @@ def _help_values() -> dict[str, str]:
         "width_change_percent": f"{100 * CHANGE_FRACTION:g}",
         **_defaults(RobotSettings),
         **_defaults(FeelSettings),
-        "pose_types": ", ".join(short[:-1]) + " or " + short[-1],
         "feedback_modes": ", ".join(
             f"{mode} ({ANSWERS.offered_text(mode)})" for mode in get_args(Feedback)
         ),
     }
+    if "pose_types" in wanted:  # the readers' registry loads numpy and the containers
+        from ..extract.poses import POSE_READERS
+
+        short = [t.split("/")[-1] for t in POSE_READERS]
+        values["pose_types"] = ", ".join(short[:-1]) + " or " + short[-1]
+    return values
 
 
 #: Values the help texts name as ``{name}``, computed when help is shown.
-HELP_VALUES: Callable[[], dict[str, str]] = _help_values
+HELP_VALUES: Callable[[Collection[str]], dict[str, str]] = _help_values
 
 
 def fill_help(text: str, values: dict[str, str]) -> str:

@@ -26,11 +26,10 @@ import numpy.typing as npt
 from ..errors import DataError, UsageError
 from ..geometry.tracks import GripperTrack
 from ..geometry.transforms import FloatArray
+from .settings import CHANGE_FRACTION
 
 #: A width range narrower than this has no events to find (m).
 MIN_WIDTH_RANGE = 0.002
-#: Default width change as a fraction of the observed width range.
-CHANGE_FRACTION = 0.15
 #: The width change is at least this many times the sensor noise.
 NOISE_FACTOR = 5.0
 

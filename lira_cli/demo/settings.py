@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+#: Default width change as a fraction of the observed width range (automatic detection).
+CHANGE_FRACTION = 0.15
+
 
 @dataclass(frozen=True)
 class Settings:

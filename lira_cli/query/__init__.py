@@ -6,11 +6,39 @@
 scene on (carried frames); ``session`` is the state machine front ends drive.
 """
 
-from .events import Ask, AskRule, Done, Event, Invalid, Resolved
-from .grouping import Group, group_goals, project_goals
-from .scene import Scene, load_scene
-from .session import Session
-from .settings import QuerySettings
+import importlib
+from typing import TYPE_CHECKING, Any
+
+# Each name loads on first use from the first of _HOMES that has it, so that the help of
+# ``lira query`` reads ``settings`` without numpy and scipy.
+if TYPE_CHECKING:
+    from .events import Ask as Ask
+    from .events import AskRule as AskRule
+    from .events import Done as Done
+    from .events import Event as Event
+    from .events import Invalid as Invalid
+    from .events import Resolved as Resolved
+    from .grouping import Group as Group
+    from .grouping import group_goals as group_goals
+    from .grouping import project_goals as project_goals
+    from .scene import Scene as Scene
+    from .scene import load_scene as load_scene
+    from .session import Session as Session
+    from .settings import QuerySettings as QuerySettings
+
+#: The modules the names above live in, searched in this order.
+_HOMES = ("settings", "events", "grouping", "scene", "session")
+
+
+def __getattr__(name: str) -> Any:
+    if name in __all__:
+        for home in _HOMES:
+            module = importlib.import_module(f".{home}", __name__)
+            if name in vars(module):
+                return vars(module)[name]
+    msg = f"module {__name__!r} has no attribute {name!r}"
+    raise AttributeError(msg)
+
 
 __all__ = [
     "Ask",
