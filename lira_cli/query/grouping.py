@@ -168,6 +168,42 @@ class Group:
         return self.members[0]
 
 
+@dataclass(frozen=True)
+class Grouped:
+    """A grouping of some of a segment's placed candidates.
+
+    Attributes:
+        taken: ``(n,)`` the rows grouped.
+        labels: ``(n,)`` each row's group (-1 for rows not taken).
+        groups: The groups, in the order they were formed (rank order).
+        key: The grouping radius and angle it was made with.
+    """
+
+    taken: BoolArray
+    labels: IntArray
+    groups: list[Group]
+    key: tuple[float, float | None]
+
+    def without(self, taken: BoolArray) -> Grouped | None:
+        """The same grouping of fewer rows, when the rows left out are whole groups; else None.
+
+        Greedy balls formed in rank order: a group's members never become centres, so
+        taking whole groups away leaves every other group as it was (centre, members,
+        weight). An answer that eliminates the group proposed regroups at no cost.
+        """
+        if (taken & ~self.taken).any():
+            return None
+        gone = np.unique(self.labels[self.taken & ~taken])
+        if np.isin(self.labels[taken], gone).any():
+            return None
+        keep = np.ones(len(self.groups), dtype=bool)
+        keep[gone] = False
+        renumber = np.cumsum(keep) - 1
+        labels = np.where(taken, renumber[np.maximum(self.labels, 0)], -1)
+        groups = [g for g, kept in zip(self.groups, keep.tolist(), strict=True) if kept]
+        return Grouped(taken, labels, groups, self.key)
+
+
 @dataclass
 class Placed:
     """The candidates of a segment that can be placed in the scene.
@@ -182,6 +218,7 @@ class Placed:
         supports: ``(n,)`` one number per set of moving frames a candidate depends on.
         variances: ``(n,)`` their variances (inf with one demonstration).
         order: Rows from the best ranked, once :func:`rank_order` has been asked.
+        grouped: The last grouping :func:`candidate_groups` made of these candidates.
     """
 
     indices: IntArray
@@ -193,6 +230,7 @@ class Placed:
     supports: IntArray
     variances: FloatArray
     order: IntArray | None = None
+    grouped: Grouped | None = None
 
     def rows(self, candidates: Collection[int]) -> IntArray:
         """Rows of these candidate indices."""
@@ -289,6 +327,15 @@ def candidate_groups(
         return []
     taken = np.zeros(len(placed.indices), dtype=bool)
     taken[rows] = True
+    key = (settings.group_radius, settings.grouping_angle)
+    before = placed.grouped
+    if before is not None and before.key == key:
+        if np.array_equal(before.taken, taken):
+            return list(before.groups)
+        fewer = before.without(taken)
+        if fewer is not None:
+            placed.grouped = fewer
+            return list(fewer.groups)
     ranked = rank_order(placed)
     order = ranked[taken[ranked]]
     local = np.full(len(placed.indices), -1, dtype=np.int64)
@@ -324,25 +371,26 @@ def candidate_groups(
                 doubtful=bool(doubtful[label]),
             )
         )
-    return groups
+    placed.grouped = Grouped(taken, labels, groups, key)
+    return list(groups)
 
 
 def proposal_order(groups: Sequence[Group]) -> list[int]:
     """Groups from the most likely: the demonstrations' choice, prior weight, size, variance.
 
     Asking in order of decreasing probability minimises the expected number of
-    yes/no questions; with equal priors that is the largest group first.
+    yes/no questions; with equal priors that is the largest group first. Ties go to
+    the group with the first candidate in the model's order.
     """
-    return sorted(
-        range(len(groups)),
-        key=lambda g: (
-            groups[g].doubtful,
-            -groups[g].weight,
-            -len(groups[g].members),
-            groups[g].variance,
-            min(groups[g].members),
-        ),
-    )
+    n = len(groups)
+    doubtful = np.fromiter((g.doubtful for g in groups), dtype=bool, count=n)
+    weight = np.fromiter((g.weight for g in groups), dtype=np.float64, count=n)
+    size = np.fromiter((len(g.members) for g in groups), dtype=np.int64, count=n)
+    variance = np.fromiter((g.variance for g in groups), dtype=np.float64, count=n)
+    first = np.fromiter((min(g.members) for g in groups), dtype=np.int64, count=n)
+    # lexsort sorts by the last key first.
+    order: list[int] = np.lexsort((first, variance, -size, -weight, doubtful)).tolist()
+    return order
 
 
 def likeliest_as_demonstrated(model: TaskModel) -> dict[int, tuple[list[str], float]]:

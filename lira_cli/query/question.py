@@ -45,6 +45,7 @@ class Question:
     #: Candidates the last answer made valid again (the variance test had doubted them).
     restored: list[list[str]] = field(default_factory=list)
     _prefer: int | None = None
+    _order: list[int] | None = None
 
     def __post_init__(self) -> None:
         if not self.live:
@@ -64,8 +65,17 @@ class Question:
         """The group whose goal is executed once settled."""
         return self.kept if self.kept is not None else self.groups[0]
 
+    @property
+    def order(self) -> list[int]:
+        """The groups from the most likely (:func:`~.grouping.proposal_order`), kept until
+        the next regrouping."""
+        if self._order is None:
+            self._order = proposal_order(self.groups)
+        return self._order
+
     def _regroup(self) -> None:
         self.groups = candidate_groups(self.segment, self.placed, self.settings, self.live)
+        self._order = None
         prefer = self._prefer
         self.proposed = next(
             (g for g, group in enumerate(self.groups) if prefer in group.members), None
@@ -75,7 +85,7 @@ class Question:
         """Propose a group (the one a push pointed at, else the most likely)."""
         first = not self.asked
         if self.proposed is None:
-            self.proposed = proposal_order(self.groups)[0]
+            self.proposed = self.order[0]
         group = self.groups[self.proposed]
         self.asked = True
         return Ask(
@@ -115,7 +125,7 @@ class Question:
         return Situation(
             self.groups,
             self.proposed,
-            [int(i) for i in self.placed.indices[rows]],
+            self.placed.indices[rows].tolist(),
             self.placed.positions[rows],
             self.settings,
         )

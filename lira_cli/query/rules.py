@@ -31,7 +31,7 @@ from ..errors import SceneError
 from ..geometry.transforms import FloatArray
 from ..model import Feedback, HistoryEntry, Rule, RuleSegment, TaskModel
 from .events import Ask, AskRule
-from .grouping import Group, proposal_order
+from .grouping import Group
 from .question import Question
 from .relations import Relation
 from .settings import QuerySettings
@@ -159,7 +159,7 @@ def _step(
     weights = np.array([group.weight for group in q.groups])
     total = float(weights.sum())
     probability = float(weights[g]) / total if total > 0 else 1.0 / len(q.groups)
-    rank = proposal_order(q.groups).index(g)
+    rank = q.order.index(g)
     return Step(
         q.segment.index,
         candidate,
@@ -234,7 +234,7 @@ def propose(
     if not first.groups:
         return None
     # After a push, the group it pointed at; else the most likely.
-    top = first.proposed if first.proposed is not None else proposal_order(first.groups)[0]
+    top = first.proposed if first.proposed is not None else first.order[0]
     refused = [
         {(s.segment, tuple(s.frames)) for s in h.rule.segments}
         for h in model.history
