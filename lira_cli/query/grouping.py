@@ -29,7 +29,14 @@ from ..geometry.transforms import (
     pq_from_transforms,
 )
 from ..model import Candidate, Pose, Segment, TaskModel, pose_from_pq, transforms_from_poses
-from .priors import group_weights, origin_distances, supports, weights
+from .priors import (
+    frame_columns,
+    group_weights,
+    name_rows,
+    origin_distances,
+    supports,
+    weights,
+)
 from .settings import QuerySettings
 
 BoolArray = npt.NDArray[np.bool_]
@@ -64,15 +71,15 @@ def project_goals(
     # frame_poses (frames, 4, 4), one row per frame present; goal_in_frame (n, 4, 4)
     frame_poses = np.stack([poses[name] for name in names])
     goal_in_frame = transforms_from_poses([c.relative_goal for c in candidates])
-    rows = [[index.get(f, -1) for f in c.frames] for c in candidates]
-    single = np.array([len(r) == 1 and r[0] >= 0 for r in rows], dtype=bool)
-    pair = np.array([len(r) == 2 and min(r) >= 0 for r in rows], dtype=bool)
+    first, last, count = frame_columns(candidates)
+    a, b = name_rows(first, index), name_rows(last, index)
+    single = (count == 1) & (a >= 0)
+    pair = (count == 2) & (a >= 0) & (b >= 0)
     goal2base = np.full((n, 4, 4), np.nan)
     if single.any():
-        which = np.array([r[0] for r, s in zip(rows, single, strict=True) if s], dtype=np.int64)
-        goal2base[single] = frame_poses[which] @ goal_in_frame[single]
+        goal2base[single] = frame_poses[a[single]] @ goal_in_frame[single]
     if pair.any():
-        ab = np.array([r for r, p in zip(rows, pair, strict=True) if p], dtype=np.int64)
+        ab = np.stack([a[pair], b[pair]], axis=1)
         pair2base, lengths = pair_frames(frame_poses[ab[:, 0], :3, 3], frame_poses[ab[:, 1], :3, 3])
         # The stored x is a proportion of |ab|: the goal keeps its place along the line.
         local = goal_in_frame[pair].copy()
@@ -156,6 +163,11 @@ class Group:
         """Each member's frame names, the centre first."""
         candidates = self.segment.candidates
         return [list(candidates[i].frames) for i in self.members]
+
+    @property
+    def centre_frames(self) -> list[str]:
+        """The frame names of the centre, whose goal is executed."""
+        return list(self.segment.candidates[self.members[0]].frames)
 
     @property
     def goal(self) -> Pose:

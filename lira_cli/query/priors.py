@@ -40,6 +40,24 @@ TEMPORAL_FACTOR = 2.0
 STATIC_PAIR_FACTOR = 0.25
 
 
+def frame_columns(candidates: Sequence[Candidate]) -> tuple[list[str], list[str], IntArray]:
+    """Each candidate's first and last frame (the same for a single frame), and how many
+    frames it has: the columns the priors and the projection work on, read once."""
+    frames = [c.frames for c in candidates]
+    count = np.fromiter(map(len, frames), dtype=np.int64, count=len(frames))
+    return [f[0] for f in frames], [f[-1] for f in frames], count
+
+
+def name_rows(names: Sequence[str], index: dict[str, int]) -> IntArray:
+    """``(n,)`` the row of each name in ``index``, -1 where it has none."""
+    return np.fromiter((index.get(f, -1) for f in names), dtype=np.int64, count=len(names))
+
+
+def _among(names: Sequence[str], wanted: Collection[str]) -> npt.NDArray[np.bool_]:
+    chosen = set(wanted)
+    return np.fromiter((f in chosen for f in names), dtype=bool, count=len(names))
+
+
 def origin_distances(
     candidates: Sequence[Candidate],
     positions: FloatArray,
@@ -55,10 +73,14 @@ def origin_distances(
     if n == 0:
         return distances
     origins = {base: np.zeros(3), **{f: p[:3, 3] for f, p in frame2base.items()}}
-    nan = np.full(3, np.nan)
-    # a, b (n, 3): each candidate's origins (b is a for a single frame); NaN where absent
-    a = np.array([origins.get(c.frames[0], nan) for c in candidates])
-    b = np.array([origins.get(c.frames[-1], nan) for c in candidates])
+    index = {name: i for i, name in enumerate(origins)}
+    # One row of NaN for the frames absent; a, b (n, 3): each candidate's origins (b is a
+    # for a single frame).
+    table = np.vstack([*origins.values(), np.full(3, np.nan)])
+    first, last, _ = frame_columns(candidates)
+    a_rows, b_rows = name_rows(first, index), name_rows(last, index)
+    a = table[np.where(a_rows >= 0, a_rows, len(origins))]
+    b = table[np.where(b_rows >= 0, b_rows, len(origins))]
     ab = b - a
     length2 = np.einsum("ni,ni->n", ab, ab)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -83,11 +105,9 @@ def weights(
         static: Frames that stay put (the base, frames that never moved).
     """
     w = np.exp(-np.where(np.isfinite(distances), distances, 1e3) / ORIGIN_SCALE)
-    for i, c in enumerate(candidates):
-        if set(c.frames) & set(previous):
-            w[i] *= TEMPORAL_FACTOR
-        if len(c.frames) == 2 and set(c.frames) & set(static):
-            w[i] *= STATIC_PAIR_FACTOR
+    first, last, count = frame_columns(candidates)
+    w[_among(first, previous) | _among(last, previous)] *= TEMPORAL_FACTOR
+    w[(count == 2) & (_among(first, static) | _among(last, static))] *= STATIC_PAIR_FACTOR
     return np.asarray(w, dtype=np.float64)
 
 
@@ -98,15 +118,19 @@ def supports(candidates: Sequence[Candidate], static: Collection[str]) -> IntArr
     camera stays put) predict the same goal wherever those frames are: a
     group counts them once.
     """
-    numbers: dict[tuple[str, ...], int] = {}
-    fixed = set(static)
-    return np.array(
-        [
-            numbers.setdefault(tuple(sorted(set(c.frames) - fixed)), len(numbers))
-            for c in candidates
-        ],
-        dtype=np.int64,
-    )
+    first, last, count = frame_columns(candidates)
+    index = {name: i for i, name in enumerate(dict.fromkeys([*first, *last]))}
+    # The moving frames of each candidate as a sorted pair of rows, -1 for none.
+    a = np.where(_among(first, static), -1, name_rows(first, index))
+    b = np.where(_among(last, static) | (count < 2), -1, name_rows(last, index))
+    pairs = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=1)
+    if len(pairs) == 0:
+        return np.zeros(0, dtype=np.int64)
+    # Numbered in the order they first appear.
+    _, first_seen, inverse = np.unique(pairs, axis=0, return_index=True, return_inverse=True)
+    rank = np.empty(len(first_seen), dtype=np.int64)
+    rank[np.argsort(first_seen, kind="stable")] = np.arange(len(first_seen))
+    return rank[inverse.reshape(-1)]
 
 
 def group_weights(

@@ -111,7 +111,7 @@ class Question:
         if self._prefer is not None and self._prefer in group.members:
             return "the candidate goal most in the direction pushed"
         where = "proposed first" if first else "the most likely left"
-        frames = group.frames[0]
+        frames = group.centre_frames
         origin = (
             f"the line between {frames[0]} and {frames[1]}"
             if len(frames) == 2

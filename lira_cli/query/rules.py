@@ -207,7 +207,7 @@ def look_ahead(
         segment = model.segments[index]
         following = model.segments[index + 1] if index + 1 < len(model.segments) else None
         moved = world.advance(segment, following, group.goal)
-        previous = {*group.frames[0], *moved}
+        previous = {*group.centre_frames, *moved}
         q = None
     return steps
 
