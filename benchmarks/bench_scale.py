@@ -6,8 +6,9 @@ Every figure is a ratio (or a peak) measured in the same run on the same files:
    (19,900 pairs a segment) against ``lira learn`` of the same files without
    pairs: wall time and peak RSS of each process.
 2. One ``lira query`` step with about 20,000 valid candidates (one
-   demonstration with pairs, every object moved in the scene): the mean time
-   of an answer and the peak traced memory of the session.
+   demonstration with pairs, every object moved in the scene): the time to
+   open the first segment, the median of 20 answers and the peak traced
+   memory of the session.
 3. ``lira view`` of the pairs task against ``lira inspect --json`` of it.
 4. ``lira --help`` against ``python -c "import numpy"``.
 
@@ -17,6 +18,7 @@ Run: ``python benchmarks/bench_scale.py [--frames N] [--runs R]``.
 from __future__ import annotations
 
 import argparse
+import gc
 import statistics
 import subprocess
 import sys
@@ -95,10 +97,14 @@ def _moved_scene(task: Path) -> tuple[object, Scene]:
     return model, Scene("every object moved", model.base_frame, poses)
 
 
-def _answers(task: Path, steps: int) -> list[float]:
+def _answers(task: Path, steps: int) -> tuple[float, list[float]]:
+    """Seconds to open the first segment, and each answer's."""
     model, scene = _moved_scene(task)
     session = Session(model, scene)  # type: ignore[arg-type]
+    start = time.perf_counter()
     session.start()
+    opened = time.perf_counter() - start
+    gc.freeze()  # as lira query does once its session is made
     times = []
     for _ in range(steps):
         if session.pending is None:
@@ -106,19 +112,21 @@ def _answers(task: Path, steps: int) -> list[float]:
         start = time.perf_counter()
         session.answer(Answer(kind="no"))
         times.append(time.perf_counter() - start)
-    return times
+    gc.unfreeze()
+    return opened, times
 
 
-def query_steps(task: Path, steps: int) -> tuple[float, float, float, int]:
-    """Median and max seconds an answer takes, peak traced MB of a session, valid candidates."""
-    times = _answers(task, steps)  # timed without tracing, which slows every allocation
+def query_steps(task: Path, steps: int) -> tuple[float, float, float, float, int]:
+    """Seconds to open the first segment, median and max seconds an answer takes, peak
+    traced MB of a session, valid candidates."""
+    opened, times = _answers(task, steps)  # timed without tracing, which slows allocations
     tracemalloc.start()
     _answers(task, steps)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     model = load_model(task)
     valid = max(len(s.valid()) for s in model.segments)
-    return statistics.median(times), max(times), peak / 1e6, valid
+    return opened, statistics.median(times), max(times), peak / 1e6, valid
 
 
 def main() -> None:
@@ -162,10 +170,11 @@ def main() -> None:
             check=True,
             capture_output=True,
         )
-        median, slowest, peak, valid = query_steps(folder / "one.json", 8)
+        opened, median, slowest, peak, valid = query_steps(folder / "one.json", 20)
         print(f"query, one demonstration with pairs ({valid} valid candidates a segment)")
+        print(f"  open a segment {1000 * opened:6.0f} ms (the first, with its rule look-ahead)")
         print(
-            f"  one answer     {1000 * median:6.0f} ms median, {1000 * slowest:.0f} ms max, "
+            f"  one answer     {1000 * median:6.1f} ms median of 20, {1000 * slowest:.0f} ms max, "
             f"peak traced {peak:.0f} MB"
         )
     numpy_start = min(

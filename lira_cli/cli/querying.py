@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -156,6 +157,9 @@ def run_query(session: Session, front: FrontEnd, outputs: Outputs) -> None:
         LiraError: A scene dead end or a failed write (after the front end reported).
     """
     outcome = Outcome(dry_run=outputs.dry_run, plan=outputs.plan)
+    # The task lives as long as the query: no answer waits for a full garbage collection
+    # that walks its tens of thousands of candidates.
+    gc.freeze()
     try:
         try:
             done = front.run(session)
@@ -181,6 +185,7 @@ def run_query(session: Session, front: FrontEnd, outputs: Outputs) -> None:
             outcome.error = err.message
         raise
     finally:
+        gc.unfreeze()
         outcome.questions = session.questions
         outcome.unresolved = [p.index for p in session.plan if p.status == "unresolved"]
         front.finish(outcome)

@@ -30,7 +30,7 @@ from ..geometry.transforms import (
 )
 from ..model import Candidate, Pose, Segment, TaskModel, pose_from_pq, transforms_from_poses
 from .priors import (
-    frame_columns,
+    FrameColumns,
     group_weights,
     name_rows,
     origin_distances,
@@ -44,7 +44,10 @@ IntArray = npt.NDArray[np.int64]
 
 
 def project_goals(
-    candidates: Sequence[Candidate], frame2base: dict[str, FloatArray], base: str
+    candidates: Sequence[Candidate],
+    frame2base: dict[str, FloatArray],
+    base: str,
+    columns: FrameColumns | None = None,
 ) -> tuple[FloatArray, FloatArray, BoolArray]:
     """Project candidates' relative goals into the base frame with the frames' current poses.
 
@@ -52,6 +55,7 @@ def project_goals(
         candidates: Candidates of one segment.
         frame2base: Current ``(4, 4)`` pose of every frame present, by name.
         base: The base frame (always present, the identity).
+        columns: The candidates' frames as columns, if they were already read.
 
     Returns:
         ``(positions (n, 3), quaternions (n, 4), available (n,))``; a candidate is
@@ -71,10 +75,10 @@ def project_goals(
     # frame_poses (frames, 4, 4), one row per frame present; goal_in_frame (n, 4, 4)
     frame_poses = np.stack([poses[name] for name in names])
     goal_in_frame = transforms_from_poses([c.relative_goal for c in candidates])
-    first, last, count = frame_columns(candidates)
-    a, b = name_rows(first, index), name_rows(last, index)
-    single = (count == 1) & (a >= 0)
-    pair = (count == 2) & (a >= 0) & (b >= 0)
+    c = columns if columns is not None else FrameColumns.of(candidates)
+    a, b = name_rows(c.first, index), name_rows(c.last, index)
+    single = (c.count == 1) & (a >= 0)
+    pair = (c.count == 2) & (a >= 0) & (b >= 0)
     goal2base = np.full((n, 4, 4), np.nan)
     if single.any():
         goal2base[single] = frame_poses[a[single]] @ goal_in_frame[single]
@@ -280,9 +284,11 @@ def place_candidates(
             "(every one was eliminated); learn the task again"
         )
         raise SceneError(msg)
-    chosen = valid + [i for i in doubtful if i not in valid]
+    is_valid = set(valid)
+    chosen = valid + [i for i in doubtful if i not in is_valid]
     candidates = [segment.candidates[i] for i in chosen]
-    positions, quats, available = project_goals(candidates, frame2base, base)
+    columns = FrameColumns.of(candidates)
+    positions, quats, available = project_goals(candidates, frame2base, base, columns)
     if not available[: len(valid)].any():
         missing = sorted(
             {
@@ -301,15 +307,16 @@ def place_candidates(
         raise SceneError(msg)
     rows = np.flatnonzero(available)
     kept = [candidates[r] for r in rows]
-    distances = origin_distances(kept, positions[rows], frame2base, base)
+    kept_columns = columns.take(rows)
+    distances = origin_distances(kept_columns, positions[rows], frame2base, base)
     return Placed(
         indices=np.array(chosen, dtype=np.int64)[rows],
         positions=positions[rows],
         quats=quats[rows],
-        weights=weights(kept, distances, previous, static),
+        weights=weights(kept_columns, distances, previous, static),
         distances=distances,
         doubtful=rows >= len(valid),
-        supports=supports(kept, static),
+        supports=supports(kept_columns, static),
         variances=np.array([np.inf if c.variance is None else c.variance for c in kept]),
     )
 

@@ -23,6 +23,8 @@ weights, the most likely group is the largest, as in the paper.
 from __future__ import annotations
 
 from collections.abc import Collection, Sequence
+from dataclasses import dataclass
+from itertools import repeat
 
 import numpy as np
 import numpy.typing as npt
@@ -40,26 +42,47 @@ TEMPORAL_FACTOR = 2.0
 STATIC_PAIR_FACTOR = 0.25
 
 
-def frame_columns(candidates: Sequence[Candidate]) -> tuple[list[str], list[str], IntArray]:
-    """Each candidate's first and last frame (the same for a single frame), and how many
-    frames it has: the columns the priors and the projection work on, read once."""
-    frames = [c.frames for c in candidates]
-    count = np.fromiter(map(len, frames), dtype=np.int64, count=len(frames))
-    return [f[0] for f in frames], [f[-1] for f in frames], count
+@dataclass(frozen=True)
+class FrameColumns:
+    """The frames of candidates as columns, read once: each candidate's first and last frame
+    (the same for a single frame) and how many frames it has."""
+
+    first: npt.NDArray[np.object_]
+    last: npt.NDArray[np.object_]
+    count: IntArray
+
+    @classmethod
+    def of(cls, candidates: Sequence[Candidate] | FrameColumns) -> FrameColumns:
+        """The columns of ``candidates`` (columns already made are taken as they are)."""
+        if isinstance(candidates, FrameColumns):
+            return candidates
+        frames = [c.frames for c in candidates]
+        first = np.empty(len(frames), dtype=object)
+        last = np.empty(len(frames), dtype=object)
+        first[:] = [f[0] for f in frames]
+        last[:] = [f[-1] for f in frames]
+        count = np.fromiter(map(len, frames), dtype=np.int64, count=len(frames))
+        return cls(first, last, count)
+
+    def __len__(self) -> int:
+        return len(self.count)
+
+    def take(self, rows: IntArray) -> FrameColumns:
+        """The columns of these rows."""
+        return FrameColumns(self.first[rows], self.last[rows], self.count[rows])
 
 
-def name_rows(names: Sequence[str], index: dict[str, int]) -> IntArray:
+def name_rows(names: npt.NDArray[np.object_], index: dict[str, int]) -> IntArray:
     """``(n,)`` the row of each name in ``index``, -1 where it has none."""
-    return np.fromiter((index.get(f, -1) for f in names), dtype=np.int64, count=len(names))
+    return np.fromiter(map(index.get, names, repeat(-1)), dtype=np.int64, count=len(names))
 
 
-def _among(names: Sequence[str], wanted: Collection[str]) -> npt.NDArray[np.bool_]:
-    chosen = set(wanted)
-    return np.fromiter((f in chosen for f in names), dtype=bool, count=len(names))
+def _among(names: npt.NDArray[np.object_], wanted: Collection[str]) -> npt.NDArray[np.bool_]:
+    return np.fromiter(map(set(wanted).__contains__, names), dtype=bool, count=len(names))
 
 
 def origin_distances(
-    candidates: Sequence[Candidate],
+    candidates: Sequence[Candidate] | FrameColumns,
     positions: FloatArray,
     frame2base: dict[str, FloatArray],
     base: str,
@@ -77,8 +100,8 @@ def origin_distances(
     # One row of NaN for the frames absent; a, b (n, 3): each candidate's origins (b is a
     # for a single frame).
     table = np.vstack([*origins.values(), np.full(3, np.nan)])
-    first, last, _ = frame_columns(candidates)
-    a_rows, b_rows = name_rows(first, index), name_rows(last, index)
+    columns = FrameColumns.of(candidates)
+    a_rows, b_rows = name_rows(columns.first, index), name_rows(columns.last, index)
     a = table[np.where(a_rows >= 0, a_rows, len(origins))]
     b = table[np.where(b_rows >= 0, b_rows, len(origins))]
     ab = b - a
@@ -91,7 +114,7 @@ def origin_distances(
 
 
 def weights(
-    candidates: Sequence[Candidate],
+    candidates: Sequence[Candidate] | FrameColumns,
     distances: FloatArray,
     previous: Collection[str],
     static: Collection[str] = (),
@@ -105,24 +128,24 @@ def weights(
         static: Frames that stay put (the base, frames that never moved).
     """
     w = np.exp(-np.where(np.isfinite(distances), distances, 1e3) / ORIGIN_SCALE)
-    first, last, count = frame_columns(candidates)
-    w[_among(first, previous) | _among(last, previous)] *= TEMPORAL_FACTOR
-    w[(count == 2) & (_among(first, static) | _among(last, static))] *= STATIC_PAIR_FACTOR
+    c = FrameColumns.of(candidates)
+    w[_among(c.first, previous) | _among(c.last, previous)] *= TEMPORAL_FACTOR
+    w[(c.count == 2) & (_among(c.first, static) | _among(c.last, static))] *= STATIC_PAIR_FACTOR
     return np.asarray(w, dtype=np.float64)
 
 
-def supports(candidates: Sequence[Candidate], static: Collection[str]) -> IntArray:
+def supports(candidates: Sequence[Candidate] | FrameColumns, static: Collection[str]) -> IntArray:
     """``(n,)`` one number per set of moving frames a candidate depends on.
 
     Candidates on the same moving frames (``box`` and ``box+camera`` where the
     camera stays put) predict the same goal wherever those frames are: a
     group counts them once.
     """
-    first, last, count = frame_columns(candidates)
-    index = {name: i for i, name in enumerate(dict.fromkeys([*first, *last]))}
+    c = FrameColumns.of(candidates)
+    index = {name: i for i, name in enumerate(dict.fromkeys([*c.first, *c.last]))}
     # The moving frames of each candidate as a sorted pair of rows, -1 for none.
-    a = np.where(_among(first, static), -1, name_rows(first, index))
-    b = np.where(_among(last, static) | (count < 2), -1, name_rows(last, index))
+    a = np.where(_among(c.first, static), -1, name_rows(c.first, index))
+    b = np.where(_among(c.last, static) | (c.count < 2), -1, name_rows(c.last, index))
     pairs = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=1)
     if len(pairs) == 0:
         return np.zeros(0, dtype=np.int64)

@@ -88,19 +88,20 @@ class Question:
             self.proposed = self.order[0]
         group = self.groups[self.proposed]
         self.asked = True
+        frames = group.frames
         return Ask(
             segment=self.segment.index,
             action=self.segment.action_at_end,
             goal=group.goal,
-            group=group.frames,
+            group=frames,
             groups_left=len(self.groups),
             feedback=feedback,
-            reason=self._reason(group, first),
+            reason=self._reason(group, first, frames),
         )
 
-    def _reason(self, group: Group, first: bool) -> str:
-        """Why this group is proposed, for the prompt."""
-        names = ", ".join(_name(f) for f in group.frames)
+    def _reason(self, group: Group, first: bool, frames: list[list[str]]) -> str:
+        """Why this group is proposed (``frames``: its members'), for the prompt."""
+        names = ", ".join(_name(f) for f in frames)
         if group.doubtful:
             return (
                 f"the demonstrations ruled out {names} by their variance, but not beyond doubt; "
@@ -111,11 +112,11 @@ class Question:
         if self._prefer is not None and self._prefer in group.members:
             return "the candidate goal most in the direction pushed"
         where = "proposed first" if first else "the most likely left"
-        frames = group.centre_frames
+        centre = group.centre_frames
         origin = (
-            f"the line between {frames[0]} and {frames[1]}"
-            if len(frames) == 2
-            else f"{frames[0]}'s origin"
+            f"the line between {centre[0]} and {centre[1]}"
+            if len(centre) == 2
+            else f"{centre[0]}'s origin"
         )
         return f"{where}: its goal is {100.0 * group.origin_distance:.0f} cm from {origin}"
 
