@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import struct
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import pytest
 
@@ -65,16 +65,18 @@ def test_a_cut_rosbag2_with_mcap_storage(tmp_path: Path, lira: Lira) -> None:
     assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
 
 
-def test_a_corrupt_chunk_is_damage_not_garbage(tmp_path: Path, lira: Lira) -> None:
-    full = tmp_path / "full.mcap"
+def _one_box_mcap(path: Path, compression: Literal["zstd", "none"] = "zstd") -> Path:
+    """A ROS 2 MCAP of one box placed, in chunks of 32 kB (zstd, or uncompressed)."""
+    timeline = CONVENTIONS["ros2_tf"](one_box_timeline(tail=6.0))
     write_mcap(
-        full,
-        CONVENTIONS["ros2_tf"](one_box_timeline(tail=6.0)),
-        profile="ros2",
-        registry=registry(2),
-        chunk_size=32_000,
-    )
-    data = bytearray(full.read_bytes())
+        path, timeline, profile="ros2", registry=registry(2), chunk_size=32_000,
+        compression=compression,
+    )  # fmt: skip
+    return path
+
+
+def test_a_corrupt_chunk_is_damage_not_garbage(tmp_path: Path, lira: Lira) -> None:
+    data = bytearray(_one_box_mcap(tmp_path / "full.mcap").read_bytes())
     middle = int(len(data) * 0.85)
     data[middle : middle + 200] = bytes(200)
     corrupt = tmp_path / "corrupt.mcap"
@@ -256,16 +258,7 @@ def test_a_flipped_byte_in_an_uncompressed_mcap_chunk_is_damage_found_by_its_crc
     tmp_path: Path, lira: Lira
 ) -> None:
     # No codec to fail first: only the chunk's CRC can tell the byte changed.
-    full = tmp_path / "full.mcap"
-    write_mcap(
-        full,
-        CONVENTIONS["ros2_tf"](one_box_timeline(tail=6.0)),
-        profile="ros2",
-        registry=registry(2),
-        chunk_size=32_000,
-        compression="none",
-    )
-    data = bytearray(full.read_bytes())
+    data = bytearray(_one_box_mcap(tmp_path / "full.mcap", "none").read_bytes())
     offset, _, length = [r for r in _mcap_records(bytes(data)) if r[1] == 0x06][-1]
     data[offset + 9 + length // 2] ^= 0x01  # one bit of one byte inside the last chunk's records
     flipped = tmp_path / "flipped.mcap"
