@@ -160,7 +160,8 @@ class Question:
             for i, gap in zip(indices, gaps, strict=True)
             if gap <= self.settings.grouping_distance
         ]
-        far = [i for i in indices if i not in near]
+        close = set(near)
+        far = [i for i in indices if i not in close]
         # What the teacher accepted is right here even if the variance test doubted it.
         for i in near:
             c = self.segment.candidates[i]
