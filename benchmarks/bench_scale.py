@@ -116,6 +116,23 @@ def _answers(task: Path, steps: int) -> tuple[float, list[float]]:
     return opened, times
 
 
+def yes_answer(task: Path) -> float:
+    """Seconds a yes takes after three noes (the goals near the one accepted are kept)."""
+    model, scene = _moved_scene(task)
+    session = Session(model, scene)  # type: ignore[arg-type]
+    session.start()
+    gc.freeze()
+    for _ in range(3):
+        if session.pending is not None:
+            session.answer(Answer(kind="no"))
+    start = time.perf_counter()
+    if session.pending is not None:
+        session.answer(Answer(kind="yes"))
+    took = time.perf_counter() - start
+    gc.unfreeze()
+    return took
+
+
 def query_steps(task: Path, steps: int) -> tuple[float, float, float, float, int]:
     """Seconds to open the first segment, median and max seconds an answer takes, peak
     traced MB of a session, valid candidates."""
@@ -176,6 +193,9 @@ def main() -> None:
         print(
             f"  one answer     {1000 * median:6.1f} ms median of 20, {1000 * slowest:.0f} ms max, "
             f"peak traced {peak:.0f} MB"
+        )
+        print(
+            f"  a yes          {1000 * yes_answer(folder / 'one.json'):6.0f} ms (after three noes)"
         )
     numpy_start = min(
         run_process([sys.executable, "-c", "import numpy"])[0] for _ in range(args.runs)
