@@ -12,15 +12,16 @@ PACKAGE = Path(__file__).resolve().parents[1] / "lira_cli"
 #: Subpackage (or top-level module) to the lira subpackages it may import.
 MAY_IMPORT: dict[str, set[str]] = {
     "errors": set(),
+    "lazy": set(),
     "parallel": {"errors"},
     "fingerprint": set(),
     "geometry": {"errors"},
     "recording": {"errors"},
     "extract": {"errors", "geometry", "recording"},
-    "model": {"errors", "geometry"},
+    "model": {"errors", "geometry", "lazy"},
     "demo": {"errors", "geometry", "recording", "extract", "model"},
     "learn": {"errors", "geometry", "demo", "model", "parallel", "fingerprint"},
-    "query": {"errors", "geometry", "demo", "learn", "model"},
+    "query": {"errors", "geometry", "demo", "learn", "model", "lazy"},
     "study": {"errors", "geometry", "model", "query"},
     "writing": {"errors", "recording"},
     "sim": {"errors", "geometry", "writing", "recording"},

@@ -7,9 +7,9 @@ arrays and back; ``files`` reads, validates and writes them; ``schemas``
 generates ``schemas/*.schema.json``.
 """
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from ..lazy import lazy_attributes
 from .kinds import Action as Action
 from .kinds import AnswerKind as AnswerKind
 from .kinds import EventKind as EventKind
@@ -53,11 +53,4 @@ if TYPE_CHECKING:
 #: The modules the names above live in, searched in this order.
 _HOMES = ("task", "files", "convert")
 
-
-def __getattr__(name: str) -> Any:
-    for home in _HOMES:
-        module = importlib.import_module(f".{home}", __name__)
-        if name in vars(module) and not name.startswith("_"):
-            return vars(module)[name]
-    msg = f"module {__name__!r} has no attribute {name!r}"
-    raise AttributeError(msg)
+__getattr__ = lazy_attributes(__name__, _HOMES)

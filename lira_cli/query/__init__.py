@@ -6,8 +6,9 @@
 scene on (carried frames); ``session`` is the state machine front ends drive.
 """
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from ..lazy import lazy_attributes
 
 # Each name loads on first use from the first of _HOMES that has it, so that the help of
 # ``lira query`` reads ``settings`` without numpy and scipy.
@@ -30,16 +31,6 @@ if TYPE_CHECKING:
 _HOMES = ("settings", "events", "grouping", "scene", "session")
 
 
-def __getattr__(name: str) -> Any:
-    if name in __all__:
-        for home in _HOMES:
-            module = importlib.import_module(f".{home}", __name__)
-            if name in vars(module):
-                return vars(module)[name]
-    msg = f"module {__name__!r} has no attribute {name!r}"
-    raise AttributeError(msg)
-
-
 __all__ = [
     "Ask",
     "AskRule",
@@ -55,3 +46,5 @@ __all__ = [
     "load_scene",
     "project_goals",
 ]
+
+__getattr__ = lazy_attributes(__name__, _HOMES, __all__)
