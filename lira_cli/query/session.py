@@ -228,8 +228,7 @@ class Session:
             if self._replay and self._question is None:
                 events += self._take_over(self._replay.pop(0))
                 continue
-            if self.live and events and isinstance(events[-1], Resolved) and not self._replayed:
-                self.paused = True  # the robot executes the segment before the next one opens
+            if self._pause_for_robot(events):  # executed before the next segment opens
                 return events
             self._replayed = False
             q = self._question
@@ -263,11 +262,19 @@ class Session:
             self.pending = q.ask(self.settings.feedback)
             events.append(self.pending)
             return events
-        if self.live and events and isinstance(events[-1], Resolved) and not self._replayed:
-            self.paused = True  # the last segment is executed before the query is done
+        if self._pause_for_robot(events):  # the last segment, executed before the query is done
             return events
         events.append(Done(self.questions))
         return events
+
+    def _pause_for_robot(self, events: list[Event]) -> bool:
+        """Live: the last event resolved a segment the robot has yet to execute (not one
+        replayed from a stopped query); pause until :meth:`proceed`."""
+        pause = self.live and bool(events) and isinstance(events[-1], Resolved)
+        if pause and not self._replayed:
+            self.paused = True
+            return True
+        return False
 
     def _open(self) -> Question:
         return self._open_in(self._index, self.world, self._previous)
