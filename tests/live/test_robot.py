@@ -18,7 +18,7 @@ from lira_cli.sim.hands import Hands, ScriptedTeacher
 from lira_cli.sim.robot import FRANKA_TOPIC, SimRobot, stacking_intent
 from lira_cli.sim.tasks import BOX
 from tests.live.servers import sim_robot
-from tests.query.teacher import answer, rule_answer, truth
+from tests.query.teacher import standing, truth, truthful
 from tests.support import SAMPLES, Lira, copy_task
 
 SCENARIOS = ("scenario_2", "scenario_3", "scenario_4")
@@ -45,12 +45,8 @@ def file_answers(
         session = Session(model, scene, QuerySettings(feedback=mode, rules=rules))
         session.start()
         answers = []
-        while session.pending is not None or session.pending_rule is not None:
-            if session.pending_rule is not None:
-                given = rule_answer(session, session.pending_rule, meant, mode)
-            else:
-                assert session.pending is not None
-                given = answer(session, session.pending, meant, mode)
+        while standing(session) is not None:
+            given = truthful(session, meant, mode)
             answers.append(
                 given.model_dump(exclude_none=True, exclude={"kind"}) | {"answer": given.kind}
             )

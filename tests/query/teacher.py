@@ -49,9 +49,14 @@ def assert_truthful_plan(s: Session, name: str) -> None:
         assert truth(name)[step.index] in step.frames, (step.index, step.frames)
 
 
+def standing(session: Session) -> Ask | None:
+    """The segment question that stands: the one pending, or a rule question's first."""
+    return session.pending or (session.pending_rule.first if session.pending_rule else None)
+
+
 def true_goal(session: Session, truth: list[str]) -> FloatArray:
     """Where the right candidate puts the current segment's goal in this scene."""
-    asked = session.pending or (session.pending_rule.first if session.pending_rule else None)
+    asked = standing(session)
     segment = session.model.segments[asked.segment - 1] if asked else None
     assert segment is not None
     candidate = next(c for c in segment.candidates if c.frames == truth)
@@ -84,13 +89,17 @@ def rule_answer(
     return Answer(kind="no") if right[0] else answer(session, rule.first, truth, mode)
 
 
+def truthful(session: Session, truth: Mapping[int, list[str]], mode: Feedback) -> Answer:
+    """The truthful answer to the question that stands (a rule question, or a segment's)."""
+    if session.pending_rule is not None:
+        return rule_answer(session, session.pending_rule, truth, mode)
+    assert session.pending is not None
+    return answer(session, session.pending, truth, mode)
+
+
 def run(session: Session, truth: Mapping[int, list[str]], mode: Feedback) -> int:
     """Answer every question (rule questions too) truthfully; return the number asked."""
     session.start()
-    while session.pending is not None or session.pending_rule is not None:
-        if session.pending_rule is not None:
-            session.answer(rule_answer(session, session.pending_rule, truth, mode))
-        else:
-            assert session.pending is not None
-            session.answer(answer(session, session.pending, truth, mode))
+    while standing(session) is not None:
+        session.answer(truthful(session, truth, mode))
     return session.questions

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from lira_cli.model import Answer
-from lira_cli.query import Ask, group_goals
+from lira_cli.query import group_goals
 from lira_cli.query.grouping import Grouped, Placed
-from tests.query.teacher import sample_session
+from tests.query.teacher import sample_session, standing
 
 
 def _partition(labels: np.ndarray, rows: np.ndarray) -> set[frozenset[int]]:
@@ -50,9 +50,7 @@ def _asked(learned: Mapping[str, Path], name: str, scene: str) -> list[tuple[obj
     session = sample_session(learned[name], name, scene, "label")
     asked: list[tuple[object, ...]] = []
     events = session.start()
-    while session.pending is not None or session.pending_rule is not None:
-        ask = session.pending or (session.pending_rule.first if session.pending_rule else None)
-        assert isinstance(ask, Ask)
+    while (ask := standing(session)) is not None:
         again = any(a[0] == ask.segment for a in asked)
         asked.append((ask.segment, ask.goal, ask.group, ask.groups_left))
         no = session.pending_rule is not None or not again

@@ -114,16 +114,12 @@ def test_a_refused_rule_is_not_asked_again_in_the_next_scene(learned: dict[str, 
     for scenario in ("scenario_2", "scenario_3", "scenario_4"):
         s = Session(model, _scene(scenario))
         s.start()
-        while s.pending is not None or s.pending_rule is not None:
-            if s.pending_rule is not None:
-                rule = s.pending_rule
+        while teacher.standing(s) is not None:
+            if (rule := s.pending_rule) is not None:
                 asked.append(
                     {(k, tuple(f)) for k, f in zip(rule.segments, rule.frames, strict=True)}
                 )
-                s.answer(teacher.rule_answer(s, rule, truth, "label"))
-            else:
-                assert s.pending is not None
-                s.answer(teacher.answer(s, s.pending, truth, "label"))
+            s.answer(teacher.truthful(s, truth, "label"))
         for step in s.plan:
             assert truth[step.index] in step.frames
         model = s.model
