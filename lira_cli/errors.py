@@ -11,8 +11,10 @@ shows it in its own terms (the CLI as its flag, ``--max-gap``). See
 
 from __future__ import annotations
 
+import importlib
 import re
 from collections.abc import Callable, Sequence
+from typing import Any
 
 #: A setting named in a message: `max_gap`.
 SETTING = re.compile(r"`([a-z][a-z0-9_]*)`")
@@ -138,3 +140,13 @@ def missing(path: object, what: str, fix: str) -> str:
     if Path(str(path)).is_symlink():
         return f"{path}: a symbolic link that leads nowhere (a missing target, or a loop of links); {fix}"
     return f"{path}: no such {what}; {fix}"
+
+
+def optional_module(name: str, need: str, install: str) -> Any:
+    """The module ``name`` of an optional extra, or a usage error that says what needs it
+    and the command that installs it (``need; install it with: install``)."""
+    try:
+        return importlib.import_module(name)
+    except ImportError:
+        msg = f"{need}; install it with: {install}"
+        raise UsageError(msg) from None

@@ -27,7 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from ..errors import LiraError, UsageError
+from ..errors import LiraError, UsageError, optional_module
 from ..recording.base import Decoder, DefinitionError, ros_type_name
 from ..recording.typesys import SCHEMA_FORMATS, DefinitionFormat, codec_for
 from ..writing.typesys import TypeRegistry
@@ -66,11 +66,8 @@ class ServerChannel:
 
 
 def _websockets() -> Any:
-    try:
-        return importlib.import_module("websockets.sync.client")
-    except ImportError:
-        msg = f"a live scene or robot needs the websockets library; install it with: {INSTALL}"
-        raise UsageError(msg) from None
+    need = "a live scene or robot needs the websockets library"
+    return optional_module("websockets.sync.client", need, INSTALL)
 
 
 def _definition_format(channel: ServerChannel) -> DefinitionFormat:

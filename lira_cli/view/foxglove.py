@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import UsageError
+from ..errors import optional_module
 from ..geometry.transforms import FloatArray, pq_from_transforms
 from . import scene
 from .content import SegmentView, ViewContent
@@ -48,11 +48,7 @@ PROPOSED, LOG = "/lira/proposed", "/lira/log"
 
 def sdk() -> Any:
     """The Foxglove SDK, or a clear error naming the command that installs it."""
-    try:
-        return importlib.import_module("foxglove")
-    except ImportError:
-        msg = f"drawing for Foxglove needs the Foxglove SDK; install it with: {INSTALL}"
-        raise UsageError(msg) from None
+    return optional_module("foxglove", "drawing for Foxglove needs the Foxglove SDK", INSTALL)
 
 
 def transforms(frames: dict[str, FloatArray], base: str, ns: int) -> Any:

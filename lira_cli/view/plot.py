@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import UsageError
+from ..errors import optional_module
 from .content import SegmentView, ViewContent
 
 INSTALL = 'pip install "lira-cli[plot]"'
@@ -54,11 +54,7 @@ NOTE = (
 
 def pyplot() -> Any:
     """matplotlib's pyplot on the Agg backend, or a clear error naming the command that installs it."""
-    try:
-        matplotlib = importlib.import_module("matplotlib")
-    except ImportError:
-        msg = f"lira plot needs matplotlib; install it with: {INSTALL}"
-        raise UsageError(msg) from None
+    matplotlib = optional_module("matplotlib", "lira plot needs matplotlib", INSTALL)
     matplotlib.use("Agg")
     return importlib.import_module("matplotlib.pyplot")
 
