@@ -76,18 +76,22 @@ def test_cdr_and_ros1_channels_decode_poses_tf_and_a_franka_state(stacking: Path
         # Publishing back in the server's encoding, with a client advertise.
         client.advertise(GOAL_TOPIC, "geometry_msgs/PoseStamped")
         client.advertise(ACTION_TOPIC, "std_msgs/String")
-        time.sleep(0.2)
-        client.publish(
-            GOAL_TOPIC,
-            {
-                "header": {"frame_id": "panda_link0"},
-                "pose": {
-                    "position": {"x": 0.4, "y": 0.1, "z": 0.3},
-                    "orientation": {"x": 1.0, "w": 0.0},
-                },
+        goal = {
+            "header": {"frame_id": "panda_link0"},
+            "pose": {
+                "position": {"x": 0.4, "y": 0.1, "z": 0.3},
+                "orientation": {"x": 1.0, "w": 0.0},
             },
-        )
-        _wait(lambda: np.allclose(state.ee.values[-1][:3, 3], [0.4, 0.1, 0.3], atol=1e-6))
+        }
+
+        def reached() -> bool:
+            # Sent again until it arrives: the server may still be taking in the advertisement
+            # (then the action, advertised with it, is taken in too).
+            client.publish(GOAL_TOPIC, goal)
+            time.sleep(0.1)
+            return bool(np.allclose(state.ee.values[-1][:3, 3], [0.4, 0.1, 0.3], atol=1e-6))
+
+        _wait(reached)
         assert np.allclose(state.ee.values[-1][:3, 3], [0.4, 0.1, 0.3], atol=1e-6)
         client.publish(ACTION_TOPIC, {"data": "grasp"})
         _wait(lambda: robot.arm.actions == ["grasp"])
