@@ -19,6 +19,7 @@ decode one by one and count as rosbags does.
 
 from __future__ import annotations
 
+import keyword
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -88,6 +89,21 @@ def gather(data: np.ndarray, positions: np.ndarray, dtype: str) -> np.ndarray:
     return raw.view(dtype)[:, 0]
 
 
+def message_fields(store: Any, typename: str) -> list[tuple[str, Any]]:
+    """``(name, description)`` of each field of ``typename`` in rosbags' typestore, the names
+    as rosbags' messages spell them, without generating its (de)serialisers.
+
+    Raises:
+        KeyError: ``typename`` is not in the store.
+    """
+    return [(keyword_safe(name), desc) for name, desc in store.fielddefs[typename][1]]
+
+
+def keyword_safe(name: str) -> str:
+    """A field named like a Python keyword gets a trailing underscore, as in rosbags."""
+    return f"{name}_" if keyword.iskeyword(name) else name
+
+
 def compile_layout(store: Any, typename: str, encoding: Encoding) -> Layout:
     """The layout of ``typename`` in rosbags' typestore ``store``.
 
@@ -102,7 +118,7 @@ def _struct(
     store: Any, typename: str, prefix: str, encoding: Encoding, paths: dict[str, np.dtype[Any]]
 ) -> tuple[Op, ...]:
     ops: list[Op] = []
-    for name, desc in store.get_msgdef(typename).fields:
+    for name, desc in message_fields(store, typename):
         if name == "structure_needs_at_least_one_member" and encoding == "ros1":
             continue  # rosbags writes no byte for it in ROS1
         ops.extend(_field(store, desc, prefix + name, encoding, paths))
@@ -174,7 +190,7 @@ class Columns:
 
 def read_columns(
     layout: Layout,
-    buffer: bytes | memoryview,
+    buffer: bytes | bytearray | memoryview,
     starts: IntArray,
     lengths: IntArray,
     wanted: frozenset[str],

@@ -17,7 +17,7 @@ from typing import Any, Literal
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
 from .base import Codec, Decoder, DefinitionError, format_problem
-from .columns import Layout, LayoutError, compile_layout
+from .columns import Layout, LayoutError, compile_layout, message_fields
 
 Encoding = Literal["cdr", "ros1"]
 DefinitionFormat = Literal["msg", "idl", ""]
@@ -57,12 +57,26 @@ def _store_from_definition(fullname: str, fmt: DefinitionFormat, text: str) -> A
         types = _parse(fullname, fmt, text)
         store = get_typestore(Stores.EMPTY)
         store.register(types)
-        # Resolves every nested type now, so a missing dependency fails here
-        # and not on the first message.
-        store.get_msgdef(fullname)
+        # Resolves every nested type now, so a missing dependency fails here and not on
+        # the first message; rosbags generates its decoder only when one is needed.
+        _resolve(store, fullname)
     except Exception as err:
         raise DefinitionError(format_problem(err)) from err
     return store
+
+
+def _resolve(store: Any, typename: str) -> None:
+    """Raise ``KeyError`` naming the first type that ``typename`` uses and ``store`` lacks."""
+    pending, seen = [typename], set()
+    while pending:
+        name = pending.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        for _, desc in message_fields(store, name):
+            element = desc[1][0] if desc[0].name in ("ARRAY", "SEQUENCE") else desc
+            if element[0].name == "NAME":
+                pending.append(element[1])
 
 
 @lru_cache(maxsize=256)
