@@ -135,7 +135,7 @@ def collect(
     for block in recording.blocks(list(kinds)):
         codec = decoding.block_codec(block)
         if codec is not None:
-            if columnar and len(block) < BATCH:
+            if columnar and len(block) < HOLD_BELOW:
                 # A chunk holds few messages of a connection next to camera images:
                 # join their payloads so each walk over the fields covers many.
                 if (joined := held.add(block, BATCH)) is not None:
@@ -155,6 +155,10 @@ def collect(
 
 #: Messages of one connection read as columns in one go.
 BATCH = 4096
+#: Blocks with fewer messages are held and joined into batches; larger ones are read as
+#: they come (a walk over a thousand messages costs little more per message than over
+#: four thousand).
+HOLD_BELOW = 1024
 
 
 @dataclass
