@@ -208,7 +208,7 @@ class Block:
     topic: str
     msgtype: str
     build: Callable[[], tuple[Codec, str | None]]
-    buffer: bytes | memoryview
+    buffer: bytes | bytearray | memoryview
     starts: IntArray
     lengths: IntArray
     times: IntArray
@@ -261,8 +261,7 @@ def compacted(block: Block) -> Block:
     view = memoryview(block.buffer)
     ends = (block.starts + block.lengths).tolist()
     payloads = [view[a:b] for a, b in zip(block.starts.tolist(), ends, strict=True)]
-    info = (block.topic, block.msgtype, block.build)
-    return joined_block(block.key, info, block.times, payloads, block.order)
+    return replace(block, buffer=b"".join(payloads), starts=_starts(block.lengths))
 
 
 def concatenated(blocks: Sequence[Block]) -> Block:

@@ -45,26 +45,28 @@ _STEP = 8 * 1024 * 1024
 
 def _bounded(data: bytes, compression: str, cap: int) -> bytes:
     """Inflate at most ``cap + 1`` bytes, step by step, so that too much is seen without being made."""
-    out = bytearray()
+    pieces: list[bytes] = []
+    made = 0
     if compression == "zstd":
         with zstandard.ZstdDecompressor().stream_reader(data) as reader:
-            while len(out) <= cap and (piece := reader.read(min(_STEP, cap + 1 - len(out)))):
-                out += piece
-        return bytes(out)
-    if compression == "lz4":
-        lz4_inflater = lz4.frame.LZ4FrameDecompressor()
-        piece = lz4_inflater.decompress(data, max_length=min(_STEP, cap + 1))
-        out += piece
-        while len(out) <= cap and not lz4_inflater.eof and not lz4_inflater.needs_input:
-            out += lz4_inflater.decompress(b"", max_length=min(_STEP, cap + 1 - len(out)))
-        return bytes(out)
-    if compression == "bz2":
-        bz2_inflater = bz2.BZ2Decompressor()
-        out += bz2_inflater.decompress(data, max_length=min(_STEP, cap + 1))
-        while len(out) <= cap and not bz2_inflater.eof and not bz2_inflater.needs_input:
-            out += bz2_inflater.decompress(b"", max_length=min(_STEP, cap + 1 - len(out)))
-        return bytes(out)
-    raise _unknown(compression)
+            while made <= cap and (piece := reader.read(min(_STEP, cap + 1 - made))):
+                pieces.append(piece)
+                made += len(piece)
+    elif compression in ("lz4", "bz2"):
+        inflater: Any = (
+            lz4.frame.LZ4FrameDecompressor() if compression == "lz4" else bz2.BZ2Decompressor()
+        )
+        pieces.append(inflater.decompress(data, max_length=min(_STEP, cap + 1)))
+        made = len(pieces[0])
+        while made <= cap and not inflater.eof and not inflater.needs_input:
+            pieces.append(inflater.decompress(b"", max_length=min(_STEP, cap + 1 - made)))
+            made += len(pieces[-1])
+    else:
+        raise _unknown(compression)
+    # A chunk inflates in one piece: returned as it is, not copied again.
+    if len(pieces) == 1:
+        return pieces[0]
+    return b"".join(pieces)
 
 
 def decompress(data: bytes, compression: str, size: int | None = None) -> bytes:

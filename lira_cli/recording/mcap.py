@@ -23,6 +23,7 @@ from mcap.records import Channel, Schema
 from mcap.records import Message as McapMessage
 
 from ..errors import RecordingError
+from .ahead import read_ahead
 from .base import (
     Block,
     Codec,
@@ -43,11 +44,6 @@ from .base import (
 from .columns import gather
 from .mcap_walk import MAGIC, DamageError, chunk_data, inner_records, read_record, walk
 from .typesys import SCHEMA_FORMATS, DefinitionFormat, codec_for
-
-
-def sniff(path: Path, head: bytes) -> bool:
-    """An MCAP file starts with its magic bytes."""
-    return head.startswith(MAGIC)
 
 
 @dataclass
@@ -199,8 +195,10 @@ class McapRecording:
             records = until_damage(walk(self._file), self.report)
             yield from gathered(_messages_of(records, wanted), lambda cid: wanted[cid].info)
             return
-        blocks = _indexed_blocks(self._file, self._summary, wanted)
-        yield from until_damage(blocks, self.report)
+        # A handle of its own: the chunks are read in a helper thread (see .ahead).
+        with self.path.open("rb") as stream:
+            blocks = _indexed_blocks(stream, self._summary, wanted)
+            yield from until_damage(blocks, self.report)
 
 
 def _messages_of(
@@ -330,22 +328,22 @@ def _indexed_blocks(
     a message.) A chunk without message indexes, or whose records disagree
     with them, is walked record by record.
     """
-    chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
-    for ordinal, chunk in enumerate(chunks):
+    chunks = [
+        (ordinal, chunk)
+        for ordinal, chunk in enumerate(
+            sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+        )
+        if not chunk.message_index_offsets
+        or not wanted.keys().isdisjoint(chunk.message_index_offsets)
+    ]
+    jobs = (partial(_read_chunk, stream, chunk) for _, chunk in chunks)
+    for (ordinal, chunk), (indexes, offset, data, complete) in zip(
+        chunks, read_ahead(jobs), strict=True
+    ):
         offsets = chunk.message_index_offsets
-        if offsets and wanted.keys().isdisjoint(offsets):
-            continue
-        indexes = _message_indexes(stream, chunk)
-        stream.seek(chunk.chunk_start_offset)
-        record = read_record(stream)
-        if record is None or record[1] != Opcode.CHUNK:
-            msg = f"the index points to byte {chunk.chunk_start_offset}, where there is no chunk"
-            raise DamageError(msg)
-        offset, _, body, complete = record
-        data = chunk_data(offset, body, complete)
         channels = [cid for cid in wanted if cid in indexes]
-        located = [_locate(data, cid, indexes[cid]) for cid in channels] if complete else [None]
-        if not offsets or any(found is None for found in located):
+        located = _locate(data, channels, [indexes[cid] for cid in channels]) if complete else None
+        if not offsets or located is None:
             raw = _messages_of(inner_records(data), wanted)
             yield from gathered(raw, lambda cid: wanted[cid].info, first=ordinal << 32)
             if not complete:
@@ -369,29 +367,48 @@ def _indexed_blocks(
                 )
 
 
+def _read_chunk(stream: BinaryIO, chunk: Any) -> tuple[dict[int, np.ndarray], int, bytes, bool]:
+    """A chunk's message indexes, where it lies, its records inflated and whether it is whole."""
+    indexes = _message_indexes(stream, chunk)
+    stream.seek(chunk.chunk_start_offset)
+    record = read_record(stream)
+    if record is None or record[1] != Opcode.CHUNK:
+        msg = f"the index points to byte {chunk.chunk_start_offset}, where there is no chunk"
+        raise DamageError(msg)
+    offset, _, body, complete = record
+    return indexes, offset, chunk_data(offset, body, complete), complete
+
+
 def _locate(
-    data: bytes, channel_id: int, entries: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-    """Where the payloads of a channel's messages lie in a chunk, None if the index is off.
+    data: bytes, channels: list[int], entries: list[np.ndarray]
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] | None:
+    """Where the payloads of each channel's messages lie in a chunk, None if the index is off.
 
     A message record is its opcode, its length (8 bytes), the channel id (2),
-    the sequence (4), the log and publish times (8 each) and the payload.
+    the sequence (4), the log and publish times (8 each) and the payload. All
+    channels are located at once.
     """
     buffer = np.frombuffer(data, dtype=np.uint8)
-    if not len(entries):
+    counts = [len(e) for e in entries]
+    if not sum(counts):
         empty = np.zeros(0, dtype=np.int64)
-        return empty, empty, empty, empty
-    offsets = entries[:, 1].astype(np.int64)
+        return [(empty, empty, empty, empty) for _ in channels]
+    offsets = np.concatenate([e[:, 1] for e in entries]).astype(np.int64)
     if offsets.min() < 0 or offsets.max() + 31 > len(buffer):
         return None
     lengths = gather(buffer, offsets + 1, "<u8").astype(np.int64)
-    channels = gather(buffer, offsets + 9, "<u2")
+    found = gather(buffer, offsets + 9, "<u2")
     if (
         (buffer[offsets] != Opcode.MESSAGE).any()
-        or (channels != channel_id).any()
+        or (found != np.repeat(np.array(channels, dtype=np.int64), counts)).any()
         or (lengths < 22).any()
         or (offsets + 9 + lengths).max() > len(buffer)
     ):
         return None
     times = gather(buffer, offsets + 15, "<u8").astype(np.int64)
-    return offsets + 31, lengths - 22, times, offsets
+    starts, sizes = offsets + 31, lengths - 22
+    ends = np.cumsum(counts).tolist()
+    return [
+        (starts[a:b], sizes[a:b], times[a:b], offsets[a:b])
+        for a, b in zip([0, *ends[:-1]], ends, strict=True)
+    ]
