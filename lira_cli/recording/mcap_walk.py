@@ -22,9 +22,10 @@ from mcap.records import Message as McapMessage
 
 from .base import bytes_left
 from .codecs import decompress, decompress_prefix
+from .signatures import MCAP_MAGIC
 
 #: The bytes an MCAP file starts (and ends) with.
-MAGIC = b"\x89MCAP0\r\n"
+MAGIC = MCAP_MAGIC
 
 
 class DamageError(Exception):

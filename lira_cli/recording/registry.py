@@ -1,19 +1,23 @@
 """Which adapter opens a recording, recognised by its content.
 
-Adding a format is one adapter module (with a ``sniff`` and a class or
-function that opens it) and one line in :data:`FORMATS`.
+Adding a format is one adapter module (with a class or function that opens
+it), its signature, and one line in :data:`FORMATS`. An adapter is imported
+only when a recording of its format is opened: the container libraries cost
+more to import than a small recording takes to read.
 """
 
 from __future__ import annotations
 
+import importlib
 import stat
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 from ..errors import RecordingError, UsageError, missing
-from . import mcap, rosbag1, rosbag2
 from .base import Recording
+from .signatures import MCAP_MAGIC, ROSBAG1_PREFIX, SQLITE_MAGIC
 
 #: Bytes read from the start of a file to recognise its format.
 HEAD_SIZE = 16
@@ -27,20 +31,39 @@ class Format:
         name: What the user is told it expected.
         sniff: ``(path, first bytes)`` to whether this format's adapter reads
             it (the bytes are empty for a directory).
-        open: Opens the recording.
+        opener: ``module:name`` of what opens the recording, in this package.
     """
 
     name: str
     sniff: Callable[[Path, bytes], bool]
-    open: Callable[[Path], Recording]
+    opener: str
+
+    def open(self, path: Path) -> Recording:
+        """Open ``path`` with this format's adapter (imported now)."""
+        module, _, name = self.opener.partition(":")
+        adapter = importlib.import_module(f".{module}", __package__)
+        return cast("Callable[[Path], Recording]", getattr(adapter, name))(path)
 
 
-#: Tried in order; the first whose sniff accepts the path opens it.
+def _starts_with(magic: bytes) -> Callable[[Path, bytes], bool]:
+    def sniff(path: Path, head: bytes) -> bool:
+        return head.startswith(magic)
+
+    return sniff
+
+
+def _is_directory(path: Path, head: bytes) -> bool:
+    """A rosbag2 bag is a directory (with ``metadata.yaml``, or only its storage files)."""
+    return path.is_dir()
+
+
+#: Tried in order; the first whose sniff accepts the path opens it. A ROS1 bag of any
+#: version goes to its adapter, which says that it reads 2.0.
 FORMATS: tuple[Format, ...] = (
-    Format("an MCAP file", mcap.sniff, mcap.McapRecording),
-    Format("a ROS1 .bag", rosbag1.sniff, rosbag1.Rosbag1Recording),
-    Format("a rosbag2 directory", rosbag2.is_bag_directory, rosbag2.open_bag_directory),
-    Format("a .db3 file", rosbag2.is_sqlite, rosbag2.open_db3),
+    Format("an MCAP file", _starts_with(MCAP_MAGIC), "mcap:McapRecording"),
+    Format("a ROS1 .bag", _starts_with(ROSBAG1_PREFIX), "rosbag1:Rosbag1Recording"),
+    Format("a rosbag2 directory", _is_directory, "rosbag2:open_bag_directory"),
+    Format("a .db3 file", _starts_with(SQLITE_MAGIC), "rosbag2:open_db3"),
 )
 
 

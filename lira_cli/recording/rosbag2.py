@@ -40,7 +40,6 @@ from .codecs import decompress
 from .mcap import McapRecording
 from .typesys import DefinitionFormat, codec_for
 
-SQLITE_MAGIC = b"SQLite format 3\x00"
 ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 
 
@@ -304,16 +303,6 @@ def open_bag_directory(path: Path) -> Recording:
             f"metadata.yaml could not be used ({problem.message.split(': ', 1)[-1]}); read the storage files themselves"
         )
     return recording
-
-
-def is_bag_directory(path: Path, head: bytes) -> bool:
-    """A rosbag2 bag is a directory (with ``metadata.yaml``, or only its storage files)."""
-    return path.is_dir()
-
-
-def is_sqlite(path: Path, head: bytes) -> bool:
-    """A bare rosbag2 sqlite3 storage file."""
-    return head.startswith(SQLITE_MAGIC)
 
 
 def open_db3(path: Path) -> Recording:
