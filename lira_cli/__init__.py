@@ -4,9 +4,6 @@ An implementation of LIRA, "Learning Interactively to Resolve Ambiguity in
 Reference Frame Selection" (Franzese, Celemin, Kober; CoRL 2020).
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("lira-cli")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+source"
+#: The one place the version is written: pyproject.toml reads it from here (asking the
+#: installed metadata for it would cost every command the import of importlib.metadata).
+__version__ = "0.1.0"
