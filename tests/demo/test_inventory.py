@@ -13,6 +13,7 @@ import pytest
 
 from lira_cli.demo.inventory import clean_pose_samples, take_inventory
 from lira_cli.geometry.transforms import FloatArray
+from lira_cli.recording.ahead import READ_AHEAD
 from lira_cli.sim import Container
 from lira_cli.sim.conventions import Msg
 from tests.support import (
@@ -85,10 +86,11 @@ def test_non_unit_quaternions_are_normalised_with_a_warning(lira: Lira, tmp_path
     assert np.linalg.norm(target["relative_goal"]["orientation"]) == pytest.approx(1.0)
 
 
-@pytest.mark.parametrize("container", ["mcap", "bag"])
+@pytest.mark.parametrize("container", ["mcap", "bag", "bag-lz4"])
 def test_100_mb_of_images_raise_peak_memory_by_less_than_5_mb(
     tmp_path: Path, container: Container
 ) -> None:
+    assert READ_AHEAD > 0  # with the chunks read ahead in the helper thread
     messages = CONVENTIONS["ros2_tf"](one_box_timeline())
     suffix = ".mcap" if container == "mcap" else ".bag"
     plain = write(tmp_path / f"plain{suffix}", messages, container)
