@@ -3,16 +3,19 @@
 The index says where every record lies in its chunk, so nothing is parsed
 record by record:
 
-- Of uncompressed chunks only the wanted records are read, each from its
-  offset up to the next record of any connection, runs of neighbours in one
-  ``pread``; several chunks at a time, located with numpy in one go. Camera
-  images next to them are never read.
-- A compressed chunk is read and inflated whole, in a helper thread ahead of
-  the decoding (:mod:`.ahead`), then located the same way.
-
-Where the records disagree with the index, the chunks concerned are read
-whole and, if that does not fit either, walked record by record: the result
-is then exactly that of a reader that trusts nothing.
+- Chunks are taken in groups of about :data:`GROUP_MESSAGES` wanted messages.
+  Of each, only the wanted records are kept, each from its offset up to the
+  next record of any connection, in one buffer per group: of an uncompressed
+  chunk they are read where they lie (runs of neighbours in one ``preadv``,
+  camera images next to them never read); a compressed chunk is inflated and
+  they are copied out of it. Each group is read in a helper thread ahead of
+  the decoding (:mod:`.ahead`), and located with numpy in one go: a block per
+  connection and group.
+- Where a chunk does not inflate or is cut, the group stops before it, and
+  that chunk and the rest are read one by one, as a reader that trusts
+  nothing would: whole, located, and walked record by record where the index
+  disagrees with the records. Its damage is raised there, after every message
+  before it, exactly as when one thread reads chunk after chunk.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from .base import Block, ConnectionInfo, gathered
 from .columns import gather
 from .rosbag1_records import BagIndex, ChunkInfo, chunk_data, records
 
-#: Uncompressed chunks are read together until they hold this many wanted messages.
+#: Chunks are read together until they hold this many wanted messages.
 GROUP_MESSAGES = 4096
 
 _Chunk = tuple[int, ChunkInfo, list[int]]
@@ -40,25 +43,16 @@ _Located = tuple[np.ndarray, np.ndarray]
 def indexed_blocks(fd: int, index: BagIndex, wanted: dict[int, ConnectionInfo]) -> Iterator[Block]:
     """Blocks of the ``wanted`` connections (by id) of the bag open as ``fd``, in file order."""
     groups = _groups(index, wanted)
-    jobs = [
-        partial(_targeted, fd, group, wanted)
-        if group[0][1].compression == "none"
-        else partial(_whole, fd, group[0][1])
-        for group in groups
-    ]
-    for group, read in zip(groups, read_ahead(jobs), strict=True):
-        if isinstance(read, bytes):
-            yield from _chunk_blocks(group[0], read, wanted)
-        elif read is not None:
-            yield from read
-        else:  # the index and the records disagree somewhere in these chunks
-            for chunk in group:
-                yield from _chunk_blocks(chunk, _whole(fd, chunk[1]), wanted)
+    jobs = [partial(_grouped, fd, group, wanted) for group in groups]
+    for group, (blocks, done) in zip(groups, read_ahead(jobs), strict=True):
+        yield from blocks
+        for chunk in group[done:]:  # one by one, as a reader that trusts nothing
+            yield from _chunk_blocks(chunk, _whole(fd, chunk[1]), wanted)
 
 
 def _groups(index: BagIndex, wanted: dict[int, ConnectionInfo]) -> list[list[_Chunk]]:
-    """The chunks with a wanted connection: each compressed one alone, uncompressed ones
-    together in file order up to :data:`GROUP_MESSAGES` wanted messages."""
+    """The chunks with a wanted connection, in file order, in groups of up to
+    :data:`GROUP_MESSAGES` wanted messages (a chunk with more is a group of its own)."""
     groups: list[list[_Chunk]] = []
     held = 0
     for ordinal, info in enumerate(index.chunks):
@@ -66,8 +60,7 @@ def _groups(index: BagIndex, wanted: dict[int, ConnectionInfo]) -> list[list[_Ch
         if not keys:
             continue
         count = sum(len(info.entries[key][1]) for key in keys)
-        together = groups and groups[-1][0][1].compression == info.compression == "none"
-        if together and held + count <= GROUP_MESSAGES:
+        if groups and held + count <= GROUP_MESSAGES:
             groups[-1].append((ordinal, info, keys))
             held += count
         else:
@@ -98,77 +91,120 @@ def _chunk_blocks(chunk: _Chunk, data: bytes, wanted: dict[int, ConnectionInfo])
             yield Block(key, *wanted[key], data, *found, times, (ordinal << 32) + offsets)
 
 
-def _targeted(
-    fd: int, group: list[_Chunk], wanted: dict[int, ConnectionInfo]
-) -> list[Block] | None:
-    """The wanted records of uncompressed chunks, read where they lie; None where the index
-    does not allow it (an offset outside its chunk, a record longer than its place)."""
-    bounds: list[np.ndarray] = []
-    for _, info, _ in group:
+class _Runs:
+    """The wanted records of a group's chunks, copied into one buffer as they are taken."""
+
+    def __init__(self) -> None:
+        self.size = 0
+        #: Each run: copied out of an inflated chunk, or ``(file position, length)``.
+        self.pieces: list[bytes | tuple[int, int]] = []
+        #: Per connection: position in the buffer, end of its place, time, order.
+        self.found: dict[int, list[tuple[np.ndarray, ...]]] = {}
+
+    def add(self, chunk: _Chunk, inflated: bytes | None) -> bool:
+        """Take the wanted records of one chunk: read where they lie in the file (an
+        uncompressed chunk) or copied out of the ``inflated`` chunk. False when its index
+        points outside it."""
+        ordinal, info, keys = chunk
+        length = info.data_length if inflated is None else len(inflated)
         every = np.concatenate([offsets for _, offsets in info.entries.values()])
-        if every.min() < 0 or every.max() >= info.data_length:
-            return None
-        bounds.append(every + info.data_pos)
-        bounds.append(np.array([info.data_pos + info.data_length]))
-    edges = np.unique(np.concatenate(bounds))
-    mine = {key: _in_file(group, key) for key in wanted}
-    firsts, lasts, buffer = _read_runs(fd, edges, np.concatenate([m[0] for m in mine.values()]))
+        if every.min() < 0 or every.max() >= length:
+            return False
+        edges = np.sort(np.append(every, length))
+        offsets = [info.entries[key][1] for key in keys]
+        mine = np.sort(np.concatenate(offsets))
+        ends = edges[np.searchsorted(edges, mine, side="right")]
+        breaks = np.flatnonzero(mine[1:] != ends[:-1]) + 1
+        firsts = mine[np.concatenate([[0], breaks])]
+        sizes = ends[np.concatenate([breaks - 1, [len(mine) - 1]])] - firsts
+        bases = self.size + np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        self._copy(info.data_pos, inflated, firsts.tolist(), sizes.tolist())
+        # Where each wanted record now lies in the buffer, and the end of its place there.
+        every_key = np.concatenate(offsets)
+        run = np.searchsorted(firsts, every_key, side="right") - 1
+        moved = bases[run] + every_key - firsts[run]
+        place = moved + edges[np.searchsorted(edges, every_key, side="right")] - every_key
+        at = 0
+        for key, mine_of_key in zip(keys, offsets, strict=True):
+            part = slice(at, at + len(mine_of_key))
+            at += len(mine_of_key)
+            times = info.entries[key][0]
+            self.found.setdefault(key, []).append(
+                (moved[part], place[part], times, (ordinal << 32) + mine_of_key)
+            )
+        return True
+
+    def _copy(self, pos: int, inflated: bytes | None, firsts: list[int], sizes: list[int]) -> None:
+        if inflated is None:  # read into the buffer once its size is known
+            self.pieces.extend(zip([pos + f for f in firsts], sizes, strict=True))
+        else:  # copied now, so the inflated chunk (with its images) is let go
+            with memoryview(inflated) as source:
+                self.pieces.extend(
+                    bytes(source[f : f + n]) for f, n in zip(firsts, sizes, strict=True)
+                )
+        self.size += sum(sizes)
+
+    def read(self, fd: int) -> bytearray | None:
+        """The buffer of every run taken; None if the file ends before one of them."""
+        buffer = bytearray(self.size)
+        at = 0
+        with memoryview(buffer) as view:
+            for piece in self.pieces:
+                if isinstance(piece, bytes):
+                    view[at : at + len(piece)] = piece
+                    at += len(piece)
+                    continue
+                where, size = piece
+                if os.preadv(fd, [view[at : at + size]], where) != size:
+                    return None
+                at += size
+        return buffer
+
+
+def _grouped(
+    fd: int, group: list[_Chunk], wanted: dict[int, ConnectionInfo]
+) -> tuple[list[Block], int]:
+    """The blocks of the group's chunks up to the first that needs to be read on its own
+    (one that does not inflate, is cut, or whose index disagrees), and how many that is.
+
+    Run in the helper thread; a chunk's damage is raised where it is read on its own.
+    """
+    runs = _Runs()
+    done = 0
+    for chunk in group:
+        info, inflated = chunk[1], None
+        if info.compression != "none":
+            try:
+                inflated = _whole(fd, info)
+            except Exception:  # noqa: BLE001 - each codec raises its own; raised again on its own
+                break
+            if len(inflated) != _declared(info):
+                break  # cut short: read on its own, it gives what it holds and says so
+        if not runs.add(chunk, inflated):
+            break
+        done += 1
+    if not done:
+        return [], 0
+    # A chunk that stopped the group added nothing: its records are read on their own.
+    buffer = runs.read(fd)
     if buffer is None:
-        return None  # the file is cut: the chunks read whole say how far it goes
-    bases = np.concatenate([[0], np.cumsum(lasts - firsts)[:-1]])
+        return [], 0  # the file is cut: chunk by chunk, each says how far it goes
     blocks = []
-    for key, (where, times, order) in mine.items():
-        if not len(where):
-            continue
-        run = np.searchsorted(firsts, where, side="right") - 1
-        moved = bases[run] + where - firsts[run]
-        found = _locate(
-            buffer, moved, moved + edges[np.searchsorted(edges, where, "right")] - where
-        )
+    for key, parts in runs.found.items():
+        moved, ends, times, order = (np.concatenate(column) for column in zip(*parts, strict=True))
+        found = _locate(buffer, moved, ends)
         if found is None:
-            return None
-        blocks.append((order[0], Block(key, *wanted[key], buffer, *found, times, order)))
+            return [], 0  # the index and the records disagree: chunk by chunk
+        if len(moved):
+            blocks.append(Block(key, *wanted[key], buffer, *found, times, order))
     # Ordered as a chunk by chunk read meets them: by each block's first message.
-    return [block for _, block in sorted(blocks, key=lambda item: item[0])]
+    return sorted(blocks, key=lambda block: int(block.order[0])), done
 
 
-def _in_file(group: list[_Chunk], key: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Where ``key``'s records of the group lie in the file, their times and their order."""
-    parts = [
-        (
-            info.data_pos + info.entries[key][1],
-            info.entries[key][0],
-            (ordinal << 32) + info.entries[key][1],
-        )
-        for ordinal, info, keys in group
-        if key in keys
-    ]
-    if not parts:
-        empty = np.zeros(0, dtype=np.int64)
-        return empty, empty, empty
-    where, times, order = (np.concatenate(column) for column in zip(*parts, strict=True))
-    return where, times, order
-
-
-def _read_runs(
-    fd: int, edges: np.ndarray, starts: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, bytearray | None]:
-    """Each record starting at ``starts`` up to the next edge, neighbours read in one go,
-    into one buffer."""
-    mine = np.unique(starts)
-    ends = edges[np.searchsorted(edges, mine, side="right")]
-    breaks = np.flatnonzero(mine[1:] != ends[:-1]) + 1
-    firsts = mine[np.concatenate([[0], breaks])]
-    lasts = ends[np.concatenate([breaks - 1, [len(mine) - 1]])]
-    sizes = lasts - firsts
-    buffer = bytearray(int(sizes.sum()))
-    view = memoryview(buffer)
-    at = 0
-    for first, size in zip(firsts.tolist(), sizes.tolist(), strict=True):
-        if os.preadv(fd, [view[at : at + size]], first) != size:
-            return firsts, lasts, None
-        at += size
-    return firsts, lasts, buffer
+def _declared(info: ChunkInfo) -> int | None:
+    """The uncompressed size a chunk's header declares, if it does."""
+    size = info.header.get("size")
+    return int.from_bytes(size, "little") if size is not None and len(size) == 4 else None
 
 
 def _locate(data: Any, off: np.ndarray, ends: np.ndarray) -> _Located | None:

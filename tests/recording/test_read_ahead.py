@@ -207,18 +207,18 @@ def test_only_the_wanted_records_of_an_uncompressed_bag_are_read_and_a_wrong_ind
 
     # The index entries of the images moved half a record down: the places they leave for
     # the wanted records are too short, so those chunks are read whole, with the same result.
-    monkeypatch.setattr(rosbag1_chunks, "_targeted", _with_images_moved(rosbag1_chunks._targeted))
+    monkeypatch.setattr(rosbag1_chunks, "_grouped", _with_images_moved(rosbag1_chunks._grouped))
     assert _inventory(path, 0, monkeypatch) == expected
 
 
-def _with_images_moved(targeted: Callable[..., Any]) -> Callable[..., Any]:
+def _with_images_moved(grouped: Callable[..., Any]) -> Callable[..., Any]:
     def moved(fd: int, group: list[Any], wanted: dict[int, Any]) -> Any:
         for _, info, _ in group:
             for conn, (times, offsets) in list(info.entries.items()):
                 if conn not in wanted and len(offsets):
                     info.entries[conn] = (times, offsets - 20)
-        result = targeted(fd, group, wanted)
-        assert result is None
+        result = grouped(fd, group, wanted)
+        assert result == ([], 0)  # nothing taken from the group: chunk by chunk
         return result
 
     return moved
