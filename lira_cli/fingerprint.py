@@ -8,6 +8,7 @@ PATH...`` prints what it computes).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import subprocess
 import sys
@@ -52,11 +53,11 @@ class Fingerprints:
     it is asked for.
     """
 
-    def __init__(self, paths: Sequence[Path]) -> None:
+    def __init__(self, paths: Sequence[Path], *, helper: bool = True) -> None:
         self._paths = [str(p) for p in paths]
         self._done: dict[str, str] | None = None
         self._helper: subprocess.Popen[str] | None = None
-        if _size(paths) > HELPER_ABOVE:
+        if helper and _size(paths) > HELPER_ABOVE:
             self._helper = subprocess.Popen(
                 [sys.executable, "-m", __name__, *self._paths],
                 stdout=subprocess.PIPE,
@@ -65,15 +66,20 @@ class Fingerprints:
             )
 
     def wait(self) -> None:
-        """Wait until the helper has hashed every path."""
+        """Wait until the helper has hashed every path; without one, hash them here now
+        (while worker processes read the recordings, this process has nothing else to do)."""
         if self._done is not None:
             return
         self._done = {}
-        if self._helper is not None:
-            out, _ = self._helper.communicate()
-            for line in out.splitlines():
-                digest, _, path = line.partition(" ")
-                self._done[path] = digest
+        if self._helper is None:
+            for path in self._paths:
+                with contextlib.suppress(OSError):  # hashed again when asked, to raise there
+                    self._done[path] = fingerprint(Path(path))
+            return
+        out, _ = self._helper.communicate()
+        for line in out.splitlines():
+            digest, _, path = line.partition(" ")
+            self._done[path] = digest
 
     def __call__(self, path: Path) -> str:
         self.wait()

@@ -1,19 +1,23 @@
-"""Reading several recordings at once, in worker processes, with the same result as one by one.
+"""Reading recordings in worker processes, with the same result as one by one here.
 
-Each recording is read in its own process (they share nothing); the results
-and the warnings come back in the order of the paths, so ``workers`` changes
-how long a run takes and nothing else.
+Each recording is read in its own process (they share nothing); the results,
+the warnings and the progress come back in the order of the paths, so
+``workers`` changes how long a run takes and nothing else. A command starts
+the workers (:class:`ReadAhead`) before it imports what it needs after the
+reading (pydantic, the task model, the learning), so both run at once.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
+import queue
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from functools import partial
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, Generic, TypeVar
 
 from .errors import Warn
 
@@ -21,9 +25,9 @@ T = TypeVar("T")
 
 
 #: Below this many bytes of recordings in all, worker processes cost more than they save:
-#: each one starts Python and imports numpy, scipy and the readers again (about 0.3 s),
-#: while lira reads well over 100 MB/s in one process.
-WORKER_BYTES = 64 * 1024 * 1024
+#: a forked worker starts at once with everything imported, but its result comes back
+#: pickled, while lira reads a small recording in a few tens of milliseconds.
+WORKER_BYTES = 16 * 1024 * 1024
 
 
 def size_on_disk(path: Path) -> int:
@@ -37,37 +41,135 @@ def size_on_disk(path: Path) -> int:
 
 
 def default_workers(paths: Sequence[Path]) -> int:
-    """One worker per file, at most one per core, and none (1) where the files are too small
-    for worker processes to pay off (:data:`WORKER_BYTES`)."""
-    if len(paths) < 2 or sum(size_on_disk(p) for p in paths) < WORKER_BYTES:
-        return 1
+    """Worker processes to read ``paths`` in: one per file, at most one per core, and none
+    (0: in this process) where the files are too small for them to pay off
+    (:data:`WORKER_BYTES`). One large recording gets a worker of its own: it reads while
+    this process imports what comes after the reading."""
+    if not paths or sum(size_on_disk(p) for p in paths) < WORKER_BYTES:
+        return 0
     return max(1, min(len(paths), os.cpu_count() or 1))
 
 
-def _collecting(read: Callable[[Path, Warn], T], path: Path) -> tuple[T, list[str]]:
+#: ``(index of the path, messages read, of how many)`` from the workers; set before they
+#: are forked, so that they inherit it.
+_PROGRESS: Any = None
+#: Seconds between two progress reports of a worker.
+_PROGRESS_EVERY = 0.1
+#: Seconds the parent waits for a report before it looks at the results again.
+_POLL = 0.02
+
+
+def _collecting(read: Reader[T], index: int, path: Path) -> tuple[T, list[str]]:
     warnings: list[str] = []
-    return read(path, warnings.append), warnings
+    queue = _PROGRESS
+    if queue is None:
+        return read(path, warnings.append, None), warnings
+    queue.cancel_join_thread()  # a worker never waits at its exit for the parent to listen
+    last = 0.0
+
+    def report(done: int, total: int | None) -> None:
+        nonlocal last
+        if time.monotonic() - last >= _PROGRESS_EVERY:
+            last = time.monotonic()
+            queue.put((index, done, total))
+
+    result = read(path, warnings.append, report)
+    queue.put((index, None, None))  # done: the parent stops waiting for progress at once
+    return result, warnings
+
+
+#: ``read(path, warn, progress)``: one recording; ``progress(done, total)`` may be None.
+Reader = Callable[[Path, Warn, "ProgressCallback | None"], T]
+ProgressCallback = Callable[[int, "int | None"], None]
+
+
+class ReadAhead(Generic[T]):
+    """Recordings read in ``workers`` worker processes started now, while this one goes on.
+
+    ``read`` must be a module-level function (or a partial of one) so it can be
+    sent to a worker. The results, the warnings and the first failure come back
+    from :meth:`results` in the order of the paths, exactly as one by one here.
+    """
+
+    def __init__(self, paths: Sequence[Path], read: Reader[T], workers: int) -> None:
+        global _PROGRESS  # noqa: PLW0603 - inherited by the workers forked below
+        self.paths = list(paths)
+        # fork: the workers start with everything imported so far, and nothing is pickled
+        # but the calls and the results.
+        context = multiprocessing.get_context("fork")
+        self._progress = _PROGRESS = context.Queue()
+        self._pool = ProcessPoolExecutor(
+            max_workers=max(1, min(workers, len(self.paths))), mp_context=context
+        )
+        self._futures = [
+            self._pool.submit(_collecting, read, index, path)
+            for index, path in enumerate(self.paths)
+        ]
+        _PROGRESS = None
+
+    def results(
+        self,
+        warn: Warn,
+        progress: Callable[[Path], ProgressCallback | None] = lambda _: None,
+        meanwhile: Callable[[], object] = lambda: None,
+    ) -> list[T]:
+        """Every result in the order of the paths, their warnings said through ``warn``;
+        ``meanwhile()`` is done here first, while the workers read.
+
+        Raises:
+            LiraError: The first path (in order) whose reading failed.
+        """
+        shown: dict[int, ProgressCallback | None] = {}
+        try:
+            meanwhile()
+            results = []
+            for future in self._futures:
+                while not future.done():
+                    self._show(progress, shown)
+                result, warnings = future.result()
+                for message in warnings:
+                    warn(message)
+                results.append(result)
+            return results
+        finally:
+            self.close()
+
+    def _show(
+        self,
+        progress: Callable[[Path], ProgressCallback | None],
+        shown: dict[int, ProgressCallback | None],
+    ) -> None:
+        try:
+            index, done, total = self._progress.get(timeout=_POLL)
+        except queue.Empty:
+            return
+        if done is None:
+            return
+        if index not in shown:
+            shown[index] = progress(self.paths[index])
+        if (callback := shown[index]) is not None:
+            callback(done, total)
+
+    def close(self) -> None:
+        """Stop the workers (those still reading finish first)."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _without_progress(read: Callable[[Path, Warn], T], path: Path, warn: Warn, _: object) -> T:
+    return read(path, warn)
 
 
 def read_each(
     paths: Sequence[Path], read: Callable[[Path, Warn], T], workers: int, warn: Warn
 ) -> list[T]:
-    """``read(path, warn)`` for every path, in ``workers`` processes (1: in this one).
+    """``read(path, warn)`` for every path, in ``workers`` processes (0 or 1: in this one).
 
-    ``read`` must be a module-level function (or a partial of one) so it can
-    be sent to a worker; its warnings are said here, in the order of the paths.
+    ``read`` must be a module-level function (or a partial of one) so it can be
+    sent to a worker; its warnings are said here, in the order of the paths.
 
     Raises:
         LiraError: The first path (in order) whose reading failed.
     """
     if workers <= 1 or len(paths) < 2:
         return [read(path, warn) for path in paths]
-    # fork: the workers start with everything imported, and nothing is pickled but the results.
-    context = multiprocessing.get_context("fork")
-    results: list[T] = []
-    with ProcessPoolExecutor(max_workers=min(workers, len(paths)), mp_context=context) as pool:
-        for result, warnings in pool.map(partial(_collecting, read), paths):
-            for message in warnings:
-                warn(message)
-            results.append(result)
-    return results
+    return ReadAhead(paths, partial(_without_progress, read), workers).results(warn)

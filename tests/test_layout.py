@@ -20,7 +20,7 @@ MAY_IMPORT: dict[str, set[str]] = {
     "extract": {"errors", "geometry", "recording"},
     "model": {"errors", "geometry", "lazy"},
     "demo": {"errors", "geometry", "recording", "extract", "model"},
-    "learn": {"errors", "geometry", "demo", "model", "parallel", "fingerprint"},
+    "learn": {"errors", "geometry", "demo", "model", "parallel", "fingerprint", "lazy"},
     "query": {"errors", "geometry", "demo", "learn", "model", "lazy"},
     "study": {"errors", "geometry", "model", "query"},
     "writing": {"errors", "recording"},

@@ -131,12 +131,12 @@ def learn(
     """Learn a task model from demonstrations and write it as JSON."""
     from ..fingerprint import Fingerprints
 
-    # Hashing every file takes as long as the imports below: do both at once.
-    fingerprints = Fingerprints([d for d in demos if d.exists()])
+    count = default_workers(demos) if workers is None else workers if workers > 1 else 0
+    # Hashing every file takes as long as the imports below: do both at once (when worker
+    # processes read the recordings, lira hashes them while it waits for them instead).
+    fingerprints = Fingerprints([d for d in demos if d.exists()], helper=not count)
     from ..demo.settings import Settings
-    from ..learn.pipeline import learn as learn_task
-    from ..model import load_model, save_model
-    from ..recording.registry import check_recording_path
+    from ..learn.reading import start_reading
 
     thresholds = given(
         closed_below=closed_below,
@@ -147,36 +147,37 @@ def learn(
         variance_tolerance=variance_tolerance,
         max_gap=max_gap,
     )
-    check_numbers(
-        positive={_flag(n): v for n, v in thresholds.items() if n in POSITIVE},
-        non_negative={_flag(n): v for n, v in thresholds.items() if n not in POSITIVE},
-    )
-    for demo in demos:
-        check_recording_path(demo)
     target = output or into or TASK_FILE
-    if as_json and target == STDOUT:
-        msg = "-o - writes the task on standard output, and --json its summary: give -o a file, or leave out --json"
-        raise UsageError(msg)
-    check_output(target, "-o" if output else "--into" if into else "the task file", demos)
-    with _into_lock(into if target == into else None):
-        model_in = load_model(into) if into is not None else None
-        if model_in is None and not force and target != STDOUT and target.is_file():
-            refuse_to_replace(target)
-        count = workers if workers is not None else default_workers(demos)
-        with read_progress(show=count == 1 or len(demos) == 1) as progress:
-            model = learn_task(
-                demos,
-                role_spec(ee, gripper, frame, base),
-                Settings(**thresholds, pairs=pairs),
-                into=model_in,
-                given=frozenset(thresholds),
-                force=force,
-                workers=count,
-                warn=warning_line,
-                progress=progress,
-                fingerprints=fingerprints,
-            )
-        save_model(model, target)
+    _check(demos, thresholds, target, output, into, force=force, as_json=as_json)
+    settings = Settings(**thresholds, pairs=pairs)
+    spec = role_spec(ee, gripper, frame, base)
+    # Worker processes read while this one imports the rest (a task to add to may change
+    # the settings the reading needs: then they start once it is loaded).
+    ahead = start_reading(demos, spec, settings.max_gap, count) if count and into is None else None
+    try:
+        from ..learn.pipeline import learn as learn_task
+        from ..model import load_model, save_model
+
+        with _into_lock(into if target == into else None):
+            model_in = load_model(into) if into is not None else None
+            with read_progress() as progress:
+                model = learn_task(
+                    demos,
+                    spec,
+                    settings,
+                    into=model_in,
+                    given=frozenset(thresholds),
+                    force=force,
+                    workers=count,
+                    warn=warning_line,
+                    progress=progress,
+                    fingerprints=fingerprints,
+                    ahead=ahead,
+                )
+            save_model(model, target)
+    finally:
+        if ahead is not None:
+            ahead.close()
     if as_json:
         typer.echo(json.dumps(summary(model, target), indent=2))
         return
@@ -186,6 +187,33 @@ def learn(
         f"{resolved(model)} resolved, frames {listing(model.frames)}; "
         f"see 'lira inspect {shlex.quote(str(target))}'"
     )
+
+
+def _check(
+    demos: list[Path],
+    thresholds: dict[str, float],
+    target: Path,
+    output: Path | None,
+    into: Path | None,
+    *,
+    force: bool,
+    as_json: bool,
+) -> None:
+    """Refuse bad flags and paths before anything is read."""
+    from ..recording.registry import check_recording_path
+
+    check_numbers(
+        positive={_flag(n): v for n, v in thresholds.items() if n in POSITIVE},
+        non_negative={_flag(n): v for n, v in thresholds.items() if n not in POSITIVE},
+    )
+    for demo in demos:
+        check_recording_path(demo)
+    if as_json and target == STDOUT:
+        msg = "-o - writes the task on standard output, and --json its summary: give -o a file, or leave out --json"
+        raise UsageError(msg)
+    check_output(target, "-o" if output else "--into" if into else "the task file", demos)
+    if into is None and not force and target != STDOUT and target.is_file():
+        refuse_to_replace(target)
 
 
 def _into_lock(task: Path | None) -> AbstractContextManager[None]:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import replace
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -25,11 +24,12 @@ from ..errors import DataError, RoleError, UsageError, Warn, plural
 from ..fingerprint import Fingerprints
 from ..model import Candidate, Demonstration, Parameters, Prior, Segment, TaskModel
 from ..model.files import path_text
-from ..parallel import read_each
+from ..parallel import ReadAhead
 from .candidates import Draft, draft_candidates
 from .diagnostics import disagreements, never_separated_warnings
 from .priors import earlier_feedback, manipulation_prior
 from .ranking import rank_by_variance
+from .reading import start_reading
 
 
 def build_segments(
@@ -137,10 +137,11 @@ def learn(
     into: TaskModel | None = None,
     given: frozenset[str] = frozenset(),
     force: bool = False,
-    workers: int = 1,
+    workers: int = 0,
     warn: Warn = lambda _: None,
     progress: Callable[[Path], ProgressCallback | None] = lambda _: None,
     fingerprints: Fingerprints | None = None,
+    ahead: ReadAhead[DemoStreams] | None = None,
 ) -> TaskModel:
     """Learn a task model from demonstrations (or add them to ``into``).
 
@@ -148,10 +149,13 @@ def learn(
         given: The settings the user named (the rest are defaults, or with
             ``into`` the task's own values).
         force: Learn demonstrations that agree on no frame (with a warning).
-        workers: Read this many recordings at once, in worker processes (no
-            progress is shown then); the task is the same.
+        workers: Read the recordings in this many worker processes (0: here);
+            the task is the same.
         fingerprints: The recordings' SHA-256, already being computed (the
             command starts it before its imports); by default computed here.
+        ahead: The recordings, already being read in worker processes
+            (:func:`.reading.start_reading`, which the command calls before its imports);
+            by default read here.
 
     Raises:
         LiraError: Any bad input, with a message naming the file.
@@ -159,9 +163,10 @@ def learn(
     if into is not None:
         settings = _settings_of(into, settings, given)
     hashes = fingerprints or Fingerprints(paths)
-    if workers > 1 and len(paths) > 1:
-        read = partial(_read_streams, spec=spec, max_gap=settings.max_gap)
-        streams = read_each(paths, read, workers, warn)
+    if ahead is None and workers >= 1:
+        ahead = start_reading(paths, spec, settings.max_gap, workers)
+    if ahead is not None:
+        streams = ahead.results(warn, progress, meanwhile=hashes.wait)
     else:
         streams = [
             load_streams(path, spec, settings.max_gap, progress(path), warn) for path in paths
@@ -251,10 +256,6 @@ def _refuse_duplicates(streams: Sequence[DemoStreams], into: TaskModel | None) -
             raise UsageError(msg)
         files[s.sha256] = str(s.path)
         samples[recorded] = (str(s.path), s.format_name)
-
-
-def _read_streams(path: Path, warn: Warn, *, spec: RoleSpec, max_gap: float) -> DemoStreams:
-    return load_streams(path, spec, max_gap, None, warn)
 
 
 def _only_frames(demo: Demonstration, frames: Sequence[str]) -> Demonstration:

@@ -138,9 +138,9 @@ def test_small_recordings_are_read_without_worker_processes(tmp_path: Path) -> N
     with big.open("wb") as f:
         f.truncate(WORKER_BYTES)
 
-    assert default_workers(small) == 1
+    assert default_workers(small) == 0  # none: read in this process
     assert default_workers([big, big]) == min(2, os.cpu_count() or 1)
-    assert default_workers([big]) == 1
+    assert default_workers([big]) == 1  # a worker of its own, reading while lira imports the rest
 
 
 def test_bench_read_says_when_it_skips_its_ros1_half(tmp_path: Path) -> None:
