@@ -8,16 +8,20 @@ states at 30 Hz and ``/tf_static``; as a ROS1 bag, and converted with
 into a rosbag2 directory with zstd chunks. Then, each in its own process, in
 the same run:
 
-- ``lira learn`` of the recording (two copies, so a task can be learned);
+- ``lira learn`` of one recording (uncompressed bag, lz4 bag, rosbag2 with
+  zstd MCAP chunks) and of two (bags, rosbag2);
 - the baseline: the container library merely walking the same recordings'
   needed topics (rosbags' ``Reader.messages`` on the bag, mcap's
-  ``iter_messages(topics=...)`` on the MCAP), and for the bag also rosbags
+  ``iter_messages(topics=...)`` on the MCAP; for two recordings, one process
+  walking both: the sum of the two walks), and for a bag also rosbags
   decoding every needed message.
 
-It prints wall time and peak RSS of each, and lira's ratio to the raw walk.
-``lira learn`` also hashes every file (SHA-256, the task's record of which
-recording it learned from), so a last case times the reading pass alone, in
-this process: lira's reader against the raw walk of the same topics.
+It prints wall time and peak RSS of each, and lira's ratio to the raw walk,
+lira and the baseline taking turns run after run. ``lira learn`` also
+hashes every file (SHA-256, the task's record of which recording it learned
+from), so a last case times the reading pass alone, in this process: lira's
+reader against the raw walk of the same topics. lira's modules are compiled
+to bytecode first, as an installation does (the libraries' are).
 
 Run: ``python benchmarks/bench_learn.py [--seconds 37] [--runs 3]``.
 """
@@ -35,6 +39,7 @@ from pathlib import Path
 import numpy as np
 from rosbags.rosbag1 import Writer
 
+import lira_cli
 from lira_cli.sim.conventions import franka_ros1
 from lira_cli.sim.franka_msgs import ROS1_TYPES
 from lira_cli.sim.motion import Demonstrator, pose, translate
@@ -61,8 +66,9 @@ def _timeline(seconds: float, seed: int) -> object:
     return teacher.timeline()
 
 
-def write_franka_bag(path: Path, seconds: float, seed: int) -> None:
-    """A franka_ros bag: FrankaState at 1 kHz next to a camera, mocap, gripper and /tf_static."""
+def write_franka_bag(path: Path, seconds: float, seed: int, compression: str = "none") -> None:
+    """A franka_ros bag: FrankaState at 1 kHz next to a camera, mocap, gripper and /tf_static;
+    uncompressed as ``rosbag record`` writes, or ``lz4``/``bz2`` chunks (``--lz4``, ``--bz2``)."""
     timeline = _timeline(seconds, seed)
     messages = franka_ros1(timeline, state_rate=30.0, mocap_rate=125.0)  # type: ignore[arg-type]
     # The simulator samples at 200 Hz; FrankaState is published at 1 kHz, each
@@ -100,7 +106,10 @@ def write_franka_bag(path: Path, seconds: float, seed: int) -> None:
     ]
     registry = TypeRegistry(1, ROS1_TYPES)
     everything = sorted(others + fast + camera, key=lambda m: m[2])
-    with Writer(path) as writer:
+    writer = Writer(path)
+    if compression != "none":
+        writer.set_compression(Writer.CompressionFormat[compression.upper()])
+    with writer:
         connections = {}
         for topic, msgtype, stamp, fields in everything:
             if topic not in connections:
@@ -153,7 +162,7 @@ def measured(command: list[str]) -> tuple[float, float]:
     wrapper = (
         "import resource, subprocess, sys, time\n"
         "t = time.perf_counter()\n"
-        "code = subprocess.call(sys.argv[1:], stdout=subprocess.DEVNULL)\n"
+        "code = subprocess.call(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n"
         "wall = time.perf_counter() - t\n"
         "peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024\n"
         "print(wall, peak)\n"
@@ -166,6 +175,16 @@ def measured(command: list[str]) -> tuple[float, float]:
         sys.exit(f"{' '.join(command[:4])} failed:\n{out.stderr[-800:]}")
     wall, peak = out.stdout.split()
     return float(wall), float(peak)
+
+
+def interleaved(runs: int, commands: list[list[str]]) -> list[tuple[float, float]]:
+    """Best wall time and highest peak RSS of each command over ``runs`` rounds, the
+    commands taking turns in each round (a slow moment of the machine hits all alike)."""
+    results: list[list[tuple[float, float]]] = [[] for _ in commands]
+    for _ in range(runs):
+        for command, times in zip(commands, results, strict=True):
+            times.append(measured(command))
+    return [(min(t[0] for t in r), max(t[1] for t in r)) for r in results]
 
 
 READ = """
@@ -192,17 +211,16 @@ def in_process(runs: int, code: str, path: Path) -> float:
     return min(times)
 
 
-def best(runs: int, command: list[str]) -> tuple[float, float]:
-    results = [measured(command) for _ in range(runs)]
-    return min(r[0] for r in results), max(r[1] for r in results)
-
-
 def main() -> None:
     """Build the recordings and print lira against the baselines."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("--seconds", type=float, default=37.0, help="length of each recording")
     parser.add_argument("--runs", type=int, default=3)
     args = parser.parse_args()
+    # As installed: lira's modules compiled once (the container libraries' are, by pip).
+    subprocess.run(
+        [sys.executable, "-m", "compileall", "-q", str(Path(lira_cli.__file__).parent)], check=True
+    )
     lira = [sys.executable, "-m", "lira_cli"]
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
@@ -211,6 +229,8 @@ def main() -> None:
             bag = folder / f"demo{seed}.bag"
             write_franka_bag(bag, args.seconds, seed)
             bags.append(bag)
+        lz4 = folder / "demo0-lz4.bag"
+        write_franka_bag(lz4, args.seconds, 0, "lz4")
         mcaps = []
         for bag in bags:
             dst = folder / f"{bag.stem}_mcap"
@@ -222,34 +242,45 @@ def main() -> None:
             mcaps.append(dst)
         size = bags[0].stat().st_size / 1e6
         print(
-            f"each ROS1 bag: {size:.0f} MB, {args.seconds:.0f} s; best of {args.runs} runs, peak RSS per process"
+            f"each ROS1 bag: {size:.0f} MB, {args.seconds:.0f} s (lz4: {lz4.stat().st_size / 1e6:.0f} MB); "
+            f"best of {args.runs} interleaved runs, each its own process, peak RSS per process"
         )
         cases = [
-            ("ROS1 bag", bags, [("rosbags raw iteration", ROSBAGS_RAW), ("rosbags deserialisation", ROSBAGS_DECODE)]),
-            ("rosbag2 + mcap zstd", mcaps, [("mcap iter_messages", MCAP_RAW)]),
+            ("one ROS1 bag, uncompressed (rosbag record)", [bags[0]], ROSBAGS_RAW, "rosbags raw walk"),
+            ("one ROS1 bag, lz4 chunks (rosbag record --lz4)", [lz4], ROSBAGS_RAW, "rosbags raw walk"),
+            ("one rosbag2, mcap zstd chunks", [mcaps[0]], MCAP_RAW, "mcap iter_messages"),
+            ("two ROS1 bags, uncompressed", bags, ROSBAGS_RAW, "rosbags raw walks of both"),
+            ("two rosbag2, mcap zstd chunks", mcaps, MCAP_RAW, "mcap iter_messages of both"),
         ]  # fmt: skip
-        for name, paths, baselines in cases:
-            task = folder / "task.json"
-            ours = best(args.runs, [*lira, "learn", *map(str, paths), "-o", str(task), "--force"])
-            joined = ",".join(map(str, paths))
-            base = [
-                (label, best(args.runs, [sys.executable, "-c", code, joined, *NEEDED]))
-                for label, code in baselines
-            ]
-            raw = base[0][1][0]
-            print(
-                f"{name}: lira learn {ours[0]:.2f} s, {ours[1]:.0f} MB; {ours[0] / raw:.2f}x the raw walk"
+        task = folder / "task.json"
+        for name, paths, code, label in cases:
+            ours, base = interleaved(
+                args.runs,
+                [
+                    [*lira, "learn", *map(str, paths), "-o", str(task), "--force"],
+                    [sys.executable, "-c", code, ",".join(map(str, paths)), *NEEDED],
+                ],
             )
-            for label, (wall, peak) in base:
-                print(f"  {label}: {wall:.2f} s, {peak:.0f} MB")
+            print(
+                f"{name}: lira learn {ours[0]:.2f} s, {ours[1]:.0f} MB; {label} {base[0]:.2f} s, "
+                f"{base[1]:.0f} MB: {ours[0] / base[0]:.2f}x"
+            )
+        ((decoded, peak),) = interleaved(
+            args.runs, [[sys.executable, "-c", ROSBAGS_DECODE, str(bags[0]), *NEEDED]]
+        )
+        print(
+            f"  (rosbags decoding every needed message of one bag: {decoded:.2f} s, {peak:.0f} MB)"
+        )
         for name, path, code in (
             ("ROS1 bag", bags[0], ROSBAGS_RAW),
+            ("ROS1 bag, lz4", lz4, ROSBAGS_RAW),
             ("rosbag2 + mcap zstd", mcaps[0], MCAP_RAW),
         ):
             raw = in_process(args.runs, code, path)
-            ours = in_process(args.runs, READ, path)
+            reading = in_process(args.runs, READ, path)
             print(
-                f"reading pass alone, {name}: lira {ours:.2f} s, raw walk {raw:.2f} s, {ours / raw:.2f}x"
+                f"reading pass alone, {name}: lira {reading:.2f} s, raw walk {raw:.2f} s, "
+                f"{reading / raw:.2f}x"
             )
         shutil.rmtree(folder, ignore_errors=True)
 

@@ -38,6 +38,11 @@ def _builtin_store(encoding: Encoding) -> Any:
     return get_typestore(Stores.ROS1_NOETIC if encoding == "ros1" else Stores.LATEST)
 
 
+@lru_cache(maxsize=1)
+def _empty_store() -> Any:
+    return get_typestore(Stores.EMPTY)
+
+
 def _parse(fullname: str, fmt: DefinitionFormat, text: str) -> dict[str, Any]:
     if fmt == "idl":
         types: dict[str, Any] = {}
@@ -51,18 +56,41 @@ def _parse(fullname: str, fmt: DefinitionFormat, text: str) -> dict[str, Any]:
     return dict(get_types_from_msg(text, fullname))
 
 
+class _Definitions:
+    """The types one stored definition declares, as rosbags parses them (``fielddefs``, what
+    the columnar layout reads); rosbags' typestore, which generates a class and thirteen
+    (de)serialisers per type, is made only when a message is decoded one by one."""
+
+    def __init__(self, types: dict[str, Any]) -> None:
+        self._types = types
+        # An empty typestore still knows builtin_interfaces' Time and Duration (ROS1's
+        # ``time`` and ``duration``).
+        self.fielddefs = {**_empty_store().fielddefs, **types}
+        self._store: Any = None
+
+    def _typestore(self) -> Any:
+        if self._store is None:
+            self._store = get_typestore(Stores.EMPTY)
+            self._store.register(self._types)
+        return self._store
+
+    def deserialize_ros1(self, raw: bytes | memoryview, typename: str) -> Any:
+        return self._typestore().deserialize_ros1(raw, typename)
+
+    def deserialize_cdr(self, raw: bytes | memoryview, typename: str) -> Any:
+        return self._typestore().deserialize_cdr(raw, typename)
+
+
 @lru_cache(maxsize=256)
-def _store_from_definition(fullname: str, fmt: DefinitionFormat, text: str) -> Any:
+def _store_from_definition(fullname: str, fmt: DefinitionFormat, text: str) -> _Definitions:
     try:
-        types = _parse(fullname, fmt, text)
-        store = get_typestore(Stores.EMPTY)
-        store.register(types)
+        definitions = _Definitions(_parse(fullname, fmt, text))
         # Resolves every nested type now, so a missing dependency fails here and not on
-        # the first message; rosbags generates its decoder only when one is needed.
-        _resolve(store, fullname)
+        # the first message.
+        _resolve(definitions, fullname)
     except Exception as err:
         raise DefinitionError(format_problem(err)) from err
-    return store
+    return definitions
 
 
 def _resolve(store: Any, typename: str) -> None:
