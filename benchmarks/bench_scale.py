@@ -12,6 +12,8 @@ Every figure is a ratio (or a peak) measured in the same run on the same files:
 3. ``lira view`` of the pairs task against ``lira inspect --json`` of it.
 4. ``lira --help`` against ``python -c "import numpy"``.
 
+lira's modules are compiled to bytecode first, as an installation does.
+
 Run: ``python benchmarks/bench_scale.py [--frames N] [--runs R]``.
 """
 
@@ -29,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+import lira_cli
 from lira_cli.model import Answer, load_model, transforms_from_poses
 from lira_cli.query import Scene, Session
 from lira_cli.sim import write_recording
@@ -151,6 +154,10 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=198, help="objects besides box and target")
     parser.add_argument("--runs", type=int, default=3, help="repetitions of each timing")
     args = parser.parse_args()
+    # As installed: lira's modules compiled once (numpy's are, by pip).
+    subprocess.run(
+        [sys.executable, "-m", "compileall", "-q", str(Path(lira_cli.__file__).parent)], check=True
+    )
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         demos = [str(p) for p in make_demos(folder, args.frames)]

@@ -108,11 +108,13 @@ class _Runs:
         ordinal, info, keys = chunk
         length = info.data_length if inflated is None else len(inflated)
         every = np.concatenate([offsets for _, offsets in info.entries.values()])
+        offsets = [info.entries[key][1] for key in keys]
+        mine = np.sort(np.concatenate(offsets))
+        if not len(mine):
+            return True  # an index record of no messages: nothing to take
         if every.min() < 0 or every.max() >= length:
             return False
         edges = np.sort(np.append(every, length))
-        offsets = [info.entries[key][1] for key in keys]
-        mine = np.sort(np.concatenate(offsets))
         ends = edges[np.searchsorted(edges, mine, side="right")]
         breaks = np.flatnonzero(mine[1:] != ends[:-1]) + 1
         firsts = mine[np.concatenate([[0], breaks])]
