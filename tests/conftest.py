@@ -5,6 +5,8 @@ Helpers that are not fixtures are in :mod:`tests.support`.
 
 from __future__ import annotations
 
+import signal
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -17,6 +19,15 @@ from tests.support import Lira, sample_demos, sample_flags
 def lira() -> Lira:
     """Run lira in-process."""
     return Lira()
+
+
+@pytest.fixture
+def ctrl_c() -> Iterator[None]:
+    """Ctrl-C raises KeyboardInterrupt, as in a terminal, also where the tests were started
+    with SIGINT ignored (a background job of a script: Python then installs no handler)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
 
 
 @pytest.fixture

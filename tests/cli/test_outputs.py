@@ -211,6 +211,7 @@ def test_a_second_query_of_a_task_in_use_is_refused_naming_the_other_process(
 
 
 @pytest.mark.parametrize(("signum", "code"), [("SIGTERM", 143), ("SIGINT", 130)])
+@pytest.mark.usefixtures("ctrl_c")
 def test_a_signal_while_writing_leaves_no_temporary_file_and_exits_128_plus_its_number(
     lira: Lira, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, signum: str, code: int
 ) -> None:

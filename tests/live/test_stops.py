@@ -16,6 +16,7 @@ from typing import Any
 
 import foxglove
 import numpy as np
+import pytest
 
 from lira_cli.model import load_model
 from lira_cli.sim.robot import SimRobot
@@ -91,6 +92,7 @@ def test_a_connection_dropped_during_a_motion_keeps_the_answers(
     assert load_model(task).progress == []
 
 
+@pytest.mark.usefixtures("ctrl_c")
 def test_ctrl_c_while_moving_holds_the_arm_where_it_is(
     lira: Lira, stacking: Path, tmp_path: Path
 ) -> None:
