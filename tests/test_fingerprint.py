@@ -10,9 +10,13 @@ import pytest
 from lira_cli import fingerprint as fp
 
 
-@pytest.mark.parametrize("helper_above", [0, 1 << 40], ids=["helper process", "in process"])
+@pytest.mark.parametrize(
+    ("helper_above", "helper"),
+    [(0, True), (1 << 40, True), (0, False)],
+    ids=["helper process", "in process", "here, while workers read"],
+)
 def test_fingerprints_are_the_sha256_of_the_files(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, helper_above: int
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, helper_above: int, helper: bool
 ) -> None:
     monkeypatch.setattr(fp, "HELPER_ABOVE", helper_above)
     one = tmp_path / "one.bag"
@@ -23,7 +27,9 @@ def test_fingerprints_are_the_sha256_of_the_files(
     (bag / "a.yaml").write_bytes(b"first")
     missing = tmp_path / "missing.bag"
 
-    hashes = fp.Fingerprints([one, bag, missing])
+    hashes = fp.Fingerprints([one, bag, missing], helper=helper)
+    if not helper:
+        hashes.wait()  # as lira learn does while its workers read the recordings
 
     assert hashes(one) == hashlib.sha256(b"x" * 3_000_000).hexdigest()
     assert hashes(bag) == hashlib.sha256(b"firstsecond").hexdigest()
