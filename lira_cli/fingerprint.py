@@ -3,7 +3,8 @@
 Hashing reads every byte of a recording, as much CPU as reading what learn
 needs from it, so :class:`Fingerprints` hashes in a helper process while the
 command is still importing and starting up (``python -m lira_cli.fingerprint
-PATH...`` prints what it computes).
+PATH...`` prints what it computes), or, when worker processes read the
+recordings, here while it waits for them.
 """
 
 from __future__ import annotations
