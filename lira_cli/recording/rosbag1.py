@@ -88,7 +88,7 @@ class Rosbag1Recording:
         try:
             with path.open("rb") as stream:
                 index = read_index(stream)
-        except (ValueError, EOFError, struct.error, UnicodeDecodeError) as err:
+        except (ValueError, EOFError, struct.error) as err:  # a bad name is a UnicodeDecodeError
             # No or damaged index: read the records themselves.
             not_indexed = "not indexed" in str(err)
             self._open_problem = (
@@ -133,6 +133,8 @@ class Rosbag1Recording:
         if not wanted:
             return
         if self._index is None:
+            # This walk meets again what the walk over the connections met: said once.
+            self.report.damage = None
             with self.path.open("rb") as stream:
                 found = scan_records(stream, self.report)
                 raw = (p for kind, p in found if kind == "msg" and p[0] in wanted)

@@ -131,7 +131,8 @@ def record_header(
 
 
 def _op(fields: dict[str, bytes]) -> int:
-    return fields.get("op", b"\x00")[0]
+    """A record's opcode (0, which no record has, when the field is missing or empty)."""
+    return (fields.get("op") or b"\x00")[0]
 
 
 def _numbers(fields: dict[str, bytes], name: str, code: str) -> tuple[int, ...]:

@@ -11,7 +11,7 @@ import pytest
 
 from lira_cli.sim import registry
 from lira_cli.writing import write_mcap
-from tests.support import CONVENTIONS, Lira, learn_task, load, one_box_timeline, write
+from tests.support import CONVENTIONS, Lira, learn_task, load, one_box_demo, one_box_timeline, write
 
 
 @pytest.mark.parametrize(
@@ -477,3 +477,34 @@ def test_a_damaged_time_in_an_mcap_message_index_is_a_warning(tmp_path: Path, li
     assert "message index of the chunk at byte" in result.stderr
     assert "lira: warning: " in result.stderr
     assert all(t["last"] < 2e9 for t in json.loads(result.stdout)["recordings"][0]["topics"])
+
+
+def test_a_ros1_bag_without_an_index_says_so_once_when_it_is_learned(
+    tmp_path: Path, lira: Lira
+) -> None:
+    data = bytearray(one_box_demo(tmp_path / "full.bag").read_bytes())
+    field = data.index(b"index_pos=") + len(b"index_pos=")
+    data[field : field + 8] = bytes(8)  # as a recorder that was killed leaves it
+    open_bag = tmp_path / "open.bag"
+    open_bag.write_bytes(bytes(data))
+
+    task, stderr = learn_task(lira, open_bag, tmp_path)
+
+    assert "it has no index (the recorder did not close it): read record by record" in stderr
+    assert stderr.count("read record by record") == 1
+    assert [s["action_at_end"] for s in task["segments"]] == ["grasp", "release"]
+
+
+def test_a_ros1_bag_header_with_an_empty_opcode_is_damage_not_an_internal_error(
+    tmp_path: Path, lira: Lira
+) -> None:
+    data = one_box_demo(tmp_path / "full.bag").read_bytes()
+    field = data.index(b"\x04\x00\x00\x00op=\x03")  # the bag header's op field, 4 bytes long
+    damaged = tmp_path / "damaged.bag"
+    damaged.write_bytes(data[:field] + b"\x03" + data[field + 1 :])  # now 3: "op=" and no value
+
+    result = lira("topics", damaged)
+
+    assert result.exit_code == 0, result.stderr
+    assert "internal error" not in result.stderr
+    assert "its index is cut or damaged: read record by record" in result.stderr
