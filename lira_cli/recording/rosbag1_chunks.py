@@ -31,7 +31,7 @@ import numpy as np
 from .ahead import read_ahead
 from .base import Block, ConnectionInfo, gathered
 from .columns import gather
-from .rosbag1_records import BagIndex, ChunkInfo, chunk_data, records
+from .rosbag1_records import BagIndex, ChunkInfo, chunk_data, declared_size, records
 
 #: Chunks are read together until they hold this many wanted messages.
 GROUP_MESSAGES = 4096
@@ -109,7 +109,8 @@ class _Runs:
         length = info.data_length if inflated is None else len(inflated)
         every = np.concatenate([offsets for _, offsets in info.entries.values()])
         offsets = [info.entries[key][1] for key in keys]
-        mine = np.sort(np.concatenate(offsets))
+        every_key = np.concatenate(offsets)
+        mine = np.sort(every_key)
         if not len(mine):
             return True  # an index record of no messages: nothing to take
         if every.min() < 0 or every.max() >= length:
@@ -122,7 +123,6 @@ class _Runs:
         bases = self.size + np.concatenate([[0], np.cumsum(sizes)[:-1]])
         self._copy(info.data_pos, inflated, firsts.tolist(), sizes.tolist())
         # Where each wanted record now lies in the buffer, and the end of its place there.
-        every_key = np.concatenate(offsets)
         run = np.searchsorted(firsts, every_key, side="right") - 1
         moved = bases[run] + every_key - firsts[run]
         place = moved + edges[np.searchsorted(edges, every_key, side="right")] - every_key
@@ -180,7 +180,7 @@ def _grouped(
                 inflated = _whole(fd, info)
             except Exception:  # noqa: BLE001 - each codec raises its own; raised again on its own
                 break
-            if len(inflated) != _declared(info):
+            if len(inflated) != declared_size(info.header):
                 break  # cut short: read on its own, it gives what it holds and says so
         if not runs.add(chunk, inflated):
             break
@@ -201,12 +201,6 @@ def _grouped(
             blocks.append(Block(key, *wanted[key], buffer, *found, times, order))
     # Ordered as a chunk by chunk read meets them: by each block's first message.
     return sorted(blocks, key=lambda block: int(block.order[0])), done
-
-
-def _declared(info: ChunkInfo) -> int | None:
-    """The uncompressed size a chunk's header declares, if it does."""
-    size = info.header.get("size")
-    return int.from_bytes(size, "little") if size is not None and len(size) == 4 else None
 
 
 def _locate(data: Any, off: np.ndarray, ends: np.ndarray) -> _Located | None:

@@ -95,19 +95,23 @@ def read_header(data: bytes) -> dict[str, bytes]:
 
 
 def read_record(
-    stream: BinaryIO, size: int | None = None
+    stream: BinaryIO, file_size: int | None = None
 ) -> tuple[dict[str, bytes], bytes, bool] | None:
     """The next record: its header fields, its data and whether the data is complete.
 
-    ``size`` is the file's size, if known (else it is asked for each time).
+    ``file_size`` is the file's size, if known (else it is asked for each time).
     """
-    head = record_header(stream, size)
+    head = record_header(stream, file_size)
     if head is None:
         return None
     fields, data_length = head
-    left = bytes_left(stream) if size is None else size - stream.tell()
-    data = stream.read(min(data_length, left))
+    data = stream.read(min(data_length, _left(stream, file_size)))
     return fields, data, len(data) == data_length
+
+
+def _left(stream: BinaryIO, file_size: int | None) -> int:
+    """Bytes from the position to the end of the file (of ``file_size``, when known)."""
+    return bytes_left(stream) if file_size is None else file_size - stream.tell()
 
 
 def record_header(
@@ -120,7 +124,7 @@ def record_header(
     if len(head) < 4:
         raise EOFError(CUT)
     (header_length,) = struct.unpack("<I", head)
-    if header_length > (bytes_left(stream) if file_size is None else file_size - stream.tell()):
+    if header_length > _left(stream, file_size):
         raise EOFError(CUT)  # a damaged length: never allocate what the file cannot hold
     header = stream.read(header_length)
     size = stream.read(4)
@@ -285,9 +289,13 @@ def chunk_data(header: dict[str, bytes], data: bytes, complete: bool = True) -> 
     compression = header.get("compression", b"none").decode()
     if not complete:
         return decompress_prefix(data, compression)
-    declared = header.get("size")
-    size = struct.unpack("<I", declared)[0] if declared is not None and len(declared) == 4 else None
-    return decompress(data, compression, size)
+    return decompress(data, compression, declared_size(header))
+
+
+def declared_size(header: dict[str, bytes]) -> int | None:
+    """The uncompressed size a chunk record's header declares, if it does."""
+    size = header.get("size")
+    return struct.unpack("<I", size)[0] if size is not None and len(size) == 4 else None
 
 
 def records(stream: BinaryIO) -> Iterator[tuple[str, Any]]:
