@@ -61,20 +61,20 @@ _POLL = 0.02
 
 def _collecting(read: Reader[T], index: int, path: Path) -> tuple[T, list[str]]:
     warnings: list[str] = []
-    queue = _PROGRESS
-    if queue is None:
+    reports = _PROGRESS
+    if reports is None:
         return read(path, warnings.append, None), warnings
-    queue.cancel_join_thread()  # a worker never waits at its exit for the parent to listen
+    reports.cancel_join_thread()  # a worker never waits at its exit for the parent to listen
     last = 0.0
 
     def report(done: int, total: int | None) -> None:
         nonlocal last
         if time.monotonic() - last >= _PROGRESS_EVERY:
             last = time.monotonic()
-            queue.put((index, done, total))
+            reports.put((index, done, total))
 
     result = read(path, warnings.append, report)
-    queue.put((index, None, None))  # done: the parent stops waiting for progress at once
+    reports.put((index, None, None))  # done: the parent stops waiting for progress at once
     return result, warnings
 
 

@@ -19,11 +19,11 @@ decode one by one and count as rosbags does.
 
 from __future__ import annotations
 
-import keyword
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
+from rosbags.typesys.base import normalize_fieldname
 
 Encoding = Literal["cdr", "ros1"]
 IntArray = np.ndarray[Any, np.dtype[np.int64]]
@@ -96,12 +96,7 @@ def message_fields(store: Any, typename: str) -> list[tuple[str, Any]]:
     Raises:
         KeyError: ``typename`` is not in the store.
     """
-    return [(keyword_safe(name), desc) for name, desc in store.fielddefs[typename][1]]
-
-
-def keyword_safe(name: str) -> str:
-    """A field named like a Python keyword gets a trailing underscore, as in rosbags."""
-    return f"{name}_" if keyword.iskeyword(name) else name
+    return [(normalize_fieldname(name), desc) for name, desc in store.fielddefs[typename][1]]
 
 
 def compile_layout(store: Any, typename: str, encoding: Encoding) -> Layout:
