@@ -21,6 +21,8 @@ SETTING = re.compile(r"`([a-z][a-z0-9_]*)`")
 
 #: How the core says a warning without printing it: the CLI writes it on stderr.
 Warn = Callable[[str], None]
+#: How the core says how far a reading got: ``(messages read, of how many, if known)``.
+ProgressCallback = Callable[[int, int | None], None]
 
 
 class LiraError(Exception):

@@ -19,7 +19,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any, Generic, TypeVar
 
-from .errors import Warn
+from .errors import ProgressCallback, Warn
 
 T = TypeVar("T")
 
@@ -79,8 +79,7 @@ def _collecting(read: Reader[T], index: int, path: Path) -> tuple[T, list[str]]:
 
 
 #: ``read(path, warn, progress)``: one recording; ``progress(done, total)`` may be None.
-Reader = Callable[[Path, Warn, "ProgressCallback | None"], T]
-ProgressCallback = Callable[[int, "int | None"], None]
+Reader = Callable[[Path, Warn, ProgressCallback | None], T]
 
 
 class ReadAhead(Generic[T]):

@@ -14,7 +14,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from ..errors import SETTING
 
 if TYPE_CHECKING:
-    from ..demo.inventory import ProgressCallback
+    from ..errors import ProgressCallback
 
 PROGRAM = "lira"
 

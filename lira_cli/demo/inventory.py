@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import RecordingError, plural
+from ..errors import ProgressCallback, RecordingError, plural
 from ..extract import Kind, TfAccumulator, collect, kind_of
 from ..geometry.tf import TfEdge, TfTree
 from ..geometry.tracks import PoseTrack
@@ -26,8 +26,6 @@ from ..recording import ReadReport, TopicStats, open_recording
 GRIPPER_HINT = re.compile(r"gripper|grasp|finger|width|hand", re.IGNORECASE)
 #: Tolerance on quaternion norms before lira warns that it normalised them.
 QUATERNION_NORM_TOLERANCE = 1e-3
-
-ProgressCallback = Callable[[int, int | None], None]
 
 
 @dataclass

@@ -11,13 +11,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError, RoleError, Warn
+from ..errors import DataError, ProgressCallback, RoleError, Warn
 from ..extract import is_tf_topic
 from ..geometry.tf import TfEdge, TfTree
 from ..geometry.tracks import Gap, GripperTrack
 from ..geometry.transforms import FloatArray
 from ..recording import TopicStats
-from .inventory import Inventory, PoseSeries, ProgressCallback, take_inventory
+from .inventory import Inventory, PoseSeries, take_inventory
 from .roles import Roles, RoleSpec, Source, resolve_roles
 
 

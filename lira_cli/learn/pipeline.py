@@ -15,12 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from ..demo.events import Thresholds, auto_thresholds
-from ..demo.inventory import ProgressCallback
 from ..demo.roles import RoleSpec
 from ..demo.segmentation import segment_demonstration
 from ..demo.settings import Settings
 from ..demo.streams import DemoStreams, load_streams
-from ..errors import DataError, RoleError, UsageError, Warn, plural
+from ..errors import DataError, ProgressCallback, RoleError, UsageError, Warn, plural
 from ..fingerprint import Fingerprints
 from ..model import Candidate, Demonstration, Parameters, Prior, Segment, TaskModel
 from ..model.files import path_text

@@ -6,10 +6,9 @@ from collections.abc import Sequence
 from functools import partial
 from pathlib import Path
 
-from ..demo.inventory import ProgressCallback
 from ..demo.roles import RoleSpec
 from ..demo.streams import DemoStreams, load_streams
-from ..errors import Warn
+from ..errors import ProgressCallback, Warn
 from ..parallel import ReadAhead
 
 

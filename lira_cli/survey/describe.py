@@ -7,7 +7,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from ..demo.inventory import Inventory, ProgressCallback, take_inventory
+from ..demo.inventory import Inventory, take_inventory
 from ..demo.roles import (
     RoleSpec,
     Source,
@@ -17,7 +17,7 @@ from ..demo.roles import (
     resolve_gripper,
     robot_frames,
 )
-from ..errors import LiraError, Warn
+from ..errors import LiraError, ProgressCallback, Warn
 from ..extract import is_robot_state, kind_of
 from ..parallel import read_each, size_on_disk
 from ..recording import TopicStats
