@@ -110,8 +110,14 @@ def matrix_quaternions(matrices: FloatArray) -> FloatArray:
     """
     m = np.array(matrices, dtype=np.float64, copy=True).reshape(-1, 3, 3)
     finite = np.isfinite(m).all(axis=(1, 2))
-    gram = m @ m.transpose(0, 2, 1)
-    off = finite & ~np.isclose(gram, np.eye(3), rtol=0.0, atol=1e-12).all(axis=(1, 2))
+    # The largest entry of |m mᵀ - I|, summed entry by entry: numpy's batched matmul of
+    # 3x3 matrices takes five times as long.
+    worst = np.zeros(len(m))
+    for i in range(3):
+        for j in range(i, 3):
+            dot = m[:, i, 0] * m[:, j, 0] + m[:, i, 1] * m[:, j, 1] + m[:, i, 2] * m[:, j, 2]
+            worst = np.maximum(worst, np.abs(dot - (1.0 if i == j else 0.0)))
+    off = finite & ~(worst <= 1e-12)
     if off.any():
         u, _, vt = np.linalg.svd(m[off])
         m[off] = u @ vt
