@@ -26,9 +26,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from functools import lru_cache
+from itertools import repeat
 
-from ..model import Candidate
+import numpy as np
+import numpy.typing as npt
+
+from ..geometry.transforms import FloatArray
 from .candidates import Draft
+
+IntArray = npt.NDArray[np.int64]
 
 #: Below this, a candidate's variance is as low as the best one's (p of the F test).
 KEEP_LEVEL = 0.01
@@ -72,21 +78,38 @@ def rank_by_variance(row: list[Draft], tolerance: float, n_demos: int) -> None:
             draft.reason = "variance"
 
 
-def doubtful(candidates: Sequence[Candidate], n_demos: int, base: str) -> list[int]:
-    """Indices of candidates the variance test eliminated, but not beyond doubt.
+#: A candidate's reason as a code, to read thousands at once: valid (no reason),
+#: eliminated by the variance test, eliminated otherwise.
+VALID, BY_VARIANCE, OTHERWISE = 0, 1, 2
+_CODES: dict[str | None, int] = {None: VALID, "variance": BY_VARIANCE}
+
+
+def reason_codes(reasons: Sequence[str | None]) -> npt.NDArray[np.int8]:
+    """``(n,)`` the code of each reason (:data:`VALID`, :data:`BY_VARIANCE`, :data:`OTHERWISE`)."""
+    return np.fromiter(
+        map(_CODES.get, reasons, repeat(OTHERWISE)), dtype=np.int8, count=len(reasons)
+    )
+
+
+def doubtful(
+    codes: npt.NDArray[np.int8], variances: FloatArray, spread: float | None, n_demos: int
+) -> IntArray:
+    """Rows of candidates the variance test eliminated, but not beyond doubt.
 
     The lowest variance is taken over the candidates the test compared (valid
     or eliminated by variance), as when learning; the end-effector's spread is
     the variance of the base frame's candidate.
+
+    Args:
+        codes: ``(n,)`` each candidate's :func:`reason_codes`.
+        variances: ``(n,)`` their variances, NaN where they have none (one demonstration).
+        spread: The base frame candidate's variance, if it has one.
+        n_demos: Demonstrations the variances are over.
     """
-    compared = [c.variance for c in candidates if c.reason in (None, "variance")]
-    known = [v for v in compared if v is not None]
-    if not known or n_demos < 2:
-        return []
-    spread = next((c.variance for c in candidates if c.frames == [base]), None)
-    bar = max(min(known) * doubt_ratio(n_demos), SPREAD_FRACTION * (spread or 0.0))
-    return [
-        i
-        for i, c in enumerate(candidates)
-        if c.reason == "variance" and c.variance is not None and c.variance <= bar
-    ]
+    by_variance = codes == BY_VARIANCE
+    known = variances[(codes <= BY_VARIANCE) & ~np.isnan(variances)]
+    if known.size == 0 or n_demos < 2:
+        return np.zeros(0, dtype=np.int64)
+    bar = max(float(known.min()) * doubt_ratio(n_demos), SPREAD_FRACTION * (spread or 0.0))
+    with np.errstate(invalid="ignore"):
+        return np.flatnonzero(by_variance & (variances <= bar)).astype(np.int64)

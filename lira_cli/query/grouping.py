@@ -24,92 +24,131 @@ from ..errors import SceneError
 from ..geometry.transforms import (
     DEGENERATE_LENGTH,
     FloatArray,
+    canonical_quaternions,
     geodesic_angles,
+    matrix_quaternions,
     pair_frames,
-    pq_from_transforms,
 )
+from ..learn.ranking import VALID, doubtful
 from ..model import Candidate, Pose, Segment, TaskModel, pose_from_pq, transforms_from_poses
-from .priors import (
-    FrameColumns,
-    group_weights,
-    name_rows,
-    origin_distances,
-    supports,
-    weights,
-)
+from .priors import group_weights, origin_distances, supports, weights
 from .settings import QuerySettings
+from .table import CandidateTable
 
 BoolArray = npt.NDArray[np.bool_]
 IntArray = npt.NDArray[np.int64]
 
+#: At most this many would-be centres of groups are looked up at once.
+BATCH = 256
+
 
 def project_goals(
-    candidates: Sequence[Candidate],
+    candidates: Sequence[Candidate] | CandidateTable,
     frame2base: dict[str, FloatArray],
     base: str,
-    columns: FrameColumns | None = None,
 ) -> tuple[FloatArray, FloatArray, BoolArray]:
     """Project candidates' relative goals into the base frame with the frames' current poses.
 
     Args:
-        candidates: Candidates of one segment.
+        candidates: Candidates of one segment, or their table.
         frame2base: Current ``(4, 4)`` pose of every frame present, by name.
         base: The base frame (always present, the identity).
-        columns: The candidates' frames as columns, if they were already read.
 
     Returns:
         ``(positions (n, 3), quaternions (n, 4), available (n,))``; a candidate is
         unavailable when one of its frames is absent, or a pair's two frames
         coincide in this scene. Unavailable rows are NaN.
     """
-    n = len(candidates)
-    positions = np.full((n, 3), np.nan)
-    quats = np.full((n, 4), np.nan)
-    available = np.zeros(n, dtype=bool)
-    if n == 0:
-        return positions, quats, available
-    poses = dict(frame2base)
-    poses[base] = np.eye(4)
-    names = list(poses)
-    index = {name: i for i, name in enumerate(names)}
-    # frame_poses (frames, 4, 4), one row per frame present; goal_in_frame (n, 4, 4)
-    frame_poses = np.stack([poses[name] for name in names])
-    goal_in_frame = transforms_from_poses([c.relative_goal for c in candidates])
-    c = columns if columns is not None else FrameColumns.of(candidates)
-    a, b = name_rows(c.first, index), name_rows(c.last, index)
-    single = (c.count == 1) & (a >= 0)
-    pair = (c.count == 2) & (a >= 0) & (b >= 0)
-    goal2base = np.full((n, 4, 4), np.nan)
-    if single.any():
-        goal2base[single] = frame_poses[a[single]] @ goal_in_frame[single]
-    if pair.any():
-        ab = np.stack([a[pair], b[pair]], axis=1)
-        pair2base, lengths = pair_frames(frame_poses[ab[:, 0], :3, 3], frame_poses[ab[:, 1], :3, 3])
-        # The stored x is a proportion of |ab|: the goal keeps its place along the line.
-        local = goal_in_frame[pair].copy()
-        local[:, 0, 3] *= lengths
-        placed = pair2base @ local
-        placed[lengths <= DEGENERATE_LENGTH] = np.nan
-        goal2base[pair] = placed
-    available = np.isfinite(goal2base).all(axis=(1, 2))
-    if available.any():
-        p, q = pq_from_transforms(goal2base[available])
-        positions[available], quats[available] = p, q
-    return positions, quats, available
+    goals = place_goals(CandidateTable.of(candidates), frame2base, base)
+    quats = np.full((len(goals.positions), 4), np.nan)
+    rows = np.flatnonzero(goals.available)
+    quats[rows] = goals.quaternions(rows)
+    return goals.positions, quats, goals.available
+
+
+@dataclass(frozen=True)
+class Goals:
+    """Candidates' goals in the base frame: the positions, and the orientations on demand
+    (a question needs those of its groups' centres only).
+
+    Attributes:
+        positions: ``(n, 3)`` goal positions, NaN where the candidate cannot be placed.
+        frames: ``(n, 3, 3)`` the orientation of each candidate's frame (or pair frame).
+        relative: ``(n, 3, 3)`` the orientation of each goal in its frame.
+        available: ``(n,)`` the candidate can be placed.
+    """
+
+    positions: FloatArray
+    frames: FloatArray
+    relative: FloatArray
+    available: BoolArray
+
+    def take(self, rows: IntArray) -> Goals:
+        """The goals of these rows."""
+        return Goals(
+            self.positions[rows], self.frames[rows], self.relative[rows], self.available[rows]
+        )
+
+    def quaternions(self, rows: IntArray | Sequence[int]) -> FloatArray:
+        """``(len(rows), 4)`` the goal orientations of these rows (canonical sign)."""
+        rows = np.asarray(rows, dtype=np.int64)
+        return canonical_quaternions(matrix_quaternions(self.frames[rows] @ self.relative[rows]))
+
+
+def place_goals(table: CandidateTable, frame2base: dict[str, FloatArray], base: str) -> Goals:
+    """The goals of a table's candidates in the base frame (see :func:`project_goals`)."""
+    n = len(table)
+    frames = np.full((n, 3, 3), np.nan)
+    origins = np.full((n, 3), np.nan)
+    # offsets (n, 3): each goal's position in its frame, in metres
+    offsets = table.goals[:, :3, 3].copy()
+    if n:
+        poses = dict(frame2base)
+        poses[base] = np.eye(4)
+        index = {name: i for i, name in enumerate(poses)}
+        frame_poses = np.stack(list(poses.values()))
+        c = table.columns
+        a, b = c.rows(index)
+        single = (c.count == 1) & (a >= 0)
+        pair = (c.count == 2) & (a >= 0) & (b >= 0)
+        frames[single] = frame_poses[a[single], :3, :3]
+        origins[single] = frame_poses[a[single], :3, 3]
+        if pair.any():
+            pair2base, lengths = pair_frames(
+                frame_poses[a[pair], :3, 3], frame_poses[b[pair], :3, 3]
+            )
+            pair2base[lengths <= DEGENERATE_LENGTH] = np.nan
+            frames[pair] = pair2base[:, :3, :3]
+            origins[pair] = pair2base[:, :3, 3]
+            # The stored x is a proportion of |ab|: the goal keeps its place along the line.
+            offsets[pair, 0] *= lengths
+    # positions = frame rotation @ offset + frame origin, written out (a batched matmul of
+    # 3x3 matrices by vectors is slower than these sums)
+    positions = np.empty((n, 3))
+    for i in range(3):
+        positions[:, i] = (
+            frames[:, i, 0] * offsets[:, 0]
+            + frames[:, i, 1] * offsets[:, 1]
+            + frames[:, i, 2] * offsets[:, 2]
+            + origins[:, i]
+        )
+    # A frame that cannot be placed is NaN, and so is every position computed from it.
+    available = np.asarray(np.isfinite(positions).all(axis=1), dtype=bool)
+    return Goals(positions, frames, table.goals[:, :3, :3], available)
 
 
 def group_goals(
     positions: FloatArray,
-    quats: FloatArray,
+    quats: FloatArray | None,
     radius: float,
     angle: float | None = None,
-    order: Sequence[int] | None = None,
+    order: Sequence[int] | IntArray | None = None,
 ) -> IntArray:
     """Greedy balls: each group centred on the best ranked goal not yet grouped.
 
     Args:
         positions: ``(n, 3)`` goals.
-        quats: ``(n, 4)`` their orientations.
+        quats: ``(n, 4)`` their orientations (needed only with ``angle``).
         radius: Members lie within this distance of their centre (the group radius, D/2).
         angle: If given, members also turn at most ``angle / 2`` from their centre.
         order: Candidate rows from the best ranked; default ``0 .. n-1``.
@@ -122,22 +161,44 @@ def group_goals(
     labels = np.full(n, -1, dtype=np.int64)
     if n == 0:
         return labels
-    tree = cKDTree(positions)
-    label = 0
-    for centre in order if order is not None else range(n):
-        if labels[centre] >= 0:
+    # Built for a few hundred lookups, not millions: a plain tree builds in half the time.
+    tree = cKDTree(positions, balanced_tree=False, compact_nodes=False)
+    ranked = np.arange(n) if order is None else np.asarray(order, dtype=np.int64).reshape(-1)
+    free = np.ones(n, dtype=bool)
+    label, at, size = 0, 0, 16
+    while at < len(ranked):
+        # The next rows not yet grouped, in rank order: the centres to be, unless one of
+        # them groups another first. One query for them all costs a fraction of one each.
+        window = ranked[at : at + 4 * size]
+        ungrouped = np.flatnonzero(free[window])[:size]
+        if len(ungrouped) == 0:
+            at += len(window)
             continue
-        near = np.asarray(tree.query_ball_point(positions[centre], radius), dtype=np.int64)
-        near = near[labels[near] < 0]
-        if angle is not None:
-            near = near[geodesic_angles(quats[near], quats[centre]) <= angle / 2.0 + 1e-12]
-        labels[near] = label
-        labels[centre] = label
-        label += 1
+        at += int(ungrouped[-1]) + 1
+        batch = window[ungrouped]
+        balls = tree.query_ball_point(positions[batch], radius)
+        centres = 0
+        for centre, ball in zip(batch.tolist(), balls, strict=True):
+            if not free[centre]:
+                continue  # grouped by a centre earlier in its batch
+            centres += 1
+            if len(ball) > 1:
+                near = np.array(ball, dtype=np.int64)
+                near = near[free[near]]
+                if angle is not None:
+                    assert quats is not None, "grouping by angle needs the orientations"
+                    near = near[geodesic_angles(quats[near], quats[centre]) <= angle / 2.0 + 1e-12]
+                labels[near] = label
+                free[near] = False
+            labels[centre] = label
+            free[centre] = False
+            label += 1
+        # Mostly centres: take more at once; mostly grouped already by then: fewer.
+        size = min(BATCH, 2 * size) if 4 * centres > 3 * len(batch) else max(2, size // 2)
     return labels
 
 
-@dataclass
+@dataclass(slots=True)
 class Group:
     """Candidates whose goals coincide in the scene, around one of them.
 
@@ -227,31 +288,48 @@ class Placed:
     Attributes:
         indices: ``(n,)`` candidate indices in the segment.
         positions: ``(n, 3)`` goals in the base frame.
-        quats: ``(n, 4)`` goal orientations.
+        goals: Their goals, for the orientations (:meth:`quaternions`).
         weights: ``(n,)`` prior weights.
         distances: ``(n,)`` goal distance to the nearest origin of the candidate's frames.
         doubtful: ``(n,)`` ruled out by the variance test only, and kept to confirm.
         supports: ``(n,)`` one number per set of moving frames a candidate depends on.
         variances: ``(n,)`` their variances (inf with one demonstration).
+        table: The table of all the segment's candidates (rows are candidate indices).
         order: Rows from the best ranked, once :func:`rank_order` has been asked.
         grouped: The last grouping :func:`candidate_groups` made of these candidates.
     """
 
     indices: IntArray
     positions: FloatArray
-    quats: FloatArray
+    goals: Goals
     weights: FloatArray
     distances: FloatArray
     doubtful: BoolArray
     supports: IntArray
     variances: FloatArray
+    table: CandidateTable
     order: IntArray | None = None
     grouped: Grouped | None = None
 
+    @property
+    def quats(self) -> FloatArray:
+        """``(n, 4)`` every goal's orientation (canonical sign)."""
+        return self.quaternions(np.arange(len(self.indices)))
+
+    def quaternions(self, rows: IntArray | Sequence[int]) -> FloatArray:
+        """``(len(rows), 4)`` the goal orientations of these rows (canonical sign)."""
+        return self.goals.quaternions(rows)
+
     def rows(self, candidates: Collection[int]) -> IntArray:
-        """Rows of these candidate indices."""
-        wanted = np.fromiter(candidates, dtype=np.int64)
-        return np.flatnonzero(np.isin(self.indices, wanted)).astype(np.int64)
+        """Rows of these candidate indices, in order (indices not placed have none)."""
+        wanted = np.fromiter(candidates, dtype=np.int64, count=len(candidates))
+        # row_of (candidates in the segment + 1,): each index's row, -1 for none
+        row_of = np.full(len(self.table) + 1, -1, dtype=np.int64)
+        row_of[self.indices] = np.arange(len(self.indices))
+        found = row_of[np.where((wanted >= 0) & (wanted < len(self.table)), wanted, -1)]
+        taken = np.zeros(len(self.indices), dtype=bool)
+        taken[found[found >= 0]] = True
+        return np.flatnonzero(taken).astype(np.int64)
 
 
 def place_candidates(
@@ -260,10 +338,11 @@ def place_candidates(
     base: str,
     source: str,
     previous: Collection[str] = (),
-    doubtful: Collection[int] = (),
     static: Collection[str] = (),
+    demonstrations: int = 1,
+    table: CandidateTable | None = None,
 ) -> Placed:
-    """The valid candidates of a segment (and the ``doubtful`` ones) placed in a scene.
+    """The valid candidates of a segment, and the doubtful ones, placed in a scene.
 
     Args:
         segment: The segment.
@@ -271,30 +350,37 @@ def place_candidates(
         base: The base frame.
         source: The scene, for messages.
         previous: Frames of the previous grasp or release (temporal prior).
-        doubtful: Indices of candidates ruled out by variance alone, to confirm.
         static: Frames that stay put (pairs with them weigh less).
+        demonstrations: How many the task was learned from: with two or more, the
+            candidates ruled out by variance alone but not beyond doubt are placed too,
+            to confirm (:func:`~lira_cli.learn.ranking.doubtful`).
+        table: The table of the segment's candidates, if it was read already (and kept
+            in step with their statuses since).
 
     Raises:
         SceneError: No valid candidate is left, or none can be placed in this scene.
     """
-    valid = [i for i, c in enumerate(segment.candidates) if c.status == "valid"]
-    if not valid:
+    candidates = segment.candidates
+    table = table if table is not None else CandidateTable.of(candidates)
+    is_valid = table.codes == VALID
+    valid = np.flatnonzero(is_valid)
+    if len(valid) == 0:
         msg = (
             f"{source}: segment {segment.index} has no valid candidate left in the task "
             "(every one was eliminated); learn the task again"
         )
         raise SceneError(msg)
-    is_valid = set(valid)
-    chosen = valid + [i for i in doubtful if i not in is_valid]
-    candidates = [segment.candidates[i] for i in chosen]
-    columns = FrameColumns.of(candidates)
-    positions, quats, available = project_goals(candidates, frame2base, base, columns)
+    doubted = doubtful(table.codes, table.variances, table.spread(base), demonstrations)
+    chosen = np.concatenate([valid, doubted[~is_valid[doubted]]])
+    chosen_table = table.take(chosen)
+    goals = place_goals(chosen_table, frame2base, base)
+    available = goals.available
     if not available[: len(valid)].any():
         missing = sorted(
             {
                 f
-                for c in candidates[: len(valid)]
-                for f in c.frames
+                for i in valid.tolist()
+                for f in candidates[i].frames
                 if f not in frame2base and f != base
             }
         )
@@ -306,18 +392,22 @@ def place_candidates(
         msg = f"{source}: segment {segment.index} has no valid candidate in this scene: {why}"
         raise SceneError(msg)
     rows = np.flatnonzero(available)
-    kept = [candidates[r] for r in rows]
-    kept_columns = columns.take(rows)
-    distances = origin_distances(kept_columns, positions[rows], frame2base, base)
+    # Mostly every candidate can be placed: then no copies.
+    everything = len(rows) == len(chosen)
+    kept = chosen_table if everything else chosen_table.take(rows)
+    placed = goals if everything else goals.take(rows)
+    positions = placed.positions
+    distances = origin_distances(kept.columns, positions, frame2base, base)
     return Placed(
-        indices=np.array(chosen, dtype=np.int64)[rows],
-        positions=positions[rows],
-        quats=quats[rows],
-        weights=weights(kept_columns, distances, previous, static),
+        indices=chosen[rows].astype(np.int64),
+        positions=positions,
+        goals=placed,
+        weights=weights(kept.columns, distances, previous, static),
         distances=distances,
         doubtful=rows >= len(valid),
-        supports=supports(kept_columns, static),
-        variances=np.array([np.inf if c.variance is None else c.variance for c in kept]),
+        supports=supports(kept.columns, static),
+        variances=np.where(np.isnan(kept.variances), np.inf, kept.variances),
+        table=table,
     )
 
 
@@ -362,10 +452,10 @@ def candidate_groups(
     labels = np.full(len(placed.indices), -1, dtype=np.int64)
     labels[rows] = group_goals(
         placed.positions[rows],
-        placed.quats[rows],
+        placed.quaternions(rows) if settings.grouping_angle is not None else None,
         settings.group_radius,
         settings.grouping_angle,
-        local[order].tolist(),
+        local[order],
     )
     # members (rows) of every group, each in rank order: its centre first
     by_group = order[np.argsort(labels[order], kind="stable")]
@@ -373,23 +463,26 @@ def candidate_groups(
     weights = group_weights(labels, placed.weights, placed.supports, len(starts))
     lowest = np.minimum.reduceat(placed.variances[by_group], starts)
     lowest = np.where(np.isfinite(lowest), lowest, 0.0)
-    doubtful = np.logical_and.reduceat(placed.doubtful[by_group], starts)
+    doubts = np.logical_and.reduceat(placed.doubtful[by_group], starts)
+    # Plain lists and rows: a thousand groups are made from them at Python's speed.
+    members = placed.indices[by_group].tolist()
+    bounds = [*starts.tolist(), len(by_group)]
     centres = by_group[starts]
-    groups = []
-    for label, members in enumerate(np.split(placed.indices[by_group], starts[1:])):
-        centre = int(centres[label])
-        groups.append(
-            Group(
-                members=members.tolist(),
-                position=placed.positions[centre],
-                quaternion=placed.quats[centre],
-                segment=segment,
-                variance=float(lowest[label]),
-                weight=float(weights[label]),
-                origin_distance=float(placed.distances[centre]),
-                doubtful=bool(doubtful[label]),
-            )
+    # Positional: binding eight keywords a thousand times costs more than the rest here.
+    groups = [
+        Group(members[start:end], position, quaternion, segment, variance, weight, distance, doubt)
+        for start, end, position, quaternion, variance, weight, distance, doubt in zip(
+            bounds[:-1],
+            bounds[1:],
+            list(placed.positions[centres]),
+            list(placed.quaternions(centres)),
+            lowest.tolist(),
+            weights.tolist(),
+            placed.distances[centres].tolist(),
+            doubts.tolist(),
+            strict=True,
         )
+    ]
     placed.grouped = Grouped(taken, labels, groups, key)
     return list(groups)
 

@@ -33,6 +33,7 @@ from ..geometry.transforms import FloatArray
 from ..model import Candidate
 
 IntArray = npt.NDArray[np.int64]
+BoolArray = npt.NDArray[np.bool_]
 
 #: Distance (m) over which the origin prior's weight falls by a factor e.
 ORIGIN_SCALE = 0.02
@@ -45,10 +46,15 @@ STATIC_PAIR_FACTOR = 0.25
 @dataclass(frozen=True)
 class FrameColumns:
     """The frames of candidates as columns, read once: each candidate's first and last frame
-    (the same for a single frame) and how many frames it has."""
+    (the same for a single frame) as rows of ``names``, and how many frames it has.
 
-    first: npt.NDArray[np.object_]
-    last: npt.NDArray[np.object_]
+    Integer rows, not names: a scene's lookups are then one small table per question
+    (:meth:`rows`, :meth:`among`) indexed by every candidate at once.
+    """
+
+    names: tuple[str, ...]
+    first: IntArray
+    last: IntArray
     count: IntArray
 
     @classmethod
@@ -57,28 +63,50 @@ class FrameColumns:
         if isinstance(candidates, FrameColumns):
             return candidates
         frames = [c.frames for c in candidates]
-        first = np.empty(len(frames), dtype=object)
-        last = np.empty(len(frames), dtype=object)
-        first[:] = [f[0] for f in frames]
-        last[:] = [f[-1] for f in frames]
-        count = np.fromiter(map(len, frames), dtype=np.int64, count=len(frames))
-        return cls(first, last, count)
+        firsts = [f[0] for f in frames]
+        lasts = [f[-1] for f in frames]
+        index = {name: i for i, name in enumerate(dict.fromkeys(firsts + lasts))}
+        n = len(frames)
+        return cls(
+            tuple(index),
+            np.fromiter(map(index.__getitem__, firsts), dtype=np.int64, count=n),
+            np.fromiter(map(index.__getitem__, lasts), dtype=np.int64, count=n),
+            np.fromiter(map(len, frames), dtype=np.int64, count=n),
+        )
 
     def __len__(self) -> int:
         return len(self.count)
 
     def take(self, rows: IntArray) -> FrameColumns:
         """The columns of these rows."""
-        return FrameColumns(self.first[rows], self.last[rows], self.count[rows])
+        return FrameColumns(self.names, self.first[rows], self.last[rows], self.count[rows])
 
+    def rows(self, index: dict[str, int]) -> tuple[IntArray, IntArray]:
+        """``(n,)`` twice: the row in ``index`` of each first and last frame, -1 where it has none."""
+        table = np.fromiter(
+            map(index.get, self.names, repeat(-1)), dtype=np.int64, count=len(self.names)
+        )
+        return table[self.first], table[self.last]
 
-def name_rows(names: npt.NDArray[np.object_], index: dict[str, int]) -> IntArray:
-    """``(n,)`` the row of each name in ``index``, -1 where it has none."""
-    return np.fromiter(map(index.get, names, repeat(-1)), dtype=np.int64, count=len(names))
+    def among(self, wanted: Collection[str]) -> tuple[BoolArray, BoolArray]:
+        """``(n,)`` twice: each first and last frame is one of ``wanted``."""
+        table = np.fromiter(
+            map(set(wanted).__contains__, self.names), dtype=bool, count=len(self.names)
+        )
+        return table[self.first], table[self.last]
 
+    def find(self, frames: Sequence[str]) -> IntArray:
+        """Rows of the candidates on exactly ``frames``, in order."""
+        if not 1 <= len(frames) <= 2 or not set(frames) <= set(self.names):
+            return np.zeros(0, dtype=np.int64)
+        first, last = self.names.index(frames[0]), self.names.index(frames[-1])
+        found = (self.count == len(frames)) & (self.first == first) & (self.last == last)
+        return np.flatnonzero(found).astype(np.int64)
 
-def _among(names: npt.NDArray[np.object_], wanted: Collection[str]) -> npt.NDArray[np.bool_]:
-    return np.fromiter(map(set(wanted).__contains__, names), dtype=bool, count=len(names))
+    def either(self, wanted: Collection[str]) -> BoolArray:
+        """``(n,)`` a candidate has one of ``wanted`` among its frames."""
+        first, last = self.among(wanted)
+        return first | last
 
 
 def origin_distances(
@@ -100,8 +128,7 @@ def origin_distances(
     # One row of NaN for the frames absent; a, b (n, 3): each candidate's origins (b is a
     # for a single frame).
     table = np.vstack([*origins.values(), np.full(3, np.nan)])
-    columns = FrameColumns.of(candidates)
-    a_rows, b_rows = name_rows(columns.first, index), name_rows(columns.last, index)
+    a_rows, b_rows = FrameColumns.of(candidates).rows(index)
     a = table[np.where(a_rows >= 0, a_rows, len(origins))]
     b = table[np.where(b_rows >= 0, b_rows, len(origins))]
     ab = b - a
@@ -129,8 +156,8 @@ def weights(
     """
     w = np.exp(-np.where(np.isfinite(distances), distances, 1e3) / ORIGIN_SCALE)
     c = FrameColumns.of(candidates)
-    w[_among(c.first, previous) | _among(c.last, previous)] *= TEMPORAL_FACTOR
-    w[(c.count == 2) & (_among(c.first, static) | _among(c.last, static))] *= STATIC_PAIR_FACTOR
+    w[c.either(previous)] *= TEMPORAL_FACTOR
+    w[(c.count == 2) & c.either(static)] *= STATIC_PAIR_FACTOR
     return np.asarray(w, dtype=np.float64)
 
 
@@ -142,15 +169,16 @@ def supports(candidates: Sequence[Candidate] | FrameColumns, static: Collection[
     group counts them once.
     """
     c = FrameColumns.of(candidates)
-    index = {name: i for i, name in enumerate(dict.fromkeys([*c.first, *c.last]))}
-    # The moving frames of each candidate as a sorted pair of rows, -1 for none.
-    a = np.where(_among(c.first, static), -1, name_rows(c.first, index))
-    b = np.where(_among(c.last, static) | (c.count < 2), -1, name_rows(c.last, index))
-    pairs = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=1)
-    if len(pairs) == 0:
+    if len(c) == 0:
         return np.zeros(0, dtype=np.int64)
+    first_static, last_static = c.among(static)
+    # The moving frames of each candidate as a sorted pair of rows, -1 for none, as one key.
+    a = np.where(first_static, -1, c.first)
+    b = np.where(last_static | (c.count < 2), -1, c.last)
+    width = len(c.names) + 1
+    keys = (np.minimum(a, b) + 1) * width + np.maximum(a, b) + 1
     # Numbered in the order they first appear.
-    _, first_seen, inverse = np.unique(pairs, axis=0, return_index=True, return_inverse=True)
+    _, first_seen, inverse = np.unique(keys, return_index=True, return_inverse=True)
     rank = np.empty(len(first_seen), dtype=np.int64)
     rank[np.argsort(first_seen, kind="stable")] = np.arange(len(first_seen))
     return rank[inverse.reshape(-1)]

@@ -163,17 +163,15 @@ class Question:
         close = set(near)
         far = [i for i in indices if i not in close]
         # What the teacher accepted is right here even if the variance test doubted it.
-        for i in near:
-            c = self.segment.candidates[i]
-            if c.reason == "variance":
-                c.status, c.reason = "valid", None
-                self.restored.append(list(c.frames))
+        doubted = [i for i in near if self.segment.candidates[i].reason == "variance"]
+        self.placed.table.set_reason(self.segment.candidates, doubted, None)
+        self.restored.extend(list(self.segment.candidates[i].frames) for i in doubted)
         members = [candidate, *(i for i in near if i != candidate)]
         variances = [v for i in members if (v := self.segment.candidates[i].variance) is not None]
         self.kept = Group(
             members=members,
             position=self.placed.positions[row],
-            quaternion=self.placed.quats[row],
+            quaternion=self.placed.quaternions([row])[0],
             segment=self.segment,
             variance=min(variances) if variances else 0.0,
             weight=0.0,
@@ -183,13 +181,9 @@ class Question:
 
     def _eliminate(self, candidates: set[int] | frozenset[int] | list[int]) -> list[list[str]]:
         """Mark these candidates eliminated by feedback; their frame names."""
-        eliminated = []
-        for i in sorted(candidates):
-            candidate = self.segment.candidates[i]
-            candidate.status = "eliminated"
-            candidate.reason = "feedback"
-            eliminated.append(list(candidate.frames))
-        return eliminated
+        rows = sorted(candidates)
+        self.placed.table.set_reason(self.segment.candidates, rows, "feedback")
+        return [list(self.segment.candidates[i].frames) for i in rows]
 
     def history_entry(
         self,

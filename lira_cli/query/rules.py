@@ -109,9 +109,9 @@ def cost(feedback: Feedback, rank: int, groups: int) -> float:
 
 def group_of(q: Question, frames: Sequence[str]) -> int | None:
     """The group of ``q`` holding the valid candidate on ``frames``, if one does."""
-    wanted = list(frames)
-    for i, c in enumerate(q.segment.candidates):
-        if c.frames == wanted and c.status == "valid":
+    candidates = q.segment.candidates
+    for i in q.placed.table.columns.find(frames).tolist():
+        if candidates[i].status == "valid":
             return next((g for g, group in enumerate(q.groups) if i in group.members), None)
     return None
 
@@ -152,7 +152,7 @@ def _step(
     g = group_of(q, [frame])
     if g is None:
         return None
-    candidate = next(i for i, c in enumerate(q.segment.candidates) if c.frames == [frame])
+    candidate = int(q.placed.table.columns.find([frame])[0])
     offset = np.array(q.segment.candidates[candidate].relative_goal.position)
     if reference is not None and np.linalg.norm(offset - reference) > settings.group_radius:
         return None
@@ -166,7 +166,7 @@ def _step(
         q.groups[g],
         probability,
         cost(settings.feedback, rank, len(q.groups)),
-        {f: p.copy() for f, p in world.free_poses().items()},
+        world.free_poses(),  # a new dict of arrays the world never changes in place
     )
 
 

@@ -22,7 +22,6 @@ import numpy as np
 
 from ..errors import SceneError
 from ..geometry.transforms import FloatArray
-from ..learn.ranking import doubtful
 from ..model import (
     Answer,
     HistoryEntry,
@@ -43,6 +42,7 @@ from .relations import relations
 from .rules import Proposal, next_rule_id, propose, rule_event, rule_record, stored_group
 from .scene import Scene, check_scene
 from .settings import QuerySettings
+from .table import CandidateTable
 from .world import World
 
 
@@ -82,6 +82,8 @@ class Session:
 
     def __post_init__(self) -> None:
         self.model = _working_copy(self.model)
+        #: Each segment's candidates as columns, read once (what answers change is not in them).
+        self._tables = [CandidateTable.of(s.candidates) for s in self.model.segments]
         poses, warnings, remarks = check_scene(self.scene, self.model)
         self.notes.extend(warnings)
         self.remarks.extend(remarks)
@@ -288,10 +290,9 @@ class Session:
             self.model.base_frame,
             self.scene.source,
             previous=previous,
-            doubtful=doubtful(
-                segment.candidates, len(self.model.demonstrations), self.model.base_frame
-            ),
             static=self._static,
+            demonstrations=len(self.model.demonstrations),
+            table=self._tables[index],
         )
         return Question(segment, placed, self.settings)
 

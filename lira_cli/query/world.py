@@ -21,6 +21,10 @@ class _Carried:
 class World:
     """Frame poses of the scene, in the base frame, as segments are resolved.
 
+    A frame that moves gets a new array: the arrays of ``poses`` are never changed in
+    place, so copies of the world (a rule's look-ahead) and snapshots of its poses share
+    them.
+
     Attributes:
         poses: ``(4, 4)`` pose of every frame whose place is known.
         notes: Warnings for the teacher (a frame whose place a skipped segment made unknown).
@@ -37,11 +41,7 @@ class World:
 
     def copy(self) -> World:
         """A world to move on as if (a rule's look-ahead), with notes of its own."""
-        return World(
-            {f: p.copy() for f, p in self.poses.items()},
-            notes=[],
-            _carried=[_Carried(c.frame, c.frame_in_ee.copy()) for c in self._carried],
-        )
+        return World(dict(self.poses), notes=[], _carried=list(self._carried))
 
     def free_poses(self) -> dict[str, FloatArray]:
         """Poses of the frames not in the gripper: the ones goals can be relative to."""

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from lira_cli.geometry.transforms import geodesic_angles
 from lira_cli.model import load_model
 from lira_cli.query import group_goals, project_goals
 
@@ -67,3 +68,43 @@ def test_every_member_lies_within_half_the_distance_of_its_centre(
     for row, label in enumerate(labels.tolist()):
         gap = np.linalg.norm(positions[row] - positions[centres[label]])
         assert gap <= distance / 2 + 1e-12
+
+
+def _one_centre_at_a_time(
+    positions: np.ndarray, quats: np.ndarray, radius: float, angle: float | None, order: np.ndarray
+) -> np.ndarray:
+    """The greedy balls as written down: one centre at a time, every distance computed."""
+    labels = np.full(len(positions), -1)
+    label = 0
+    for centre in order.tolist():
+        if labels[centre] >= 0:
+            continue
+        near = (labels < 0) & (np.linalg.norm(positions - positions[centre], axis=1) <= radius)
+        if angle is not None:
+            near &= geodesic_angles(quats, quats[centre]) <= angle / 2 + 1e-12
+        near[centre] = True
+        labels[near] = label
+        label += 1
+    return labels
+
+
+@pytest.mark.parametrize("angle", [None, 0.3])
+def test_grouping_many_centres_at_once_forms_the_groups_of_one_at_a_time(
+    angle: float | None,
+) -> None:
+    # Dense clusters, where the centres looked up together group each other, among goals
+    # scattered alone.
+    rng = np.random.default_rng(7)
+    clusters = rng.uniform(-0.3, 0.3, (12, 3))
+    positions = np.vstack(
+        [
+            clusters[rng.integers(0, 12, 1500)] + rng.normal(0.0, 0.01, (1500, 3)),
+            rng.uniform(-0.5, 0.5, (500, 3)),
+        ]
+    )
+    quats = rng.normal(size=(2000, 4))
+    quats /= np.linalg.norm(quats, axis=1, keepdims=True)
+    order = rng.permutation(2000)
+    for radius in (0.005, 0.02, 0.08):
+        expected = _one_centre_at_a_time(positions, quats, radius, angle, order)
+        assert group_goals(positions, quats, radius, angle, order).tolist() == expected.tolist()

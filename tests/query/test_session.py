@@ -10,6 +10,7 @@ import pytest
 
 from lira_cli.demo.roles import RoleSpec
 from lira_cli.geometry.transforms import mean_quaternion
+from lira_cli.learn.ranking import reason_codes
 from lira_cli.model import Feedback, load_model
 from lira_cli.query import QuerySettings, Resolved, Session, load_scene
 from lira_cli.sim.tasks import TASKS
@@ -123,6 +124,12 @@ def test_knowledge_grows_across_scenes(learned: dict[str, Path], name: str, mode
         teacher.run(s, teacher.truth(name), mode)
         teacher.assert_truthful_plan(s, name)
         model = s.model
+        # The statuses the session's arrays hold are the ones the task saves.
+        for segment, table in zip(model.segments, s._tables, strict=True):
+            assert (
+                table.codes.tolist()
+                == reason_codes([c.reason for c in segment.candidates]).tolist()
+            )
         counts.append([len(seg.valid()) for seg in model.segments])
         for index, right in teacher.truth(name).items():
             assert right in [c.frames for c in model.segments[index - 1].valid()]
