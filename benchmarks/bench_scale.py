@@ -7,8 +7,11 @@ Every figure is a ratio (or a peak) measured in the same run on the same files:
    pairs: wall time and peak RSS of each process.
 2. One ``lira query`` step with about 20,000 valid candidates (one
    demonstration with pairs, every object moved in the scene): the time to
-   open the first segment, the median of 20 answers and the peak traced
-   memory of the session.
+   make the session (it reads every segment's candidates into arrays), to
+   open the first question (median of five sessions; this settles the first
+   segment, opens the second and looks ahead for a rule question), the
+   median of 20 answers and the peak traced memory of the session. As in
+   ``lira query``, the garbage collector is frozen once the session is made.
 3. ``lira view`` of the pairs task against ``lira inspect --json`` of it.
 4. ``lira --help`` against ``python -c "import numpy"``.
 
@@ -100,14 +103,16 @@ def _moved_scene(task: Path) -> tuple[object, Scene]:
     return model, Scene("every object moved", model.base_frame, poses)
 
 
-def _answers(task: Path, steps: int) -> tuple[float, list[float]]:
-    """Seconds to open the first segment, and each answer's."""
+def _answers(task: Path, steps: int) -> tuple[float, float, list[float]]:
+    """Seconds to make a session and to open its first question, and each answer's."""
     model, scene = _moved_scene(task)
+    start = time.perf_counter()
     session = Session(model, scene)  # type: ignore[arg-type]
+    made = time.perf_counter() - start
+    gc.freeze()  # as lira query does once its session is made
     start = time.perf_counter()
     session.start()
     opened = time.perf_counter() - start
-    gc.freeze()  # as lira query does once its session is made
     times = []
     for _ in range(steps):
         if session.pending is None:
@@ -116,15 +121,15 @@ def _answers(task: Path, steps: int) -> tuple[float, list[float]]:
         session.answer(Answer(kind="no"))
         times.append(time.perf_counter() - start)
     gc.unfreeze()
-    return opened, times
+    return made, opened, times
 
 
 def yes_answer(task: Path) -> float:
     """Seconds a yes takes after three noes (the goals near the one accepted are kept)."""
     model, scene = _moved_scene(task)
     session = Session(model, scene)  # type: ignore[arg-type]
-    session.start()
     gc.freeze()
+    session.start()
     for _ in range(3):
         if session.pending is not None:
             session.answer(Answer(kind="no"))
@@ -136,17 +141,20 @@ def yes_answer(task: Path) -> float:
     return took
 
 
-def query_steps(task: Path, steps: int) -> tuple[float, float, float, float, int]:
-    """Seconds to open the first segment, median and max seconds an answer takes, peak
-    traced MB of a session, valid candidates."""
-    opened, times = _answers(task, steps)  # timed without tracing, which slows allocations
+def query_steps(task: Path, steps: int) -> tuple[float, float, float, float, float, int]:
+    """Median seconds to make a session and to open its first question (five sessions),
+    median and max seconds an answer takes, peak traced MB of a session, valid candidates."""
+    runs = [_answers(task, steps) for _ in range(5)]  # timed without tracing
+    made = statistics.median(r[0] for r in runs)
+    opened = statistics.median(r[1] for r in runs)
+    times = runs[0][2]
     tracemalloc.start()
     _answers(task, steps)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     model = load_model(task)
     valid = max(len(s.valid()) for s in model.segments)
-    return opened, statistics.median(times), max(times), peak / 1e6, valid
+    return made, opened, statistics.median(times), max(times), peak / 1e6, valid
 
 
 def main() -> None:
@@ -194,9 +202,13 @@ def main() -> None:
             check=True,
             capture_output=True,
         )
-        opened, median, slowest, peak, valid = query_steps(folder / "one.json", 20)
+        made, opened, median, slowest, peak, valid = query_steps(folder / "one.json", 20)
         print(f"query, one demonstration with pairs ({valid} valid candidates a segment)")
-        print(f"  open a segment {1000 * opened:6.0f} ms (the first, with its rule look-ahead)")
+        print(f"  make a session {1000 * made:6.0f} ms (reads the candidates into arrays)")
+        print(
+            f"  open a segment {1000 * opened:6.0f} ms (the first question: settles segment 1, "
+            "opens segment 2, looks ahead for a rule)"
+        )
         print(
             f"  one answer     {1000 * median:6.1f} ms median of 20, {1000 * slowest:.0f} ms max, "
             f"peak traced {peak:.0f} MB"
