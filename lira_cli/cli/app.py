@@ -7,8 +7,10 @@ from typing import Annotated
 import typer
 
 from .. import __version__
-from . import history, inspect, learn, query, simulate, topics, view
+from . import coercion, history, inspect, learn, query, simulate, topics, view
 from .group import LiraGroup
+
+coercion.install()
 
 app = typer.Typer(
     cls=LiraGroup,
