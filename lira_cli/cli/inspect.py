@@ -8,8 +8,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from ..errors import plural
 from .options import TASK_FILE, TaskArgument
@@ -17,6 +15,9 @@ from .output import stdout_console
 from .render import candidate_name, fmt, history_table
 
 if TYPE_CHECKING:
+    from rich.console import Console
+    from rich.table import Table
+
     from ..model import Candidate, Segment, TaskModel
 
 
@@ -37,6 +38,8 @@ def inspect(
 
 
 def _valid_table(segment: Segment) -> Table:
+    from rich.table import Table
+
     table = Table(show_edge=False, pad_edge=False)
     columns = (
         "candidate",

@@ -8,12 +8,14 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO, cast
 
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
 from ..errors import SETTING
 
+# rich is imported where a console is made: every command starts without it (about 35 ms),
+# and lira learn forks its readers before any console is needed.
 if TYPE_CHECKING:
+    from rich.console import Console
+    from rich.progress import Progress
+
     from ..errors import ProgressCallback
 
 PROGRAM = "lira"
@@ -57,6 +59,8 @@ class _Plain:
 
 def stdout_console() -> Console:
     """A console on the current stdout (tests swap it); wide and plain when it is not a terminal."""
+    from rich.console import Console
+
     if sys.stdout.isatty():
         return Console(file=sys.stdout, highlight=False)
     return Console(file=cast("TextIO", _Plain(sys.stdout)), highlight=False, width=PIPE_WIDTH)
@@ -64,6 +68,8 @@ def stdout_console() -> Console:
 
 def stderr_console() -> Console:
     """A console on the current stderr."""
+    from rich.console import Console
+
     return Console(file=sys.stderr, highlight=False)
 
 
@@ -121,6 +127,14 @@ def read_progress(show: bool = True) -> Iterator[ReadProgress]:
     if not show or not console.is_terminal:
         yield ReadProgress(None)
         return
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
+
     progress = Progress(
         TextColumn("{task.description}"),
         BarColumn(),

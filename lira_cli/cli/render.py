@@ -6,17 +6,15 @@ from __future__ import annotations
 from datetime import datetime, timezone
 from typing import TYPE_CHECKING
 
-from rich.cells import cell_len
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
-from rich.text import Text
-from rich.tree import Tree
-
 from ..errors import plural
 from .output import in_flags
 
+# rich is imported by the functions that draw: the commands start without it.
 if TYPE_CHECKING:
+    from rich.console import Console
+    from rich.table import Table
+    from rich.tree import Tree
+
     from ..model import HistoryEntry, TaskModel
     from ..survey import FrameRow, Survey, TopicRow
 
@@ -38,6 +36,8 @@ def _utc(seconds: float | None) -> str:
 
 def render_survey(console: Console, survey: Survey) -> None:
     """Topics, TF frames (as a tree) and roles of one recording; no name is ever cut."""
+    from rich.markup import escape
+
     duration = (
         [f"{survey.end - survey.start:.2f} s", f"{_utc(survey.start)} to {_utc(survey.end)}"]
         if survey.start is not None and survey.end is not None
@@ -78,6 +78,9 @@ def render_survey(console: Console, survey: Survey) -> None:
 def _fields_line(console: Console, head: str, fields: list[str]) -> None:
     """``head  field, field, ...`` (the head in bold) on one line when it fits the console,
     else broken between fields (the next line indented), never inside one: a time stays whole."""
+    from rich.cells import cell_len
+    from rich.text import Text
+
     lines = [Text(head, style="bold")]
     for k, field in enumerate(fields):
         piece = ("  " if k == 0 else ", ") + field
@@ -103,6 +106,9 @@ def _role_text(row: TopicRow) -> str:
 
 
 def _topic_table(survey: Survey) -> Table:
+    from rich.markup import escape
+    from rich.table import Table
+
     table = Table(show_edge=False, pad_edge=False)
     for column in ("topic", "type", "count", "rate Hz", "span s", "role"):
         numeric = column in ("count", "rate Hz", "span s")
@@ -129,6 +135,8 @@ def _topic_table(survey: Survey) -> Table:
 
 def _topic_blocks(console: Console, survey: Survey) -> None:
     """Each topic on its own line, whole, and what the table would say under it."""
+    from rich.markup import escape
+
     for row in survey.topics:
         span = None if row.first is None or row.last is None else row.last - row.first
         conns = f" ({row.connections} connections)" if row.connections > 1 else ""
@@ -143,6 +151,9 @@ def _topic_blocks(console: Console, survey: Survey) -> None:
 
 def _tf_tree(survey: Survey) -> Tree:
     """The TF frames as a tree from their roots, each with its kind, rate and role."""
+    from rich.markup import escape
+    from rich.tree import Tree
+
     span = (
         survey.end - survey.start
         if survey.start is not None and survey.end is not None and survey.end > survey.start
@@ -212,6 +223,8 @@ def history_table(model: TaskModel) -> Table:
     """The teacher's answers, numbered from 1 as ``lira history --undo N`` takes them; a
     rule question is one row (segments, the candidates it named, confirmed or refused), and
     each yes given through it says which."""
+    from rich.table import Table
+
     table = Table(title="history", title_justify="left", show_edge=False, pad_edge=False)
     for column in ("#", "time", "scene", "segment", "proposed", "answer", "eliminated"):
         table.add_column(column, justify="right" if column == "#" else "left")

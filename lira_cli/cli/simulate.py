@@ -6,8 +6,6 @@ import json
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from ..errors import UsageError
 from ..model.kinds import Feedback
@@ -23,6 +21,8 @@ from .output import stdout_console
 from .render import candidate_name, fmt
 
 if TYPE_CHECKING:
+    from rich.console import Console
+
     from ..study import Report
 
 
@@ -108,6 +108,8 @@ def simulate(
 
 def render_simulation(console: Console, report: Report) -> None:
     """Per feedback mode: questions against the floor, the safety columns, the baseline."""
+    from rich.table import Table
+
     from ..study.simulate import WRONG
 
     modes = report.modes
