@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -117,14 +118,25 @@ class ReadProgress:
         return update
 
 
+def _may_be_terminal(stream: TextIO) -> bool:
+    """Whether rich could take ``stream`` for a terminal: it is one, or the environment says
+    to treat it as one. When not, no console (and no import of rich) is needed to know."""
+    if os.environ.get("TTY_COMPATIBLE", "") or "FORCE_COLOR" in os.environ:
+        return True
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):  # no isatty, or a closed stream
+        return False
+
+
 @contextmanager
 def read_progress(show: bool = True) -> Iterator[ReadProgress]:
     """Progress bars (messages read of the topics lira uses) while recordings are read.
 
     None with ``show`` false (recordings read in worker processes report no progress).
     """
-    console = stderr_console()
-    if not show or not console.is_terminal:
+    console = stderr_console() if show and _may_be_terminal(sys.stderr) else None
+    if console is None or not console.is_terminal:
         yield ReadProgress(None)
         return
     from rich.progress import (

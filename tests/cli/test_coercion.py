@@ -108,7 +108,7 @@ def test_a_refused_value_gets_typers_own_message(tmp_path: Path) -> None:
 def test_a_typer_without_the_expected_internals_is_left_as_it_is(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    import typer.core  # noqa: PLC0415
+    import typer.core
 
     monkeypatch.delattr(typer.core, "_TyperParameter")
     coercion.install()  # no error: nothing to change

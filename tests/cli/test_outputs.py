@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -16,6 +19,7 @@ from tests.support import (
     one_answer,
     one_box_demo,
     query_jsonl,
+    sample_demos,
 )
 
 
@@ -444,3 +448,27 @@ def test_two_query_processes_of_one_task_with_their_own_out_both_finish(
     assert load(two)["history"]
     assert task.read_bytes() == before
     assert_clean_failure(same, 2, f"{one} is being written by another lira (process {first.pid})")
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_progress_bars_are_drawn_on_a_terminal_only(tmp_path: Path, workers: str) -> None:
+    demos = [str(p) for p in sample_demos("cup")]
+    command = [sys.executable, "-m", "lira_cli", "learn", *demos, "-o", "t.json"]
+    command += ["--workers", workers]
+    environ = {k: v for k, v in os.environ.items() if k not in ("TTY_COMPATIBLE", "FORCE_COLOR")}
+    piped = subprocess.run(
+        command, check=False, capture_output=True, text=True, cwd=tmp_path, env=environ
+    )
+    terminal = subprocess.run(
+        [*command, "--force"],
+        check=False,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env={**environ, "TTY_COMPATIBLE": "1"},  # rich takes the pipe for a terminal
+    )
+    assert piped.returncode == terminal.returncode == 0
+    assert "\x1b[" not in piped.stderr  # no live display on a pipe
+    assert "\x1b[" in terminal.stderr
+    if workers == "1":  # read here: the bar is drawn as it goes (a worker's is too quick)
+        assert "reading demo1.mcap" in terminal.stderr
