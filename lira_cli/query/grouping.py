@@ -176,7 +176,7 @@ def group_goals(
             continue
         at += int(ungrouped[-1]) + 1
         batch = window[ungrouped]
-        balls = tree.query_ball_point(positions[batch], radius)
+        balls = tree.query_ball_point(positions[batch], radius, return_sorted=False)
         centres = 0
         for centre, ball in zip(batch.tolist(), balls, strict=True):
             if not free[centre]:

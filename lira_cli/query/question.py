@@ -8,6 +8,7 @@ from datetime import datetime, timezone
 
 import numpy as np
 
+from ..geometry.transforms import FloatArray
 from ..model import Answer, Feedback, HistoryEntry, PlanSegment, Segment
 from .events import Ask
 from .feedback import Decision, Keep, Reject, Situation, decide
@@ -46,6 +47,8 @@ class Question:
     restored: list[list[str]] = field(default_factory=list)
     _prefer: int | None = None
     _order: list[int] | None = None
+    _weights: FloatArray | None = None
+    _doubted: bool | None = None
 
     def __post_init__(self) -> None:
         if not self.live:
@@ -73,13 +76,37 @@ class Question:
             self._order = proposal_order(self.groups)
         return self._order
 
+    @property
+    def weights(self) -> FloatArray:
+        """``(groups,)`` each group's prior weight, kept until the next regrouping."""
+        if self._weights is None:
+            self._weights = np.fromiter(
+                (g.weight for g in self.groups), dtype=np.float64, count=len(self.groups)
+            )
+        return self._weights
+
+    @property
+    def any_doubtful(self) -> bool:
+        """Some group is doubtful (only the variance test's doubt keeps it), until the next
+        regrouping."""
+        if self._doubted is None:
+            self._doubted = any(g.doubtful for g in self.groups)
+        return self._doubted
+
+    def group_of(self, candidate: int) -> int | None:
+        """The index of the group holding ``candidate`` (an index in the segment), if one does."""
+        grouped, rows = self.placed.grouped, self.placed.rows([candidate])
+        if grouped is None or len(rows) == 0:
+            return None
+        label = int(grouped.labels[rows[0]])
+        return label if label >= 0 else None
+
     def _regroup(self) -> None:
-        self.groups = candidate_groups(self.segment, self.placed, self.settings, self.live)
-        self._order = None
-        prefer = self._prefer
-        self.proposed = next(
-            (g for g, group in enumerate(self.groups) if prefer in group.members), None
-        )
+        # live only shrinks from every placed candidate: as many means all of them
+        among = None if len(self.live) == len(self.placed.indices) else self.live
+        self.groups = candidate_groups(self.segment, self.placed, self.settings, among)
+        self._order, self._weights, self._doubted = None, None, None
+        self.proposed = None if self._prefer is None else self.group_of(self._prefer)
 
     def ask(self, feedback: Feedback) -> Ask:
         """Propose a group (the one a push pointed at, else the most likely)."""

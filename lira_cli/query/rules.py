@@ -112,7 +112,7 @@ def group_of(q: Question, frames: Sequence[str]) -> int | None:
     candidates = q.segment.candidates
     for i in q.placed.table.columns.find(frames).tolist():
         if candidates[i].status == "valid":
-            return next((g for g, group in enumerate(q.groups) if i in group.members), None)
+            return q.group_of(i)
     return None
 
 
@@ -147,7 +147,7 @@ def _step(
     """The step of an ambiguous segment, None when the relation names no group there or its
     relative goal is not the reference's."""
     frame = relation.picks.get(q.segment.index)
-    if frame is None or any(g.doubtful for g in q.groups):
+    if frame is None or q.any_doubtful:
         return None
     g = group_of(q, [frame])
     if g is None:
@@ -156,7 +156,7 @@ def _step(
     offset = np.array(q.segment.candidates[candidate].relative_goal.position)
     if reference is not None and np.linalg.norm(offset - reference) > settings.group_radius:
         return None
-    weights = np.array([group.weight for group in q.groups])
+    weights = q.weights
     total = float(weights.sum())
     probability = float(weights[g]) / total if total > 0 else 1.0 / len(q.groups)
     rank = q.order.index(g)
