@@ -1,7 +1,7 @@
 """Resolving a task in a new scene.
 
 ``scene`` reads a scene (JSON or recording) and checks it against the task;
-``grouping`` projects candidates into it and groups coinciding goals;
+``placing`` projects candidates into it and ``grouping`` groups coinciding goals;
 ``feedback`` decides what each kind of answer means; ``world`` moves the
 scene on (carried frames); ``session`` is the state machine front ends drive.
 """
@@ -21,14 +21,14 @@ if TYPE_CHECKING:
     from .events import Resolved as Resolved
     from .grouping import Group as Group
     from .grouping import group_goals as group_goals
-    from .grouping import project_goals as project_goals
+    from .placing import project_goals as project_goals
     from .scene import Scene as Scene
     from .scene import load_scene as load_scene
     from .session import Session as Session
     from .settings import QuerySettings as QuerySettings
 
 #: The modules the names above live in, searched in this order.
-_HOMES = ("settings", "events", "grouping", "scene", "session")
+_HOMES = ("settings", "events", "grouping", "placing", "scene", "session")
 
 
 __all__ = [

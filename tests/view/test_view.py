@@ -23,7 +23,7 @@ from mcap.reader import make_reader
 from lira_cli.demo.roles import RoleSpec
 from lira_cli.model import load_model, transforms_from_poses
 from lira_cli.query import load_scene
-from lira_cli.query.grouping import project_goals
+from lira_cli.query.placing import project_goals
 from lira_cli.sim.tasks import TASKS
 from tests.support import ROOT, SAMPLES, Lira
 
