@@ -35,25 +35,15 @@ def _bounded(number: float, info: Any) -> bool:
     return (info.min is None or number >= info.min) and (info.max is None or number <= info.max)
 
 
-def _integer(info: Any) -> Convert:
+def _number(kind: type[int] | type[float], written: re.Pattern[str], info: Any) -> Convert:
+    """A number of ``kind`` (a bool is no int here), or its text as ``written`` takes it,
+    within the parameter's bounds."""
+
     def convert(value: Any) -> Any:
-        if isinstance(value, int) and not isinstance(value, bool):
+        if type(value) is kind:
             number = value
-        elif isinstance(value, str) and _INTEGER.fullmatch(value):
-            number = int(value)
-        else:
-            return REFUSED
-        return number if _bounded(number, info) else REFUSED
-
-    return convert
-
-
-def _decimal(info: Any) -> Convert:
-    def convert(value: Any) -> Any:
-        if isinstance(value, float):
-            number = value
-        elif isinstance(value, str) and _DECIMAL.fullmatch(value):
-            number = float(value)
+        elif isinstance(value, str) and written.fullmatch(value):
+            number = kind(value)
         else:
             return REFUSED
         return number if _bounded(number, info) else REFUSED
@@ -94,8 +84,8 @@ def _choice(annotation: Any, info: Any) -> Convert | None:
 _LEAVES: dict[Any, Callable[[Any], Convert | None]] = {
     str: lambda _: _same(str),
     bool: lambda _: _same(bool),
-    int: lambda info: None if info.clamp else _integer(info),
-    float: lambda info: None if info.clamp else _decimal(info),
+    int: lambda info: None if info.clamp else _number(int, _INTEGER, info),
+    float: lambda info: None if info.clamp else _number(float, _DECIMAL, info),
     Path: _path,
 }
 
