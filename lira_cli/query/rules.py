@@ -252,6 +252,9 @@ def propose(
         frame = relation.picks.get(first.segment.index)
         if frame not in in_top:
             continue
+        # A rule settles two segments or more, each one the relation picks a frame in.
+        if sum(k >= first.segment.index for k in relation.picks) < 2:
+            continue
         steps = look_ahead(model, relation, first, start, world, previous, opener, settings)
         if len(steps) < 2 or any(s.segment in excluded for s in steps):
             continue
