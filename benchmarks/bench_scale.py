@@ -11,7 +11,7 @@ Every figure is a ratio (or a peak) measured in the same run on the same files:
    open the first question (median of five sessions; this settles the first
    segment, opens the second and looks ahead for a rule question), the
    median of 20 answers and the peak traced memory of the session. As in
-   ``lira query``, the garbage collector is frozen once the session is made.
+   ``lira query``, the garbage collector is frozen once the task is loaded.
 3. ``lira view`` of the pairs task against ``lira inspect --json`` of it.
 4. ``lira --help`` against ``python -c "import numpy"``.
 
@@ -106,10 +106,10 @@ def _moved_scene(task: Path) -> tuple[object, Scene]:
 def _answers(task: Path, steps: int) -> tuple[float, float, list[float]]:
     """Seconds to make a session and to open its first question, and each answer's."""
     model, scene = _moved_scene(task)
+    gc.freeze()  # as lira query does once the task is loaded
     start = time.perf_counter()
     session = Session(model, scene)  # type: ignore[arg-type]
     made = time.perf_counter() - start
-    gc.freeze()  # as lira query does once its session is made
     start = time.perf_counter()
     session.start()
     opened = time.perf_counter() - start
@@ -127,8 +127,8 @@ def _answers(task: Path, steps: int) -> tuple[float, float, list[float]]:
 def yes_answer(task: Path) -> float:
     """Seconds a yes takes after three noes (the goals near the one accepted are kept)."""
     model, scene = _moved_scene(task)
-    session = Session(model, scene)  # type: ignore[arg-type]
     gc.freeze()
+    session = Session(model, scene)  # type: ignore[arg-type]
     session.start()
     for _ in range(3):
         if session.pending is not None:
