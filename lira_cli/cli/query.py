@@ -263,9 +263,7 @@ def _run(run: QueryRun, settings: QuerySettings) -> None:
 
     with query_lock(run.task, run.out, dry_run=run.dry_run):
         model = load_model(run.task)
-        # The task lives as long as the query: the garbage collector need not walk its tens of
-        # thousands of candidates again while the session copies them (run_query unfreezes).
-        gc.freeze()
+        gc.freeze()  # the task lives as long as the query: no collection walks it (see run_query)
         connected = lv.live_scene(run.live, run.at, model, run.spec)
         the_scene = (
             connected.scene
