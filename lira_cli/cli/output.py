@@ -130,12 +130,10 @@ def _may_be_terminal(stream: TextIO) -> bool:
 
 
 @contextmanager
-def read_progress(show: bool = True) -> Iterator[ReadProgress]:
-    """Progress bars (messages read of the topics lira uses) while recordings are read.
-
-    None with ``show`` false (recordings read in worker processes report no progress).
-    """
-    console = stderr_console() if show and _may_be_terminal(sys.stderr) else None
+def read_progress() -> Iterator[ReadProgress]:
+    """Progress bars (messages read of the topics lira uses) while recordings are read,
+    drawn only on a terminal (worker processes send theirs here)."""
+    console = stderr_console() if _may_be_terminal(sys.stderr) else None
     if console is None or not console.is_terminal:
         yield ReadProgress(None)
         return

@@ -1,4 +1,4 @@
-"""Candidates projected into the scene and grouped where their goals coincide (C.3).
+"""Candidates placed in the scene, grouped where their goals coincide (C.3).
 
 A group is built around one member's goal, the best ranked candidate not yet
 grouped, as a ball of radius D/2 (half the grouping distance): every member
@@ -20,9 +20,10 @@ from scipy.spatial import cKDTree
 
 from ..geometry.transforms import FloatArray, geodesic_angles
 from ..model import Pose, Segment, TaskModel, pose_from_pq, transforms_from_poses
-from .placing import BoolArray, IntArray, Placed, project_goals, rank_order
+from .placing import BoolArray, IntArray, Placed, place_goals, rank_order
 from .priors import group_weights, origin_distances
 from .settings import QuerySettings
+from .table import CandidateTable
 
 #: At most this many would-be centres of groups are looked up at once.
 BATCH = 256
@@ -261,9 +262,12 @@ def likeliest_as_demonstrated(model: TaskModel) -> dict[int, tuple[list[str], fl
             continue
         poses = demo.segments[k].frame_poses
         frame2base = dict(zip(poses, transforms_from_poses(list(poses.values())), strict=True))
-        positions, _, available = project_goals(valid, frame2base, model.base_frame)
+        table = CandidateTable.of(valid)
+        goals = place_goals(table, frame2base, model.base_frame)
         distances = np.where(
-            available, origin_distances(valid, positions, frame2base, model.base_frame), np.inf
+            goals.available,
+            origin_distances(table.columns, goals.positions, frame2base, model.base_frame),
+            np.inf,
         )
         best = int(np.argmin(distances))
         found[segment.index] = (list(valid[best].frames), float(distances[best]))

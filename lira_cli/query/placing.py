@@ -135,8 +135,7 @@ class Placed:
 
     Attributes:
         indices: ``(n,)`` candidate indices in the segment.
-        positions: ``(n, 3)`` goals in the base frame.
-        goals: Their goals, for the orientations (:meth:`quaternions`).
+        goals: Their goals in the base frame (:attr:`positions`, :meth:`quaternions`).
         weights: ``(n,)`` prior weights.
         distances: ``(n,)`` goal distance to the nearest origin of the candidate's frames.
         doubtful: ``(n,)`` ruled out by the variance test only, and kept to confirm.
@@ -148,7 +147,6 @@ class Placed:
     """
 
     indices: IntArray
-    positions: FloatArray
     goals: Goals
     weights: FloatArray
     distances: FloatArray
@@ -160,9 +158,9 @@ class Placed:
     grouped: Grouped | None = None
 
     @property
-    def quats(self) -> FloatArray:
-        """``(n, 4)`` every goal's orientation (canonical sign)."""
-        return self.quaternions(np.arange(len(self.indices)))
+    def positions(self) -> FloatArray:
+        """``(n, 3)`` the goals' positions in the base frame."""
+        return self.goals.positions
 
     def quaternions(self, rows: IntArray | Sequence[int]) -> FloatArray:
         """``(len(rows), 4)`` the goal orientations of these rows (canonical sign)."""
@@ -244,11 +242,9 @@ def place_candidates(
     everything = len(rows) == len(chosen)
     kept = chosen_table if everything else chosen_table.take(rows)
     placed = goals if everything else goals.take(rows)
-    positions = placed.positions
-    distances = origin_distances(kept.columns, positions, frame2base, base)
+    distances = origin_distances(kept.columns, placed.positions, frame2base, base)
     return Placed(
-        indices=chosen[rows].astype(np.int64),
-        positions=positions,
+        indices=chosen[rows],
         goals=placed,
         weights=weights(kept.columns, distances, previous, static),
         distances=distances,

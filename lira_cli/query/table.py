@@ -77,10 +77,7 @@ class CandidateTable:
 
     def spread(self, base: str) -> float | None:
         """The variance of the base frame's own candidate (the end-effector's spread), if any."""
-        c = self.columns
-        if base not in c.names:
-            return None
-        on_base = np.flatnonzero((c.count == 1) & (c.first == c.names.index(base)))
+        on_base = self.columns.find([base])
         if len(on_base) == 0 or np.isnan(self.variances[on_base[0]]):
             return None
         return float(self.variances[on_base[0]])
