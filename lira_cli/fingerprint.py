@@ -32,15 +32,14 @@ def fingerprint(path: Path) -> str:
 HELPER_ABOVE = 64 * 1024 * 1024
 
 
-def _size(paths: Sequence[Path]) -> int:
-    total = 0
-    for path in paths:
-        try:
-            files = [path] if path.is_file() else [p for p in path.iterdir() if p.is_file()]
-            total += sum(f.stat().st_size for f in files)
-        except OSError:
-            continue
-    return total
+def size_on_disk(path: Path) -> int:
+    """Bytes of a recording: its file, or the files of a bag directory (0 if unreadable)."""
+    try:
+        if path.is_dir():
+            return sum(p.stat().st_size for p in path.iterdir() if p.is_file())
+        return path.stat().st_size
+    except OSError:
+        return 0
 
 
 class Fingerprints:
@@ -58,7 +57,7 @@ class Fingerprints:
         self._paths = [str(p) for p in paths]
         self._done: dict[str, str] | None = None
         self._helper: subprocess.Popen[str] | None = None
-        if helper and _size(paths) > HELPER_ABOVE:
+        if helper and sum(size_on_disk(p) for p in paths) > HELPER_ABOVE:
             self._helper = subprocess.Popen(
                 [sys.executable, "-m", __name__, *self._paths],
                 stdout=subprocess.PIPE,

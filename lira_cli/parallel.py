@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, Generic, TypeVar
 
 from .errors import ProgressCallback, Warn
+from .fingerprint import size_on_disk
 
 T = TypeVar("T")
 
@@ -28,16 +29,6 @@ T = TypeVar("T")
 #: a forked worker starts at once with everything imported, but its result comes back
 #: pickled, while lira reads a small recording in a few tens of milliseconds.
 WORKER_BYTES = 16 * 1024 * 1024
-
-
-def size_on_disk(path: Path) -> int:
-    """Bytes of a recording: its file, or the files of a bag directory (0 if unreadable)."""
-    try:
-        if path.is_dir():
-            return sum(p.stat().st_size for p in path.iterdir() if p.is_file())
-        return path.stat().st_size
-    except OSError:
-        return 0
 
 
 def default_workers(paths: Sequence[Path]) -> int:

@@ -13,7 +13,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "lira_cli"
 MAY_IMPORT: dict[str, set[str]] = {
     "errors": set(),
     "lazy": set(),
-    "parallel": {"errors"},
+    "parallel": {"errors", "fingerprint"},
     "fingerprint": set(),
     "geometry": {"errors"},
     "recording": {"errors"},
@@ -25,7 +25,7 @@ MAY_IMPORT: dict[str, set[str]] = {
     "study": {"errors", "geometry", "model", "query"},
     "writing": {"errors", "recording"},
     "sim": {"errors", "geometry", "writing", "recording"},
-    "survey": {"errors", "demo", "extract", "parallel", "recording"},
+    "survey": {"errors", "demo", "extract", "fingerprint", "parallel", "recording"},
     "view": {"errors", "geometry", "demo", "model", "query", "fingerprint"},
     "live": {"errors", "geometry", "recording", "writing", "extract", "demo", "model", "query"},
 }

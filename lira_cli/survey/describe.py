@@ -19,7 +19,8 @@ from ..demo.roles import (
 )
 from ..errors import LiraError, ProgressCallback, Warn
 from ..extract import is_robot_state, kind_of
-from ..parallel import read_each, size_on_disk
+from ..fingerprint import size_on_disk
+from ..parallel import read_each
 from ..recording import TopicStats
 
 
