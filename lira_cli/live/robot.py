@@ -107,13 +107,13 @@ class Robot:
             LiveError: No end-effector pose within ``wait`` seconds.
         """
         deadline = time.monotonic() + self.settings.wait
-        while not self.state.ee.values:
+        while (latest := self.state.ee.latest()) is None:
             self.client.check()
             if time.monotonic() > deadline:
                 msg = f"{self.client.url}: no end-effector pose from {self.state.roles.ee} within {self.settings.wait:g} s (the task's ee role; --ee names another, --wait waits longer)"
                 raise LiveError(msg)
             time.sleep(TICK)
-        return np.asarray(self.state.ee.values[-1], dtype=np.float64)
+        return np.asarray(latest, dtype=np.float64)
 
     def send(self, segment: int, goal: Pose) -> None:
         """Publish a goal the candidates predict, once it is inside the workspace.
@@ -318,9 +318,10 @@ class Robot:
 
     def hold(self) -> None:
         """Command the arm to stay where it is (after a stop, an error or the end)."""
-        if self.client.lost is not None or not self.state.ee.values:
+        latest = self.state.ee.latest()
+        if self.client.lost is not None or latest is None:
             return
-        p, q = pq_from_transforms(np.asarray(self.state.ee.values[-1])[np.newaxis])
+        p, q = pq_from_transforms(np.asarray(latest)[np.newaxis])
         try:
             self.client.publish(self.settings.goal_topic, _pose_fields(p[0], q[0], self.base))
         except LiveError:

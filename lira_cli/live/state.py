@@ -14,8 +14,8 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 
@@ -43,6 +43,7 @@ from ..query import Scene
 from .client import FoxgloveClient, Handler, LiveError
 
 TF_TOPICS = ("/tf", "/tf_static")
+T = TypeVar("T")
 #: Seconds of end-effector, force and gripper samples kept.
 HISTORY = 30.0
 
@@ -95,23 +96,38 @@ def _transform(values: Any, reader_arrays: Any) -> FloatArray | None:
     return np.asarray(transforms_from_pq(positions, unit)[0], dtype=np.float64)
 
 
-@dataclass
-class _Samples:
-    times: deque[float] = field(default_factory=deque)
-    values: deque[Any] = field(default_factory=deque)
+class Samples(Generic[T]):
+    """Time-stamped samples of one stream, the last :data:`HISTORY` seconds.
 
-    def add(self, t: float, value: Any) -> None:
-        self.times.append(t)
-        self.values.append(value)
-        while self.times and self.times[0] < t - HISTORY:
-            self.times.popleft()
-            self.values.popleft()
+    The client's reader thread adds while the robot loop reads: each sample is
+    one ``(time, value)`` pair, and adding, reading and counting hold one lock,
+    so a reader never sees a time without its value.
+    """
 
-    def since(self, t0: float) -> tuple[FloatArray, list[Any]]:
-        pairs = [
-            (t, v) for t, v in zip(list(self.times), list(self.values), strict=True) if t >= t0
-        ]
+    def __init__(self) -> None:
+        self._pairs: deque[tuple[float, T]] = deque()
+        self._lock = threading.Lock()
+
+    def add(self, t: float, value: T) -> None:
+        with self._lock:
+            self._pairs.append((t, value))
+            while self._pairs[0][0] < t - HISTORY:
+                self._pairs.popleft()
+
+    def since(self, t0: float) -> tuple[FloatArray, list[T]]:
+        """The times and values of the samples received at ``t0`` or later."""
+        with self._lock:
+            pairs = [pair for pair in self._pairs if pair[0] >= t0]
         return np.array([t for t, _ in pairs], dtype=np.float64), [v for _, v in pairs]
+
+    def latest(self) -> T | None:
+        """The last value received, None before the first."""
+        with self._lock:
+            return self._pairs[-1][1] if self._pairs else None
+
+    def __len__(self) -> int:
+        with self._lock:
+            return len(self._pairs)
 
 
 class LiveState:
@@ -130,9 +146,9 @@ class LiveState:
         self._lock = threading.Lock()
         self._poses: dict[str, tuple[str, FloatArray]] = {}
         self._edges: dict[str, tuple[str, FloatArray]] = {}
-        self.ee = _Samples()
-        self.force = _Samples()
-        self.gripper = _Samples()
+        self.ee: Samples[FloatArray] = Samples()
+        self.force: Samples[FloatArray] = Samples()
+        self.gripper: Samples[float] = Samples()
         self.binary = False
         self.has_force = False
         self.subscribed: set[str] = set()
@@ -285,4 +301,4 @@ class LiveState:
         return GripperTrack(times, np.array(values, dtype=np.float64), self.binary)
 
 
-__all__ = ["LiveRoles", "LiveState", "task_roles"]
+__all__ = ["LiveRoles", "LiveState", "Samples", "task_roles"]
