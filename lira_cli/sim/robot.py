@@ -16,14 +16,10 @@ moves the arm. Being a Foxglove server, it can be watched in Foxglove itself.
 
 from __future__ import annotations
 
-import argparse
 import importlib
-import json
-import sys
 import threading
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -39,7 +35,7 @@ from ..recording.typesys import SCHEMA_FORMATS, codec_for
 from ..writing.typesys import TypeRegistry
 from .conventions import BASE_IN_WORLD, transform_fields
 from .franka_msgs import ERRORS, FRANKA_STATE, ROS1_TYPES
-from .hands import Hand, KeyboardTeacher, ScriptedTeacher
+from .hands import Hand
 from .motion import OPEN_WIDTH
 from .tasks import BOX, HOME, TASKS
 
@@ -50,6 +46,8 @@ FRANKA_TOPIC = "/franka_state_controller/franka_states"
 FINGER_SPEED = 0.1
 #: Pushing the arm 1 m away from its equilibrium takes this force (N/m): the controller's stiffness.
 STIFFNESS = 500.0
+#: The stamp (epoch seconds) of simulated time 0 of a robot stepped by ``run_for``.
+START_STAMP = 1_767_225_600.0
 
 
 def _fields(transform: FloatArray) -> dict[str, Any]:
@@ -96,6 +94,8 @@ class SimRobot:
         force_noise: Noise (N, standard deviation) of the force estimate.
         load_weight: What a carried object adds to the force estimate (N, down), as an
             unmodelled load does on a real arm.
+        realtime: Run the control loop on its own, in real time; without it the robot moves
+            only when :meth:`run_for` steps it (simulated time, for tests).
     """
 
     def __init__(
@@ -113,6 +113,7 @@ class SimRobot:
         load_weight: float = 0.0,
         seed: int = 0,
         host: str = "127.0.0.1",
+        realtime: bool = True,
     ) -> None:
         self.objects = {k: v.copy() for k, v in objects.items()}
         self.ros, self.franka, self.teacher = ros, franka, teacher
@@ -155,8 +156,12 @@ class SimRobot:
         if franka:
             self._channel(FRANKA_TOPIC, "franka_msgs/FrankaState")
         self._running = True
-        self._thread = threading.Thread(target=self._loop, name="sim robot", daemon=True)
-        self._thread.start()
+        self._ticks = 0
+        self._clock = 0.0
+        self._thread: threading.Thread | None = None
+        if realtime:
+            self._thread = threading.Thread(target=self._loop, name="sim robot", daemon=True)
+            self._thread.start()
 
     @property
     def address(self) -> str:
@@ -236,17 +241,29 @@ class SimRobot:
     # --- the control loop -------------------------------------------------------------
 
     def _loop(self) -> None:
-        tick = 0
         next_time = time.monotonic()
         while self._running:
-            with self.lock:
-                self._step(time.monotonic())
-                messages = self._messages(time.time(), tick)
-            for topic, fields in messages:
-                self.publish(topic, fields)
-            tick += 1
+            self._tick(time.monotonic(), time.time())
             next_time += self.dt
             time.sleep(max(0.0, next_time - time.monotonic()))
+
+    def _tick(self, now: float, stamp: float) -> None:
+        """One control period: the arm and the hand move, then everything is published."""
+        with self.lock:
+            self._step(now)
+            messages = self._messages(stamp, self._ticks)
+        for topic, fields in messages:
+            self.publish(topic, fields)
+        self._ticks += 1
+
+    def run_for(self, seconds: float) -> None:
+        """Advance a robot made with ``realtime=False`` by ``seconds`` of simulated time."""
+        if self._thread is not None:
+            msg = "run_for steps a robot made with realtime=False; this one runs on its own"
+            raise RuntimeError(msg)
+        for _ in range(round(seconds / self.dt)):
+            self._tick(self._clock, START_STAMP + self._clock)
+            self._clock += self.dt
 
     def _step(self, now: float) -> None:
         arm = self.arm
@@ -353,7 +370,8 @@ class SimRobot:
     def stop(self) -> None:
         """Stop the loop and the server (a client sees the connection close)."""
         self._running = False
-        self._thread.join(timeout=2.0)
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
         self.server.stop()
 
 
@@ -368,82 +386,7 @@ def stacking_intent() -> dict[str, str]:
     return {answer[i][0]: answer[i + 1][0] for i in range(0, len(answer) - 1, 2)}
 
 
-def _arguments() -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        prog="python -m lira_cli.sim.robot",
-        description="A simulated robot behind a Foxglove WebSocket server, for lira query --robot.",
-    )
-    parser.add_argument(
-        "--task",
-        default="stacking",
-        choices=sorted(TASKS),
-        help="sample task whose scene to set up",
-    )
-    parser.add_argument(
-        "--scene", default="scenario_2", help="a scene of the task (its name), or a JSON scene file"
-    )
-    parser.add_argument("--port", type=int, default=8765)
-    parser.add_argument("--host", default="127.0.0.1")
-    parser.add_argument(
-        "--ros", type=int, choices=(1, 2), default=2, help="ROS 1 (ros1) or ROS 2 (cdr) messages"
-    )
-    parser.add_argument(
-        "--franka", action="store_true", help="also publish a franka_ros FrankaState"
-    )
-    parser.add_argument(
-        "--hands",
-        choices=("push", "move", "keyboard", "none"),
-        default="none",
-        help="the scripted teacher (stacking: box 1 on 2, 3 on 4, 5 on 6), or keyboard: type push +x, move X Y Z, let go",
-    )
-    parser.add_argument("--speed", type=float, default=0.3, help="m/s")
-    parser.add_argument("--jitter", type=float, default=0.0, help="motion-capture noise (m)")
-    return parser.parse_args()
-
-
-def main() -> None:
-    """Serve the simulated robot until Ctrl-C."""
-    args = _arguments()
-    task = TASKS[args.task]
-    path = Path(args.scene)
-    if path.is_file():
-        frames = json.loads(path.read_text(encoding="utf-8"))["frames"]
-        objects = {
-            n: transforms_from_pq(np.array(f["position"]), np.array(f["orientation"]))[0]
-            for n, f in frames.items()
-        }
-    else:
-        objects = task.scenes[args.scene] if args.scene in task.scenes else task.demos[0]
-    keyboard = KeyboardTeacher() if args.hands == "keyboard" else None
-    teacher: Hand | None = keyboard
-    if args.hands in ("push", "move"):
-        teacher = ScriptedTeacher(stacking_intent(), args.hands)
-    robot = SimRobot(
-        objects,
-        port=args.port,
-        host=args.host,
-        ros=args.ros,
-        franka=args.franka,
-        teacher=teacher,
-        speed=args.speed,
-        jitter=args.jitter,
-    )
-    print(
-        f"simulated robot at {robot.address}; goals on {GOAL_TOPIC}, actions on {ACTION_TOPIC}; Ctrl-C stops",
-        flush=True,
-    )
-    try:
-        if keyboard is None:
-            while True:
-                time.sleep(0.5)
-        print(keyboard.command("help"), flush=True)
-        for line in sys.stdin:
-            print(keyboard.command(line), flush=True)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        robot.stop()
-
-
 if __name__ == "__main__":
+    from .serve import main
+
     main()

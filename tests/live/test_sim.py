@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import time
 
 import foxglove
 import numpy as np
@@ -13,7 +12,7 @@ from rosbags.typesys import Stores, get_types_from_idl, get_typestore
 from lira_cli.live.client import FoxgloveClient
 from lira_cli.sim.hands import KeyboardTeacher
 from lira_cli.sim.tasks import HOME
-from tests.live.servers import sdk_server, sim_robot
+from tests.live.servers import sdk_server, sent_until, sim_robot
 
 IDL = """module lab_msgs {
   module msg {
@@ -29,14 +28,14 @@ IDL = """module lab_msgs {
 
 def test_a_typed_push_and_move_act_on_the_simulated_arm() -> None:
     teacher = KeyboardTeacher()
-    with sim_robot(teacher=teacher) as robot:
+    with sim_robot(teacher=teacher, realtime=False) as robot:  # stepped in simulated time
         assert teacher.command("push +y").startswith("pushing towards")
-        time.sleep(0.4)
+        robot.run_for(0.4)
         assert robot.arm.ee[1, 3] - HOME[1, 3] > 0.02  # pressed 3 cm towards +y
-        time.sleep(0.8)
+        robot.run_for(0.8)
         assert np.allclose(robot.arm.ee[:3, 3], HOME[:3, 3])  # let go: back where it was held
         assert "moving the arm" in teacher.command("move 0.4 0.1 0.3")
-        time.sleep(1.5)
+        robot.run_for(3.0)  # 0.27 m at the hand's 0.2 m/s
         assert np.allclose(robot.arm.ee[:3, 3], [0.4, 0.1, 0.3], atol=1e-6)
         assert teacher.command("let go") == "let go"
         assert "type push" in teacher.command("jump")
@@ -79,12 +78,8 @@ def test_a_ros2idl_channel_decodes() -> None:
         assert client.wait_for(["/point"], 3.0) == []
         got: list[tuple[str, object]] = []
         client.subscribe("/point", lambda msgtype, msg, at: got.append((msgtype, msg)))
-        time.sleep(0.2)
-        channel.log(payload)
-        deadline = time.monotonic() + 3.0
-        while not got and time.monotonic() < deadline:
-            time.sleep(0.02)
+        assert sent_until(lambda: channel.log(payload), lambda: bool(got))
         client.close()
-    [(msgtype, msg)] = got
+    msgtype, msg = got[0]
     assert msgtype == "lab_msgs/Point3"
     assert (msg.x, msg.y, msg.z) == (1.0, 2.0, 3.0)  # type: ignore[attr-defined]
