@@ -15,6 +15,16 @@ from lira_cli.sim.tasks import TASKS
 from tests.support import Lira, sample_demos, sample_flags
 
 
+@pytest.fixture(autouse=True)
+def _own_working_directory(
+    tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Every test runs in an empty working directory of its own: a command that writes its
+    default output (``task.json``) never meets one left in the checkout by the quick start,
+    or written by another test."""
+    monkeypatch.chdir(tmp_path_factory.mktemp("cwd"))
+
+
 @pytest.fixture
 def lira() -> Lira:
     """Run lira in-process."""

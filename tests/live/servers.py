@@ -6,7 +6,8 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import threading
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import foxglove
@@ -16,6 +17,33 @@ from websockets.asyncio.server import ServerConnection, serve
 
 from lira_cli.sim.robot import SimRobot
 from lira_cli.sim.tasks import TASKS
+
+#: How long (s) a test waits for something that happens over a socket or in another process
+#: (a message received, an arm held): over 20x what it takes on a busy 2-core machine. Tests
+#: wait for the thing itself, never for a fixed time.
+PATIENCE = 30.0
+
+
+def eventually(condition: Callable[[], bool], timeout: float = PATIENCE) -> bool:
+    """Whether ``condition`` holds within ``timeout`` seconds (checked every 10 ms)."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def sent_until(send: Callable[[], None], received: Callable[[], bool]) -> bool:
+    """``send()`` every 50 ms until ``received()``: a server takes a new subscription in after
+    it answers, and drops what is logged before (as a ROS publisher does for a subscriber
+    still connecting)."""
+
+    def again() -> bool:
+        send()
+        return eventually(received, 0.05)
+
+    return eventually(again)
 
 
 @contextlib.contextmanager

@@ -4,7 +4,6 @@ subprotocol name, channels in cdr (ros2msg), ros1 (ros1msg) and json, publishing
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import foxglove
@@ -17,15 +16,16 @@ from lira_cli.live.state import LiveState, task_roles
 from lira_cli.model import load_model
 from lira_cli.sim.robot import ACTION_TOPIC, FRANKA_TOPIC, GOAL_TOPIC
 from lira_cli.sim.tasks import TASKS
-from tests.live.servers import old_bridge, sdk_server, sim_robot
+from tests.live.servers import eventually, old_bridge, sdk_server, sent_until, sim_robot
 
 SCENE = TASKS["stacking"].scenes["scenario_2"]
 
 
-def _wait(condition: object, timeout: float = 10.0) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition() and time.monotonic() < deadline:  # type: ignore[operator]
-        time.sleep(0.02)
+def _ee(state: LiveState) -> np.ndarray:
+    """The end-effector's latest position."""
+    latest = state.ee.latest()
+    assert latest is not None
+    return latest[:3, 3]
 
 
 def test_the_sdk_server_takes_the_sdk_subprotocol_offered_alone() -> None:
@@ -69,10 +69,10 @@ def test_cdr_and_ros1_channels_decode_poses_tf_and_a_franka_state(stacking: Path
         scene = state.wait_scene(10.0, robot.address)
         for name, pose in SCENE.items():  # mocap in world, brought into the base through /tf_static
             assert np.allclose(scene.frames[name][:3, 3], pose[:3, 3], atol=1e-9)
-        _wait(lambda: len(state.ee.times) > 5 and len(state.gripper.times) > 5)
+        assert eventually(lambda: len(state.ee) > 5 and len(state.gripper) > 5)
         assert state.has_force
-        assert np.allclose(state.ee.values[-1][:3, 3], [0.35, 0.0, 0.45])
-        assert state.gripper.values[-1] == pytest.approx(0.08)
+        assert np.allclose(_ee(state), [0.35, 0.0, 0.45])
+        assert state.gripper.latest() == pytest.approx(0.08)
         # Publishing back in the server's encoding, with a client advertise.
         client.advertise(GOAL_TOPIC, "geometry_msgs/PoseStamped")
         client.advertise(ACTION_TOPIC, "std_msgs/String")
@@ -84,17 +84,15 @@ def test_cdr_and_ros1_channels_decode_poses_tf_and_a_franka_state(stacking: Path
             },
         }
 
-        def reached() -> bool:
-            # Sent again until it arrives: the server may still be taking in the advertisement
-            # (then the action, advertised with it, is taken in too).
-            client.publish(GOAL_TOPIC, goal)
-            time.sleep(0.1)
-            return bool(np.allclose(state.ee.values[-1][:3, 3], [0.4, 0.1, 0.3], atol=1e-6))
-
-        _wait(reached)
-        assert np.allclose(state.ee.values[-1][:3, 3], [0.4, 0.1, 0.3], atol=1e-6)
+        # Sent again until it arrives: the server may still be taking in the advertisement
+        # (then the action, advertised with it, is taken in too).
+        assert sent_until(
+            lambda: client.publish(GOAL_TOPIC, goal),
+            lambda: bool(np.allclose(_ee(state), [0.4, 0.1, 0.3], atol=1e-6)),
+        )
+        assert np.allclose(_ee(state), [0.4, 0.1, 0.3], atol=1e-6)
         client.publish(ACTION_TOPIC, {"data": "grasp"})
-        _wait(lambda: robot.arm.actions == ["grasp"])
+        assert eventually(lambda: robot.arm.actions == ["grasp"])
         assert robot.arm.actions == ["grasp"]
         client.close()
 
@@ -114,11 +112,9 @@ def test_a_json_channel_decodes_without_a_schema_and_a_broken_schema_is_one_line
         assert client.wait_for(["/box/pose", "/broken"], 10.0) == []
         got: list[object] = []
         client.subscribe("/box/pose", lambda msgtype, msg, at: got.append(msg))
-        time.sleep(0.2)
         message = {"frame_id": "panda_link0", "pose": {"position": {"x": 1, "y": 2, "z": 3}}}
-        pose.log(json.dumps(message).encode())
-        _wait(lambda: bool(got))
-        assert got == [message]
+        assert sent_until(lambda: pose.log(json.dumps(message).encode()), lambda: bool(got))
+        assert got[0] == message
         with pytest.raises(
             LiveError, match=r"topic /broken \(my_msgs/msg/Broken, cdr\) cannot be decoded"
         ):
@@ -135,7 +131,7 @@ def test_no_server_and_a_server_that_goes_away_are_one_line_each() -> None:
     with sim_robot() as robot:
         client = FoxgloveClient(robot.address)
         robot.server.stop()
-        _wait(lambda: client.lost is not None)
+        assert eventually(lambda: client.lost is not None)
         with pytest.raises(LiveError, match=r"connection was lost|closed the connection"):
             client.check()
         client.close()

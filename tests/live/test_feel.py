@@ -18,7 +18,7 @@ def _times(seconds: float) -> np.ndarray:
 
 def _ramp(times: np.ndarray, onset: float, size: float, rise: float = 0.1) -> np.ndarray:
     """A hand pressing in from ``onset``, reaching ``size`` after ``rise`` seconds."""
-    return size * np.clip((times - onset) / rise, 0.0, 1.0)
+    return np.asarray(size * np.clip((times - onset) / rise, 0.0, 1.0), dtype=np.float64)
 
 
 @pytest.mark.parametrize("seed", range(5))

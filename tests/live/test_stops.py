@@ -21,7 +21,7 @@ import pytest
 from lira_cli.model import load_model
 from lira_cli.sim.robot import SimRobot
 from lira_cli.sim.tasks import HOME, TASKS
-from tests.live.servers import old_bridge, sim_robot
+from tests.live.servers import eventually, old_bridge, sim_robot
 from tests.live.test_robot import assert_stacked, file_answers
 from tests.support import Lira, copy_task
 
@@ -41,6 +41,10 @@ def _when(condition: Callable[[], bool], then: Callable[[], None]) -> threading.
     thread = threading.Thread(target=watch, daemon=True)
     thread.start()
     return thread
+
+
+def _from_home(robot: SimRobot) -> float:
+    return float(np.linalg.norm(robot.arm.ee[:3, 3] - HOME[:3, 3]))
 
 
 def _query(lira: Lira, task: Path, address: str, *extra: str, stdin: str = YES) -> Any:
@@ -98,22 +102,19 @@ def test_ctrl_c_while_moving_holds_the_arm_where_it_is(
 ) -> None:
     task = copy_task(stacking, tmp_path)
     with sim_robot(speed=0.1) as robot:
-
-        def ctrl_c() -> None:  # half a second into the motion (5 cm at 0.1 m/s)
-            time.sleep(0.5)
-            _thread.interrupt_main()
-
-        _when(lambda: robot.arm.goals >= 1, ctrl_c)
+        # Once the arm has set off towards segment 1's goal (1 cm from home at 0.1 m/s).
+        _when(lambda: robot.arm.goals >= 1 and _from_home(robot) > 0.01, _thread.interrupt_main)
         result = _query(lira, task, robot.address)
-        time.sleep(0.3)
-        assert robot.arm.goals == 2  # the goal of segment 1, then the hold
+        assert eventually(lambda: robot.arm.goals == 2)  # the goal of segment 1, then the hold
         assert robot.arm.goal is not None
         held = robot.arm.goal[:3, 3]
+        said = _events(result.stdout)
+        first = np.array(next(e["goal"]["position"] for e in said if e["event"] == "goal_sent"))
         # Held on the way: neither at home nor at the goal of segment 1.
-        assert 0.001 < np.linalg.norm(held - HOME[:3, 3]) < 0.1
-        assert np.linalg.norm(robot.arm.ee[:3, 3] - held) < 0.005
+        assert np.linalg.norm(held - HOME[:3, 3]) > 0.01
+        assert np.linalg.norm(held - first) > 0.01
+        assert eventually(lambda: bool(np.linalg.norm(robot.arm.ee[:3, 3] - held) < 0.005))
     assert result.exit_code == 130
-    said = _events(result.stdout)
     assert [e["event"] for e in said][-2:] == ["hold", "done"]
     assert "stopped after 0 questions" in result.stderr
 
@@ -129,8 +130,7 @@ def test_a_goal_outside_the_workspace_is_never_sent(
     robot = SimRobot(layout)
     try:
         result = _query(lira, task, robot.address)
-        time.sleep(0.2)
-        assert robot.arm.goals == 1  # only the hold
+        assert eventually(lambda: robot.arm.goals == 1)  # only the hold
         assert robot.arm.goal is not None
         assert np.allclose(robot.arm.goal[:3, 3], HOME[:3, 3])
     finally:
@@ -215,16 +215,14 @@ def test_sigterm_while_moving_stops_as_ctrl_c_does_but_exits_143(
              "--robot", robot.address, "--execute", "--protocol", "jsonl"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         )  # fmt: skip
-        deadline = time.monotonic() + 30.0
-        while robot.arm.goals < 1 and time.monotonic() < deadline:
-            time.sleep(0.01)
-        time.sleep(0.5)
+        assert eventually(lambda: robot.arm.goals >= 1)
+        time.sleep(0.5)  # on the way (5 cm at 0.1 m/s)
         process.send_signal(signal.SIGTERM)
         stdout, stderr = process.communicate(timeout=30)
-        time.sleep(0.2)
-        assert robot.arm.goals == 2  # segment 1's goal, then the hold
-        assert robot.arm.goal is not None
-        assert np.linalg.norm(robot.arm.ee[:3, 3] - robot.arm.goal[:3, 3]) < 0.005
+        assert eventually(lambda: robot.arm.goals == 2)  # segment 1's goal, then the hold
+        goal = robot.arm.goal
+        assert goal is not None
+        assert eventually(lambda: bool(np.linalg.norm(robot.arm.ee[:3, 3] - goal[:3, 3]) < 0.005))
     assert process.returncode == 143, stderr  # 128 + SIGTERM, not Ctrl-C's 130
     assert [e["event"] for e in _events(stdout)][-2:] == ["hold", "done"]
     assert "stopped after 0 questions" in stderr
