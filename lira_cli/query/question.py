@@ -46,6 +46,8 @@ class Question:
     kept: Group | None = None
     #: Candidates the last answer made valid again (the variance test had doubted them).
     restored: list[list[str]] = field(default_factory=list)
+    #: Centres of the groups passed over unasked (a robot may not go to their goals).
+    passed: set[int] = field(default_factory=set)
     _prefer: int | None = None
     _order: list[int] | None = None
     _weights: FloatArray | None = None
@@ -113,7 +115,7 @@ class Question:
         """Propose a group (the one a push pointed at, else the most likely)."""
         first = not self.asked
         if self.proposed is None:
-            self.proposed = self.order[0]
+            self.proposed = self._left()[0]
         group = self.groups[self.proposed]
         self.asked = True
         frames = group.frames
@@ -126,6 +128,21 @@ class Question:
             feedback=feedback,
             reason=self._reason(group, first, frames),
         )
+
+    def _left(self) -> list[int]:
+        """The groups not passed over, from the most likely (all of them if every one was)."""
+        left = [g for g in self.order if self.groups[g].members[0] not in self.passed]
+        return left or self.order
+
+    def pass_over(self, feedback: Feedback) -> Ask | None:
+        """Propose the next group, leaving the proposed one unasked and in question; None
+        when every group has been passed over."""
+        assert self.proposed is not None
+        self.passed.add(self.groups[self.proposed].members[0])
+        if all(g.members[0] in self.passed for g in self.groups):
+            return None
+        self.proposed = None
+        return self.ask(feedback)
 
     def _reason(self, group: Group, first: bool, frames: list[list[str]]) -> str:
         """Why this group is proposed (``frames``: its members'), for the prompt."""

@@ -43,7 +43,7 @@ from .relations import relations
 from .rules import Proposal, next_rule_id, propose, rule_event, rule_record, stored_group
 from .scene import Scene, check_scene
 from .settings import QuerySettings
-from .table import CandidateTable
+from .table import CandidateTable, working_copy
 from .world import World
 
 
@@ -82,7 +82,7 @@ class Session:
     live: bool = False
 
     def __post_init__(self) -> None:
-        self.model = _working_copy(self.model)
+        self.model = working_copy(self.model)
         #: Each segment's candidates as columns, read once (what answers change is not in them).
         self._tables = [CandidateTable.of(s.candidates) for s in self.model.segments]
         poses, warnings, remarks = check_scene(self.scene, self.model)
@@ -205,6 +205,14 @@ class Session:
         if isinstance(decision, Keep):
             return self._run(self._resolve(q, q.resolution))
         return self._run([])
+
+    def pass_over(self) -> Ask | None:
+        """Live: leave the pending question's group unasked (the robot may not go to its
+        goal) and propose the next one; None when every group left was passed over."""
+        assert self.pending is not None
+        assert self._question is not None
+        self.pending = self._question.pass_over(self.settings.feedback)
+        return self.pending
 
     def _unusable(self, answer: Answer) -> list[Event]:
         """The events refusing an answer: no question stands, or the mode does not take it."""
@@ -429,19 +437,3 @@ class Session:
     def carried(self) -> list[str]:
         """Frames in the gripper during the current segment."""
         return self.world.carried
-
-
-def _working_copy(model: TaskModel) -> TaskModel:
-    """A copy the session may change: its candidates, history and progress (the
-    demonstrations, which it only reads, are shared)."""
-    segments = [
-        segment.model_copy(update={"candidates": [c.model_copy() for c in segment.candidates]})
-        for segment in model.segments
-    ]
-    return model.model_copy(
-        update={
-            "segments": segments,
-            "history": list(model.history),
-            "progress": list(model.progress),
-        }
-    )

@@ -19,7 +19,7 @@ import numpy.typing as npt
 
 from ..geometry.transforms import FloatArray
 from ..learn.ranking import reason_codes
-from ..model import Candidate, Reason, transforms_from_poses
+from ..model import Candidate, Reason, TaskModel, transforms_from_poses
 from .priors import FrameColumns, IntArray
 
 
@@ -81,3 +81,19 @@ class CandidateTable:
         if len(on_base) == 0 or np.isnan(self.variances[on_base[0]]):
             return None
         return float(self.variances[on_base[0]])
+
+
+def working_copy(model: TaskModel) -> TaskModel:
+    """A copy the session may change: its candidates, history and progress (the
+    demonstrations, which it only reads, are shared)."""
+    segments = [
+        segment.model_copy(update={"candidates": [c.model_copy() for c in segment.candidates]})
+        for segment in model.segments
+    ]
+    return model.model_copy(
+        update={
+            "segments": segments,
+            "history": list(model.history),
+            "progress": list(model.progress),
+        }
+    )
