@@ -14,6 +14,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..geometry.transforms import FloatArray
+from ..live.client import LiveError
 from ..live.robot import Robot
 from ..model import Answer, Feedback
 from ..query import Ask, Event, Resolved, Session
@@ -24,17 +25,26 @@ from .output import note_line
 from .querying import FrontEnd, Outcome
 
 
-def _value(value: Any) -> str:
+def _number(value: float, digits: int = 3) -> str:
+    """``value`` to ``digits`` decimals, never ``-0.000``."""
+    return f"{round(float(value), digits) + 0.0:.{digits}f}"
+
+
+def _value(key: str, value: Any) -> str:
+    if key == "error":  # metres in the protocol, millimetres for people
+        return f"{_number(1000.0 * float(value), 1)} mm"
     if isinstance(value, dict) and "position" in value:
         value = value["position"]
-    if isinstance(value, list | tuple):
-        return " ".join(f"{float(v):.3f}" for v in value)
+    if isinstance(value, list | tuple) and all(isinstance(v, float | int) for v in value):
+        return " ".join(_number(v) for v in value)
+    if isinstance(value, list | tuple):  # a group's candidates
+        return ", ".join(sorted("+".join(c) for c in value))
     return str(value)
 
 
 def _text(payload: dict[str, Any]) -> str:
     """A robot event for people: ``robot: goal sent: segment 2, goal 0.400 0.000 0.080, ...``."""
-    parts = [f"{k} {_value(v)}" for k, v in payload.items() if k != "event"]
+    parts = [f"{k} {_value(k, v)}" for k, v in payload.items() if k != "event"]
     return f"robot: {payload['event'].replace('_', ' ')}: " + ", ".join(parts)
 
 
@@ -68,11 +78,24 @@ class Robotic(FrontEnd):
             self.at = tuple(goal.position)
 
     def show(self, event: Event, session: Session) -> None:
-        """Send a question's goal (label: wait until it is reached); execute a resolved goal."""
+        """Send a question's goal (label: wait until it is reached); execute a resolved goal.
+
+        A question whose goal the arm may not go to (outside the workspace) is asked
+        without moving the arm (label), or passed over for the next group (push, move).
+        """
         if isinstance(event, Ask):
-            self._go(event.segment, event.goal)
-            if self.mode == "label":
-                self.robot.reach(event.segment)
+            why = self.robot.outside(event.goal)
+            if why is None:
+                self._go(event.segment, event.goal)
+                if self.mode == "label":
+                    self.robot.reach(event.segment)
+            elif self.mode == "label":
+                self.note(
+                    f"segment {event.segment}: {why}; the arm stays where it is: answer from the goal shown"
+                )
+            else:
+                self._pass_over(event, why, session)
+                return
             self.inner.show(event, session)
             return
         self.inner.show(event, session)
@@ -83,6 +106,23 @@ class Robotic(FrontEnd):
             self.robot.reach(event.segment)
             action = session.model.segments[event.segment - 1].action_at_end
             self.robot.act(event.segment, action)
+
+    def _pass_over(self, event: Ask, why: str, session: Session) -> None:
+        """Push and move are answered at the goal: one the arm may not go to is passed over."""
+        group = ", ".join("+".join(f) for f in event.group)
+        self.robot.report(
+            {"event": "passed_over", "segment": event.segment, "group": event.group,
+             "reason": f"{why}; the arm may not go there to be corrected"}
+        )  # fmt: skip
+        following = session.pass_over()
+        if following is None:
+            msg = f"segment {event.segment}: every goal left for it lies outside the workspace, so the arm cannot be sent to one to be corrected ({group} last: {why}); answer with --feedback label (the arm stays put for such a goal), or widen the workspace with --workspace-margin M"
+            raise LiveError(msg)
+        self.show(following, session)
+
+    def note(self, text: str) -> None:
+        """A robot note for people: on stderr, beside the protocol."""
+        note_line(f"robot: {text}")
 
     def ask(self, session: Session) -> Answer | Quit:
         """Label: the inner front end's answer; push and move: felt in the arm."""

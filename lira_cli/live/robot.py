@@ -32,6 +32,9 @@ from .state import LiveState
 TICK = 0.02
 #: How long (s) after a gripper event the next segment waits.
 SETTLE = 0.3
+#: The hand has let go of the arm once a push's signal stayed this long (s) below half its
+#: threshold.
+LET_GO = 0.3
 
 
 def workspace(model: TaskModel, margin: float) -> tuple[FloatArray, FloatArray]:
@@ -115,19 +118,27 @@ class Robot:
             time.sleep(TICK)
         return np.asarray(latest, dtype=np.float64)
 
+    def outside(self, goal: Pose) -> str | None:
+        """Why the arm may not go to ``goal`` (outside the workspace), None when it may."""
+        position = np.array(goal.position, dtype=np.float64)
+        low, high = self.bounds
+        if not ((position < low).any() or (position > high).any()):
+            return None
+        where = " ".join(f"{v:.3f}" for v in position)
+        box = f"{' '.join(f'{v:.2f}' for v in low)} to {' '.join(f'{v:.2f}' for v in high)}"
+        return f"the goal {where} lies outside the workspace ({box} m, the demonstrated goals with --workspace-margin {self.settings.workspace_margin:g})"
+
     def send(self, segment: int, goal: Pose) -> None:
         """Publish a goal the candidates predict, once it is inside the workspace.
 
         Raises:
             LiveError: The goal lies outside the workspace (nothing is sent).
         """
-        position = np.array(goal.position, dtype=np.float64)
-        low, high = self.bounds
-        if (position < low).any() or (position > high).any():
-            where = " ".join(f"{v:.3f}" for v in position)
-            box = f"{' '.join(f'{v:.2f}' for v in low)} to {' '.join(f'{v:.2f}' for v in high)}"
-            msg = f"segment {segment}: the goal {where} lies outside the workspace ({box} m, the demonstrated goals with --workspace-margin {self.settings.workspace_margin:g}); nothing was sent there"
+        why = self.outside(goal)
+        if why is not None:
+            msg = f"segment {segment}: {why}; nothing was sent there: widen it with --workspace-margin M if the arm may go there"
             raise LiveError(msg)
+        position = np.array(goal.position, dtype=np.float64)
         self.start = self.ee()[:3, 3].copy()
         self.force_bias = self._force_now()
         self.client.publish(
@@ -178,7 +189,7 @@ class Robot:
             return  # once per goal sent
         self.said_reached = True
         error = float(np.linalg.norm(self.ee()[:3, 3] - self.sent))
-        self.report({"event": "goal_reached", "segment": segment, "error": round(error, 4)})
+        self.report({"event": "goal_reached", "segment": segment, "error": round(error, 6)})
 
     def act(self, segment: int, action: str) -> None:
         """Publish the segment's action and wait for its gripper event.
@@ -215,7 +226,7 @@ class Robot:
     def _force_now(self) -> FloatArray:
         """The force estimate just before a goal is sent (median of 0.3 s): its bias, say the
         weight of what the arm carries, is no push."""
-        _, values = self.state.force.since(time.monotonic() - 0.3)
+        _, values = self.state.force.since(time.monotonic() - LET_GO)
         if not values:
             return np.zeros(3)
         return np.asarray(np.median(np.array(values, dtype=np.float64), axis=0), dtype=np.float64)
@@ -262,7 +273,7 @@ class Robot:
                 times, signal, threshold, kind = self._push_signal(since)
                 push = find_push(times, signal, threshold, feel.push_time)
                 if push is not None:
-                    return self._pushed(segment, push[1], kind, threshold)
+                    return self._pushed(segment, push[0], push[1], kind, threshold)
             else:
                 times, positions = self._recent(since)
                 rest = resting_at(times, positions, feel.move_rest, feel.rest_radius)
@@ -292,7 +303,9 @@ class Robot:
                 self._timed_out(segment)
             time.sleep(TICK)
 
-    def _pushed(self, segment: int, direction: FloatArray, kind: str, threshold: float) -> Answer:
+    def _pushed(
+        self, segment: int, taken: float, direction: FloatArray, kind: str, threshold: float
+    ) -> Answer:
         self.report(
             {
                 "event": "push",
@@ -301,16 +314,17 @@ class Robot:
                 "signal": kind,
             }
         )
-        # The answer is given when the hand lets go, so that the push is not felt again.
+        # The answer is given when the hand lets go, so that the push is not felt again: the
+        # signal, from the push on, has stayed below half the threshold for LET_GO seconds
+        # (the next goal's force bias is then measured over that quiet time, with no hand in it).
         deadline = time.monotonic() + self.settings.motion_timeout
         while time.monotonic() < deadline:
             self.client.check()
-            # Let go (most samples of the last 0.4 s well below the threshold): the next
-            # goal's force bias is measured over 0.3 s, with no push in it.
-            since = time.monotonic() - 0.4
-            times, signal, _, _ = self._push_signal(since)
-            settled = len(times) > 3 and times[0] <= since + 0.1
-            if settled and float(np.median(np.linalg.norm(signal, axis=1))) < threshold / 2:
+            times, signal, _, _ = self._push_signal(taken)
+            now = time.monotonic()
+            pressed = times[np.linalg.norm(signal, axis=1) >= threshold / 2]
+            quiet_since = float(pressed[-1]) if len(pressed) else taken
+            if now - quiet_since >= LET_GO and int((times > quiet_since).sum()) > 3:
                 break
             time.sleep(TICK)
         d = (float(direction[0]), float(direction[1]), float(direction[2]))
