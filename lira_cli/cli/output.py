@@ -41,7 +41,9 @@ PIPE_WIDTH = 200
 
 class _Plain:
     """A stream that says it takes ASCII: rich then draws tables and trees with ``-``, ``|``
-    and ``+`` instead of box-drawing characters (the text itself is written as it is)."""
+    and ``+`` instead of box-drawing characters (the text itself is written as it is). Lines
+    lose the spaces rich pads them with at their end, so that a program reading them sees
+    each line as written."""
 
     encoding = "ascii"
 
@@ -49,7 +51,8 @@ class _Plain:
         self._stream = stream
 
     def write(self, text: str) -> int:
-        return self._stream.write(text)
+        *whole, rest = text.split("\n")
+        return self._stream.write("".join(f"{line.rstrip(' ')}\n" for line in whole) + rest)
 
     def flush(self) -> None:
         self._stream.flush()
@@ -59,12 +62,14 @@ class _Plain:
 
 
 def stdout_console() -> Console:
-    """A console on the current stdout (tests swap it); wide and plain when it is not a terminal."""
+    """A console on the current stdout (tests swap it); when it is not a terminal, plain,
+    wide for tables, and with every line of text whole (never wrapped)."""
     from rich.console import Console
 
     if sys.stdout.isatty():
         return Console(file=sys.stdout, highlight=False)
-    return Console(file=cast("TextIO", _Plain(sys.stdout)), highlight=False, width=PIPE_WIDTH)
+    plain = cast("TextIO", _Plain(sys.stdout))
+    return Console(file=plain, highlight=False, width=PIPE_WIDTH, soft_wrap=True)
 
 
 def stderr_console() -> Console:

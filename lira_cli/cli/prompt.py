@@ -14,7 +14,7 @@ from .answers import QUIT, TEXT_HELP, Quit, parse_text_answer
 from .jsonl import lines
 from .output import note_line
 from .querying import FrontEnd, Outcome, text_summary
-from .render import candidate_name
+from .render import group_names
 
 
 def render_map(session: Session, width: int = 61, height: int = 17) -> list[str]:
@@ -73,7 +73,10 @@ class TextPrompt(FrontEnd):
     def __init__(self, stdin: TextIO, stdout: TextIO, show_map: bool = True) -> None:
         self.stdin = stdin
         self.terminal = stdin.isatty() and stdout.isatty()
-        self.console = Console(file=stdout, highlight=False, width=None if stdout.isatty() else 120)
+        piped = not stdout.isatty()  # then lines are whole, as a program reading them expects
+        self.console = Console(
+            file=stdout, highlight=False, width=120 if piped else None, soft_wrap=piped
+        )
         self.show_map = show_map
         self.answers = lines(stdin)
 
@@ -97,7 +100,7 @@ class TextPrompt(FrontEnd):
             how = "after asking" if event.asked else "without a question"
             assert event.goal is not None
             x, y, z = event.goal.position
-            names = ", ".join(candidate_name(c) for c in event.group)
+            names = group_names(event.group)
             rule = f" (rule {event.rule})" if event.rule is not None else ""
             self.console.print(
                 f"segment {event.segment}: resolved {how}{rule}: goal {x:.3f} {y:.3f} {z:.3f} from {names}"
@@ -116,9 +119,7 @@ class TextPrompt(FrontEnd):
             self.console.print(
                 f"  proposed goal: x {x:.3f}  y {y:.3f}  z {z:.3f}  (in {session.model.base_frame})"
             )
-            self.console.print(
-                f"  it depends on: {', '.join(candidate_name(c) for c in event.group)}"
-            )
+            self.console.print(f"  it depends on: {group_names(event.group)}")
             if event.reason:
                 self.console.print(f"  why: {event.reason}", markup=False)
             self.console.print(
@@ -135,7 +136,7 @@ class TextPrompt(FrontEnd):
         self.console.print(f"[bold]{event.question}[/bold]", highlight=False)
         for segment, goal, group in zip(event.segments, event.goals, event.groups, strict=True):
             x, y, z = goal.position
-            names = ", ".join(candidate_name(c) for c in group)
+            names = group_names(group)
             self.console.print(
                 f"  segment {segment}: goal x {x:.3f}  y {y:.3f}  z {z:.3f}  from {names}",
                 markup=False,

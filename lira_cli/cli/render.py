@@ -24,6 +24,11 @@ def candidate_name(frames: list[str]) -> str:
     return "+".join(frames)
 
 
+def group_names(group: list[list[str]]) -> str:
+    """The candidates of a group, in one order wherever a group is shown (by name)."""
+    return ", ".join(sorted(candidate_name(c) for c in group))
+
+
 def fmt(value: float | None, digits: int = 3) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
@@ -230,12 +235,12 @@ def history_table(model: TaskModel) -> Table:
         table.add_column(column, justify="right" if column == "#" else "left")
     numbers = rule_numbers(model)
     for number, entry in enumerate(model.history, start=1):
-        eliminated = ", ".join(candidate_name(c) for c in entry.eliminated) or "-"
+        eliminated = group_names(entry.eliminated) or "-"
         if entry.restored:
-            eliminated += "; made valid: " + ", ".join(candidate_name(c) for c in entry.restored)
+            eliminated += "; made valid: " + group_names(entry.restored)
         segment, proposed, answer = (
             str(entry.segment),
-            ", ".join(candidate_name(c) for c in entry.proposed),
+            group_names(entry.proposed),
             _answer_text(entry),
         )
         if entry.rule is not None:
