@@ -9,6 +9,7 @@ is sent there. It never answers in words; lira has to feel it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal, Protocol
 
@@ -48,12 +49,15 @@ class ScriptedTeacher:
         heights: Object heights (m), default 5 cm (a box of the samples).
         spots: Carried object to the end-effector position (base frame) where it goes
             instead: a place on the table rather than on an object.
+        say: Where the hand says what it does, as it does it (a line each: a push, a
+            move, letting go), for a person watching.
     """
 
     intended: dict[str, str]
     hands: Hands = "push"
     heights: dict[str, float] = field(default_factory=dict)
     spots: dict[str, FloatArray] = field(default_factory=dict)
+    say: Callable[[str], None] | None = None
     #: The robot's control period (s), set by the robot.
     dt: float = 0.01
     _pushed: list[FloatArray] = field(default_factory=list)
@@ -87,6 +91,11 @@ class ScriptedTeacher:
             self._held = None
             return Touch()
         if np.linalg.norm(goal - meant) < RIGHT:
+            if self._push_start is not None:
+                self._push_start = None
+                self._say("let go (lira sent the arm to the place I mean)")
+            if self._held is not None:
+                self._say(f"lira sent the arm to {_at(goal)}, where I held it: letting go")
             self._held = None  # the robot is sent to the right place: let go
             self._wrong_since = None
             return Touch()
@@ -102,6 +111,7 @@ class ScriptedTeacher:
             return Touch()
         if self.hands == "move":
             self._held = ee.copy()
+            self._say(f"the arm holds {_at(goal)}, not the place I mean: moving it to {_at(meant)}")
             return self._move(ee, meant)
         if any(np.linalg.norm(goal - g) < 1e-4 for g in self._pushed):
             return Touch()  # pushed at this goal already: wait for lira to propose another
@@ -109,7 +119,15 @@ class ScriptedTeacher:
         direction = meant - goal
         self._push_dir = direction / max(float(np.linalg.norm(direction)), 1e-9)
         self._push_start = t
+        self._say(
+            f"the arm holds {_at(goal)}, not the place I mean ({_at(meant)}): "
+            f"pushing it {100 * PUSH_DEPTH:.0f} cm that way for {PUSH_TIME:g} s"
+        )
         return self._push(t)
+
+    def _say(self, text: str) -> None:
+        if self.say is not None:
+            self.say(f"hand: {text}")
 
     def _push(self, t: float) -> Touch:
         assert self._push_start is not None
@@ -117,6 +135,7 @@ class ScriptedTeacher:
         if elapsed > PUSH_TIME:
             self._push_start = None
             self._wrong_since = None
+            self._say("let go")
             return Touch()
         depth = PUSH_DEPTH * min(1.0, elapsed / 0.15)  # pressed in within 0.15 s
         return Touch(offset=depth * self._push_dir)
@@ -129,6 +148,10 @@ class ScriptedTeacher:
         if distance > 1e-9:
             self._held = self._held + step * min(1.0, MOVE_SPEED * dt / distance)
         return Touch(held_at=self._held.copy())
+
+
+def _at(position: FloatArray) -> str:
+    return " ".join(f"{round(float(v), 3) + 0.0:.3f}" for v in position)
 
 
 class Hand(Protocol):
@@ -182,7 +205,9 @@ class KeyboardTeacher:
             if words[:1] == ["push"] and len(words) in (2, 4):
                 d = AXES[words[1]] if len(words) == 2 else np.array([float(w) for w in words[1:]])
                 self._push = d / max(float(np.linalg.norm(d)), 1e-9)
-                return f"pushing towards {' '.join(f'{v:+.2f}' for v in self._push)}"
+                return (
+                    f"pushing towards {' '.join(f'{round(v, 2) + 0.0:+.2f}' for v in self._push)}"
+                )
             if words[:1] == ["move"] and len(words) == 4:
                 self._target = np.array([float(w) for w in words[1:]])
                 return "moving the arm there; it stays there until lira sends it a goal within 1 cm"

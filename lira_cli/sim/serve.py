@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import time
@@ -10,10 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..geometry.transforms import transforms_from_pq
+from ..geometry.transforms import FloatArray, transforms_from_pq
 from .hands import Hand, KeyboardTeacher, ScriptedTeacher
+from .motion import translate
 from .robot import ACTION_TOPIC, GOAL_TOPIC, SimRobot, stacking_intent
-from .tasks import TASKS
+from .tasks import BOX, TASKS, grasp_in
 
 
 def _arguments() -> argparse.Namespace:
@@ -51,12 +53,37 @@ def _arguments() -> argparse.Namespace:
         help="the scripted teacher (stacking: box 1 on 2, 3 on 4, 5 on 6), or keyboard: type push +x, move X Y Z, let go",
     )
     parser.add_argument(
+        "--put",
+        action="append",
+        default=[],
+        metavar="BOX=table",
+        help="the scripted teacher puts BOX where the demonstration put it, in the robot's coordinates, instead of on its box (repeatable): the proposal on the box is then wrong and corrected",
+    )
+    parser.add_argument(
         "--speed", type=float, default=0.3, metavar="M/S", help="how fast the arm follows a goal"
     )
     parser.add_argument(
         "--jitter", type=float, default=0.0, metavar="M", help="motion-capture noise (m)"
     )
     return parser.parse_args()
+
+
+def _put(values: list[str]) -> list[str]:
+    boxes = []
+    for value in values:
+        box, _, where = value.partition("=")
+        if where != "table" or box not in stacking_intent():
+            sys.exit(f"--put {value}: give BOX=table, BOX one of {', '.join(stacking_intent())}")
+        boxes.append(box)
+    return boxes
+
+
+def demonstrated_spot(box: str) -> FloatArray:
+    """Where the end-effector released ``box`` in the stacking sample's demonstration (on
+    its target box, as the demonstration's layout had it), in the base frame."""
+    layout = TASKS["stacking"].demos[0]
+    release = layout[stacking_intent()[box]] @ translate((0.0, 0.0, BOX)) @ grasp_in(0.02)
+    return np.asarray(release[:3, 3], dtype=np.float64)
 
 
 def main() -> None:
@@ -75,7 +102,9 @@ def main() -> None:
     keyboard = KeyboardTeacher() if args.hands == "keyboard" else None
     teacher: Hand | None = keyboard
     if args.hands in ("push", "move"):
-        teacher = ScriptedTeacher(stacking_intent(), args.hands)
+        spots = {box: demonstrated_spot(box) for box in _put(args.put)}
+        say = functools.partial(print, flush=True)
+        teacher = ScriptedTeacher(stacking_intent(), args.hands, spots=spots, say=say)
     robot = SimRobot(
         objects,
         port=args.port,

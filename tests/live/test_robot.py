@@ -22,8 +22,11 @@ from tests.query.teacher import standing, truth, truthful
 from tests.support import SAMPLES, Lira, copy_task
 
 SCENARIOS = ("scenario_2", "scenario_3", "scenario_4")
-#: Faster than a person would let a robot move, so that the tests take seconds.
-FAST = ("--answer-wait", "1.0", "--move-rest", "0.6")
+#: Faster than a person would let a robot move, so that the tests take seconds. The scripted
+#: teacher pushes 0.3 s after the arm comes to rest at a wrong goal, and lira feels the push
+#: about 0.25 s after it sees the goal reached: a yes taken after 1.5 s untouched leaves a
+#: margin of 6x (the one wall-clock window of these tests).
+FAST = ("--answer-wait", "1.5", "--move-rest", "0.6")
 
 
 def file_answers(
