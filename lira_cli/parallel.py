@@ -12,6 +12,9 @@ from __future__ import annotations
 import multiprocessing
 import os
 import queue
+import signal
+import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -48,6 +51,38 @@ _PROGRESS: Any = None
 _PROGRESS_EVERY = 0.1
 #: Seconds the parent waits for a report before it looks at the results again.
 _POLL = 0.02
+
+
+#: prctl's option that signals a process when the thread that forked it ends (Linux).
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent: int, lifeline: tuple[int, ...]) -> None:
+    """A worker's first act: end when the process that forked it is gone, whatever killed
+    it (a worker blocked writing its result, or waiting for work, would otherwise live on,
+    holding the caller's stdout and stderr open).
+
+    On Linux the kernel sends SIGKILL when the parent dies; everywhere, a thread reads the
+    lifeline pipe, whose write end only the parent holds: it ends at its close. A worker
+    leaves SIGTERM and Ctrl-C to the parent, which stops the workers itself.
+    """
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    read_end, write_end = lifeline
+    os.close(write_end)
+    if sys.platform == "linux":
+        import ctypes  # noqa: PLC0415 - only in a worker, after the fork
+
+        ctypes.CDLL(None).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent:  # gone before the signal was asked for
+        os._exit(1)
+    threading.Thread(target=_end_at_eof, args=(read_end,), daemon=True).start()
+
+
+def _end_at_eof(fd: int) -> None:
+    while os.read(fd, 1):
+        pass
+    os._exit(1)
 
 
 def _collecting(read: Reader[T], index: int, path: Path) -> tuple[T, list[str]]:
@@ -88,8 +123,12 @@ class ReadAhead(Generic[T]):
         # but the calls and the results.
         context = multiprocessing.get_context("fork")
         self._progress = _PROGRESS = context.Queue()
+        self._lifeline: tuple[int, ...] = os.pipe()
         self._pool = ProcessPoolExecutor(
-            max_workers=max(1, min(workers, len(self.paths))), mp_context=context
+            max_workers=max(1, min(workers, len(self.paths))),
+            mp_context=context,
+            initializer=_die_with_parent,
+            initargs=(os.getpid(), self._lifeline),
         )
         self._futures = [
             self._pool.submit(_collecting, read, index, path)
@@ -143,6 +182,9 @@ class ReadAhead(Generic[T]):
     def close(self) -> None:
         """Stop the workers (those still reading finish first)."""
         self._pool.shutdown(wait=True, cancel_futures=True)
+        for fd in self._lifeline:
+            os.close(fd)
+        self._lifeline = ()
 
 
 def _without_progress(read: Callable[[Path, Warn], T], path: Path, warn: Warn, _: object) -> T:
