@@ -79,6 +79,14 @@ WorkersOption = Annotated[
 ]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print JSON for programs.")]
 TaskArgument = Annotated[Path, typer.Argument(help="Task file.")]
+NoRulesOption = Annotated[
+    bool,
+    typer.Option(
+        "--no-rules",
+        help="Ask segment by segment only: no rule question for segments that share a relation (a JSON-lines client that knows no rule event needs it).",
+        rich_help_panel=QUERY,
+    ),
+]
 TASK_FILE = Path("task.json")
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 from collections.abc import Iterator, Sequence
@@ -9,7 +10,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO, cast
 
-from ..errors import SETTING
+from ..errors import SETTING, LiraError
 
 # rich is imported where a console is made: every command starts without it (about 35 ms),
 # and lira learn forks its readers before any console is needed.
@@ -91,6 +92,17 @@ def error_line(message: str, details: Sequence[str] = ()) -> None:
     for line in details:
         stream.write(f"  {one_line(in_flags(line))}\n")
     stream.flush()
+
+
+def said_before_start(err: LiraError) -> None:
+    """An error that stopped a query before its session started, as the JSON-lines
+    protocol's ``error`` and ``done`` events on stdout."""
+    for event in (
+        {"event": "error", "message": err.message},
+        {"event": "done", "questions": 0, "written": None},
+    ):
+        sys.stdout.write(json.dumps(event) + "\n")
+    sys.stdout.flush()
 
 
 def warning_line(message: str) -> None:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import gc
-import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +22,7 @@ from .options import (
     BaseOption,
     EeOption,
     FrameOption,
+    NoRulesOption,
     Protocol,
     TaskArgument,
     check_numbers,
@@ -33,7 +33,7 @@ from .options import (
     refuse_to_replace,
     role_spec,
 )
-from .output import note_line, warning_line
+from .output import note_line, said_before_start, warning_line
 
 if TYPE_CHECKING:
     from ..demo.roles import RoleSpec
@@ -144,6 +144,7 @@ def query(
             show_default=False,
         ),
     ] = None,
+    no_rules: NoRulesOption = False,
     ee: EeOption = None,
     frame: FrameOption = None,
     base: BaseOption = None,
@@ -237,18 +238,14 @@ def query(
                 grouping_angle=grouping_angle,
                 feedback=feedback,
                 move_tolerance=move_tolerance,
-            )
+            ),
+            rules=not no_rules,
         )
         run.check()
         _run(run, settings)
     except LiraError as err:
         if protocol == "jsonl" and err.is_failure and not err.reported:
-            # Before the session could start: a program still sees the error and the end.
-            for event in (
-                {"event": "error", "message": err.message},
-                {"event": "done", "questions": 0, "written": None},
-            ):
-                typer.echo(json.dumps(event))
+            said_before_start(err)  # a program still sees the error and the end
         raise
 
 

@@ -12,6 +12,7 @@ from ..model.kinds import Feedback
 from .options import (
     TASK_FILE,
     JsonOption,
+    NoRulesOption,
     TaskArgument,
     check_numbers,
     given,
@@ -72,13 +73,7 @@ def simulate(
         float | None,
         grouping_option("A group holds the goals within half this distance (m) of its goal.", None),
     ] = None,
-    no_rules: Annotated[
-        bool,
-        typer.Option(
-            "--no-rules",
-            help="Ask segment by segment only: no rule question for segments that share a relation.",
-        ),
-    ] = False,
+    no_rules: NoRulesOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """Measure the questions a task needs in random scenes, answered by a truthful teacher."""
