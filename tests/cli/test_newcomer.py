@@ -1,0 +1,69 @@
+"""What a newcomer met in their first hour (issue 25), as they see it: whole lines in pipes,
+units in help, and a protocol client that knows no rule questions."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from tests.support import SAMPLES, Lira, copy_task, sample_demos
+
+
+def test_piped_lines_are_whole_and_end_without_padding(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    # The boxes sample warns in a long sentence that wrapped at 80 columns in a pipe.
+    shown = lira("inspect", learned["boxes"]).stdout
+    [warning] = [line for line in shown.splitlines() if "never separated" in line]
+    assert warning.endswith("in the next demonstration")
+    roles = [
+        line
+        for line in lira("topics", *sample_demos("stacking")).stdout.splitlines()
+        if line.startswith("roles:")
+    ]
+    assert roles
+    assert all(line.rstrip().endswith(")") for line in roles)  # the last frame's topic, whole
+    task = copy_task(learned["boxes"], tmp_path)
+    scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
+    lira("query", task, "--scene", scene, "--no-map", stdin="n\n")
+    history = lira("history", task).stdout
+    assert history.count("\n") >= 3
+    for output in (shown, history):
+        assert not [line for line in output.splitlines() if line != line.rstrip()]
+
+
+def test_help_names_seconds_and_newtons(lira: Lira, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("COLUMNS", "200")
+    text = lira("query", "--help").stdout
+    for flag in ("--wait", "--motion-timeout", "--event-timeout", "--view-linger",
+                 "--push-time", "--move-rest", "--answer-wait"):  # fmt: skip
+        assert re.search(rf"{flag}\s+SECONDS", text), flag
+    assert re.search(r"--push-force\s+NEWTONS", text)
+    assert re.search(r"--no-rules\s", text)
+
+
+def test_no_rules_asks_a_client_that_knows_no_rule_event_segment_by_segment(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["stacking"], tmp_path)
+    scene = SAMPLES / "stacking" / "scenes" / "scenario_2.json"
+    with_rules = lira(
+        "query", task, "--scene", scene, "--protocol", "jsonl", "--dry-run",
+        stdin='{"answer": "yes"}\n' * 6,
+    )  # fmt: skip
+    assert any(json.loads(x)["event"] == "rule" for x in with_rules.stdout.splitlines())
+    # A client written before rule questions: a yes to each of the three place questions
+    # (the first proposal is right in this scene), and nothing else.
+    answers = ['{"answer": "yes"}'] * 3
+    result = lira(
+        "query", task, "--scene", scene, "--protocol", "jsonl", "--dry-run", "--no-rules",
+        stdin="\n".join(answers) + "\n",
+    )  # fmt: skip
+    assert result.exit_code == 0, result.stderr
+    events = [json.loads(x) for x in result.stdout.splitlines()]
+    assert "rule" not in {e["event"] for e in events}
+    assert events[-1]["event"] == "done"
+    assert [e["segment"] for e in events if e["event"] == "ask"] == [2, 4, 6]
