@@ -47,6 +47,13 @@ def history(
         console.print(history_table(model))
     else:
         console.print(f"{task}: no answers yet")
+    for stopped in model.progress:  # queries that stopped early: the same command resumes
+        done = stopped.segments[-1].index if stopped.segments else 0
+        console.print(
+            f"stopped query of {stopped.scene}: {plural(len(stopped.segments), 'segment')} handled; "
+            f"the same query resumes after segment {done}",
+            markup=False,
+        )
 
 
 def _take_back(task: Path, undo: int) -> TaskModel:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import sys
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -161,10 +162,11 @@ def run_query(session: Session, front: FrontEnd, outputs: Outputs) -> None:
     # that walks its tens of thousands of candidates.
     gc.freeze()
     try:
+        interrupted = False
         try:
             done = front.run(session)
         except KeyboardInterrupt:
-            done = None
+            done, interrupted = None, True
         except LiraError as err:
             if err.keeps_progress:  # a lost robot: what was resolved is kept, as with a quit
                 outputs.write(session, outcome, complete=False)
@@ -172,7 +174,10 @@ def run_query(session: Session, front: FrontEnd, outputs: Outputs) -> None:
         if done is None:
             # What was resolved is kept: the same query resumes after it.
             outputs.write(session, outcome, complete=False)
-            said = f"stopped after {plural(session.questions, 'question')}"
+            answers = len(session.model.history) - outputs.answers_before
+            said = f"stopped after {plural(answers, 'answer')}"
+            if interrupted and sys.stderr.isatty():
+                sys.stderr.write("\n")  # the line starts below the ^C the terminal echoed
             if outcome.written:
                 msg = f"{said}; wrote {outcome.written}: the same query resumes after segment {len(session.executed)}"
             else:

@@ -67,3 +67,20 @@ def test_no_rules_asks_a_client_that_knows_no_rule_event_segment_by_segment(
     assert "rule" not in {e["event"] for e in events}
     assert events[-1]["event"] == "done"
     assert [e["segment"] for e in events if e["event"] == "ask"] == [2, 4, 6]
+
+
+def test_a_query_stopped_at_its_first_question_counts_no_answer_and_history_shows_it(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
+    stopped = lira("query", task, "--scene", scene, "--no-map", stdin="quit\n")
+    assert stopped.exit_code == 130
+    assert f"stopped after 0 answers; wrote {task}: the same query resumes after segment 1" in (
+        stopped.stderr
+    )
+    shown = lira("history", task).stdout.splitlines()
+    assert shown == [
+        f"{task}: no answers yet",
+        f"stopped query of {scene}: 1 segment handled; the same query resumes after segment 1",
+    ]

@@ -85,7 +85,7 @@ def test_a_dry_run_that_stops_writes_nothing(
     result = lira("query", task, "--scene", scene, "--dry-run", stdin="quit\n")
 
     assert result.exit_code == 130
-    assert "stopped after 1 question; nothing written" in result.stderr
+    assert "stopped after 0 answers; nothing written" in result.stderr
     assert task.read_bytes() == before
 
 

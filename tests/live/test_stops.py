@@ -116,7 +116,7 @@ def test_ctrl_c_while_moving_holds_the_arm_where_it_is(
         assert eventually(lambda: bool(np.linalg.norm(robot.arm.ee[:3, 3] - held) < 0.005))
     assert result.exit_code == 130
     assert [e["event"] for e in said][-2:] == ["hold", "done"]
-    assert "stopped after 0 questions" in result.stderr
+    assert "stopped after 0 answers" in result.stderr
 
 
 def test_a_goal_outside_the_workspace_is_never_sent(
@@ -225,7 +225,7 @@ def test_sigterm_while_moving_stops_as_ctrl_c_does_but_exits_143(
         assert eventually(lambda: bool(np.linalg.norm(robot.arm.ee[:3, 3] - goal[:3, 3]) < 0.005))
     assert process.returncode == 143, stderr  # 128 + SIGTERM, not Ctrl-C's 130
     assert [e["event"] for e in _events(stdout)][-2:] == ["hold", "done"]
-    assert "stopped after 0 questions" in stderr
+    assert "stopped after 0 answers" in stderr
     assert "Traceback" not in stderr
 
 
