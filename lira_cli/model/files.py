@@ -68,17 +68,47 @@ def _read_json(path: Path, noun: str, error: type[LiraError]) -> Any:
         raise error(msg) from None
 
 
+#: What each kind of file lira writes is, as said to someone who gave the wrong one.
+KINDS = {
+    "lira task file": "a lira task (written by lira learn)",
+    "plan": "a plan (written by lira query --plan)",
+    "scene file": "a scene (schemas/scene.schema.json)",
+}
+#: Field errors shown under a message; the rest are counted.
+MOST_DETAILS = 3
+
+
+def kind_of(data: Any) -> str | None:
+    """Which of :data:`KINDS` a JSON document looks like, by the fields only it has."""
+    if not isinstance(data, dict):
+        return None
+    if "demonstrations" in data or "parameters" in data:
+        return "lira task file"
+    if "segments" in data and "scene" in data and "task" in data:
+        return "plan"
+    if "frames" in data and "segments" not in data:
+        return "scene file"
+    return None
+
+
 def _validate(
     model: type[M], data: Any, path: Path, noun: str, error: type[LiraError], hint: str = ""
 ) -> M:
     try:
         return model.model_validate(data)
     except ValidationError as err:
+        kind = kind_of(data)
+        if kind is not None and kind != noun:
+            msg = f"{path} is {KINDS[kind]}, not {KINDS[noun]}"
+            raise error(msg) from err
         lines = validation_lines(err)
         msg = (
             f"{path}: not a valid {noun} ({len(lines)} error{'s' if len(lines) != 1 else ''}){hint}"
         )
-        raise error(msg, lines) from err
+        shown = lines[:MOST_DETAILS]
+        if len(lines) > MOST_DETAILS:
+            shown.append(f"... and {len(lines) - MOST_DETAILS} more")
+        raise error(msg, shown) from err
 
 
 def is_pipe(path: Path) -> bool:

@@ -84,3 +84,33 @@ def test_a_query_stopped_at_its_first_question_counts_no_answer_and_history_show
         f"{task}: no answers yet",
         f"stopped query of {scene}: 1 segment handled; the same query resumes after segment 1",
     ]
+
+
+def test_the_wrong_kind_of_file_is_named_as_what_it_is(
+    lira: Lira, learned: dict[str, Path], tmp_path: Path
+) -> None:
+    task = copy_task(learned["boxes"], tmp_path)
+    scene = SAMPLES / "boxes" / "scenes" / "stack_broken.json"
+    plan = tmp_path / "plan.json"
+    lira("query", task, "--scene", scene, "--dry-run", "--plan", plan, "--no-map", stdin="y\n")
+    assert plan.is_file()
+    other = tmp_path / "other.json"
+    other.write_bytes(task.read_bytes())
+    cases = {
+        ("inspect", plan): f"{plan} is a plan (written by lira query --plan), not a lira task (written by lira learn)",
+        ("query", task, "--scene", other, "--dry-run"): f"{other} is a lira task (written by lira learn), not a scene (schemas/scene.schema.json)",
+        ("inspect", scene): f"{scene} is a scene (schemas/scene.schema.json), not a lira task (written by lira learn)",
+    }  # fmt: skip
+    for args, said in cases.items():
+        result = lira(*args)
+        assert result.exit_code == 1, args
+        assert result.stderr == f"lira: error: {said}\n"
+
+
+def test_an_invalid_task_shows_at_most_three_field_errors(lira: Lira, tmp_path: Path) -> None:
+    broken = tmp_path / "broken.json"
+    broken.write_text(json.dumps({"schema_version": 1, "parameters": {}, "segments": [1, 2, 3, 4]}))
+    lines = lira("inspect", broken).stderr.splitlines()
+    assert lines[0].startswith(f"lira: error: {broken}: not a valid lira task file (")
+    assert len(lines) == 5
+    assert lines[-1].startswith("  ... and ")
