@@ -22,17 +22,22 @@ from ..model import Demonstration, Segment, transforms_from_poses
 ON_TOP = 0.05
 #: Their relative pose changes less than this (m) when they stay together.
 TOGETHER = 0.005
+#: ... and less than this (m) when they are one rigid body (two TF frames of one sensor, one
+#: link): no motion-capture system or tag tracker gives two objects this steady.
+RIGID = 1e-6
 #: A segment's lowest variance above this (m²), 5 cm RMS along each axis, means disagreement.
 DISAGREEMENT = 3 * 0.05**2
 
 
 def never_separated(
     demos: Sequence[Demonstration], segments: Sequence[Segment]
-) -> list[tuple[str, str, float]]:
+) -> list[tuple[str, str, float, bool]]:
     """Pairs of frames that stayed one on the other throughout every demonstration.
 
     Only frames both valid in some segment matter. Returns ``(lower, upper,
-    height)`` with the height (m) of the upper frame above the lower one.
+    height, rigid)`` with the height (m) of the upper frame above the lower one, and
+    whether they are rigidly attached (their relative pose changed by less than
+    :data:`RIGID`).
     """
     valid = {f for s in segments for c in s.valid() if len(c.frames) == 1 for f in c.frames}
     ends = [seg.frame_poses for demo in demos for seg in demo.segments]
@@ -57,19 +62,24 @@ def never_separated(
     for pair in np.flatnonzero((drift < TOGETHER) & (across < ON_TOP)).tolist():
         a, b, height = names[first[pair]], names[second[pair]], float(heights[pair])
         lower, upper = (a, b) if height >= 0 else (b, a)
-        found.append((lower, upper, abs(height)))
+        found.append((lower, upper, abs(height), bool(drift[pair] < RIGID)))
     return found
 
 
 def never_separated_warnings(
     demos: Sequence[Demonstration], segments: Sequence[Segment]
 ) -> list[str]:
-    """One sentence per pair of frames the demonstrations never separated."""
+    """One sentence per pair of frames the demonstrations never separated: how to part
+    them, or, for frames rigidly attached to each other, that they are one."""
     return [
-        f"frames {lower} and {upper} never separated ({upper} stays {height:.2f} m above "
+        f"frames {lower} and {upper} are rigidly attached (their relative pose never changed "
+        f"by a micrometre: one body, or one sensor's frames): their goals are one goal, and "
+        f"no demonstration can tell them apart; a question names them together"
+        if rigid
+        else f"frames {lower} and {upper} never separated ({upper} stays {height:.2f} m above "
         f"{lower} in every demonstration): their goals cannot be told apart; move {upper} "
         f"away from {lower} in the next demonstration"
-        for lower, upper, height in never_separated(demos, segments)
+        for lower, upper, height, rigid in never_separated(demos, segments)
     ]
 
 

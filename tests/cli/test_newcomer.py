@@ -114,3 +114,18 @@ def test_an_invalid_task_shows_at_most_three_field_errors(lira: Lira, tmp_path: 
     assert lines[0].startswith(f"lira: error: {broken}: not a valid lira task file (")
     assert len(lines) == 5
     assert lines[-1].startswith("  ... and ")
+
+
+def test_frames_rigidly_attached_are_named_as_one_not_to_be_moved_apart(
+    lira: Lira, tmp_path: Path
+) -> None:
+    # The camera's two TF frames, fixed to each other on the robot, and two boxes stacked.
+    camera = lira("learn", *sample_demos("cucumber_box"), "--pairs", "-o", tmp_path / "c.json")
+    assert camera.exit_code == 0, camera.stderr
+    [said] = [
+        line for line in camera.stderr.splitlines() if "camera_link" in line and "warning" in line
+    ]
+    assert "camera_color_optical_frame and camera_link are rigidly attached" in said
+    assert "move" not in said
+    boxes = lira("learn", *sample_demos("boxes"), "-o", tmp_path / "b.json")
+    assert "move box_orange away from box_green in the next demonstration" in boxes.stderr
