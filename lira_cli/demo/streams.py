@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError, ProgressCallback, RoleError, Warn
+from ..errors import DataError, ProgressCallback, RoleError, Warn, plural
 from ..extract import is_tf_topic
 from ..geometry.tf import TfEdge, TfTree
 from ..geometry.tracks import Gap, GripperTrack
@@ -179,16 +179,23 @@ def load_streams(
     # Said as soon as known: when a role is then missing, the warnings often say why.
     for message in inventory.reading_warnings():
         warn(message)
-    roles = resolve_roles(inventory, spec)
+    damage = _damage(inventory)
+    try:
+        roles = resolve_roles(inventory, spec)
+    except RoleError as err:
+        if damage is None:
+            raise
+        msg = f"{err.message} (after the damage: {damage})"
+        raise RoleError(msg, err.details) from err
     series = inventory.grippers[roles.gripper]
     gripper = GripperTrack(series.times, series.values, series.binary)
     if len(gripper.times) == 0:
         msg = f"{path}: the gripper topic {roles.gripper} has no usable samples"
-        raise DataError(msg)
+        raise DataError(_because(msg, damage))
     ee = frame_track(inventory, roles.base, roles.ee, f"{path}: end-effector ({roles.ee})")
     if ee.static:
-        msg = f"{path}: the end-effector ({roles.ee}) never moves relative to {roles.base}; check `ee` and `base`"
-        raise RoleError(msg)
+        msg = f"{path}: the end-effector ({roles.ee}) never moves relative to {roles.base}"
+        raise RoleError(_because(msg, damage, "check `ee` and `base`"))
     assert ee.sample_times is not None
     start = max(float(ee.sample_times[0]), float(gripper.times[0]))
     end = min(float(ee.sample_times[-1]), float(gripper.times[-1]))
@@ -214,6 +221,25 @@ def load_streams(
     for name, reason in roles.skipped.items():
         warn(f"{path}: frame {name!r} is not a candidate: {reason}")
     return DemoStreams(path, inventory.format_name, roles, ee, gripper, frames, start, end)
+
+
+def _damage(inventory: Inventory) -> str | None:
+    """What of the recording could not be read, in a few words; None when nothing."""
+    report = inventory.report
+    parts = [report.damage] if report.damage else []
+    parts += [
+        f"{plural(count, 'message')} of {topic} undecodable"
+        for topic, count in report.undecodable.items()
+    ]
+    return ", ".join(parts) if parts else None
+
+
+def _because(message: str, damage: str | None, advice: str = "") -> str:
+    """A failure said as following from the recording's damage, when it has some (not as a
+    flag to change), else with its advice."""
+    if damage is not None:
+        return f"{message}, following from the damage ({damage}): repair the recording or record it again"
+    return f"{message}; {advice}" if advice else message
 
 
 def frame_track(

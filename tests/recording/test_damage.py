@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+import random
+import sqlite3
 import struct
 from pathlib import Path
 from typing import Any, Literal
@@ -508,3 +511,27 @@ def test_a_ros1_bag_header_with_an_empty_opcode_is_damage_not_an_internal_error(
     assert result.exit_code == 0, result.stderr
     assert "internal error" not in result.stderr
     assert "its index is cut or damaged: read record by record" in result.stderr
+
+
+def test_a_role_lost_to_undecodable_messages_is_said_to_follow_from_the_damage(
+    tmp_path: Path, lira: Lira
+) -> None:
+    bag = one_box_demo(tmp_path / "demo", "ros2_mocap", "rosbag2")
+    db = next(bag.rglob("*.db3"))
+    rng = random.Random(1)
+    with contextlib.closing(sqlite3.connect(db)) as connection:
+        rows = connection.execute("SELECT id, length(data) FROM messages").fetchall()
+        for row, size in rows:  # half the message blobs overwritten with random bytes
+            if rng.random() < 0.5:
+                connection.execute(
+                    "UPDATE messages SET data = ? WHERE id = ?", (rng.randbytes(size), row)
+                )
+        connection.commit()
+
+    result = lira("learn", bag, "-o", tmp_path / "task.json")
+
+    assert result.exit_code == 1
+    [line] = [x for x in result.stderr.splitlines() if x.startswith("lira: error:")]
+    assert "following from the damage (1 message of /tf_static undecodable" in line
+    assert line.endswith("repair the recording or record it again")
+    assert "--ee" not in line
