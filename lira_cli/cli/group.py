@@ -116,6 +116,26 @@ def _wants_help(argv: Sequence[str]) -> bool:
     )
 
 
+def fold_long_words() -> None:
+    """Help texts break a word longer than their column (a topic name) instead of cutting
+    it with an ellipsis: typer makes each text with ``rich_utils._make_rich_text`` and
+    rich's table columns cut by default. Left alone if typer moves that function."""
+    from typer import rich_utils  # noqa: PLC0415 - rich is imported only when help is drawn
+
+    make = getattr(rich_utils, "_make_rich_text", None)
+    if make is None or getattr(make, "folds", False):
+        return
+
+    def folding(*args: Any, **kwargs: Any) -> Any:
+        text = make(*args, **kwargs)
+        if getattr(text, "overflow", "") is None:
+            text.overflow = "fold"
+        return text
+
+    folding.folds = True  # type: ignore[attr-defined]
+    rich_utils._make_rich_text = folding
+
+
 def help_defaults(group: TyperGroup, argv: Sequence[str]) -> None:
     """Put the settings' defaults and the registries' names (``{name}``) into the help texts
     of the commands named in ``argv`` (``lira --help`` shows no option's help: none)."""
@@ -159,6 +179,7 @@ class LiraGroup(TyperGroup):
         word_metavars(self)
         if _wants_help(argv):
             help_defaults(self, argv)
+            fold_long_words()
         if not argv:
             # No command: the overview, as `lira --help` prints it.
             typer.echo(self.get_help(typer.Context(self, info_name=prog_name or "lira")))

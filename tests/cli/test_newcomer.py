@@ -43,6 +43,12 @@ def test_help_names_seconds_and_newtons(lira: Lira, monkeypatch: pytest.MonkeyPa
         assert re.search(rf"{flag}\s+SECONDS", text), flag
     assert re.search(r"--push-force\s+NEWTONS", text)
     assert re.search(r"--no-rules\s", text)
+    # At 80 columns a default longer than its column is folded onto the next line, not cut.
+    monkeypatch.setenv("COLUMNS", "80")
+    narrow = lira("query", "--help").stdout
+    assert "…" not in narrow
+    help_column = "".join(line[37:-1].strip() for line in narrow.splitlines() if "│" in line)
+    assert "/cartesian_impedance_example_controller/equilibrium_pose" in help_column
 
 
 def test_no_rules_asks_a_client_that_knows_no_rule_event_segment_by_segment(
