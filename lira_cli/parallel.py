@@ -79,6 +79,11 @@ def _die_with_parent(parent: int, lifeline: tuple[int, ...]) -> None:
     threading.Thread(target=_end_at_eof, args=(read_end,), daemon=True).start()
 
 
+def _start_worker(parent: int, lifeline: tuple[int, ...], setup: Callable[[], object]) -> None:
+    _die_with_parent(parent, lifeline)
+    setup()
+
+
 def _end_at_eof(fd: int) -> None:
     while os.read(fd, 1):
         pass
@@ -112,11 +117,18 @@ class ReadAhead(Generic[T]):
     """Recordings read in ``workers`` worker processes started now, while this one goes on.
 
     ``read`` must be a module-level function (or a partial of one) so it can be
-    sent to a worker. The results, the warnings and the first failure come back
-    from :meth:`results` in the order of the paths, exactly as one by one here.
+    sent to a worker, as must ``setup``, which each worker runs once before it reads.
+    The results, the warnings and the first failure come back from :meth:`results` in
+    the order of the paths, exactly as one by one here.
     """
 
-    def __init__(self, paths: Sequence[Path], read: Reader[T], workers: int) -> None:
+    def __init__(
+        self,
+        paths: Sequence[Path],
+        read: Reader[T],
+        workers: int,
+        setup: Callable[[], object] = lambda: None,
+    ) -> None:
         global _PROGRESS  # noqa: PLW0603 - inherited by the workers forked below
         self.paths = list(paths)
         # fork: the workers start with everything imported so far, and nothing is pickled
@@ -127,8 +139,8 @@ class ReadAhead(Generic[T]):
         self._pool = ProcessPoolExecutor(
             max_workers=max(1, min(workers, len(self.paths))),
             mp_context=context,
-            initializer=_die_with_parent,
-            initargs=(os.getpid(), self._lifeline),
+            initializer=_start_worker,
+            initargs=(os.getpid(), self._lifeline, setup),
         )
         self._futures = [
             self._pool.submit(_collecting, read, index, path)

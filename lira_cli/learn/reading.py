@@ -7,7 +7,7 @@ from functools import partial
 from pathlib import Path
 
 from ..demo.roles import RoleSpec
-from ..demo.streams import DemoStreams, load_streams
+from ..demo.streams import DemoStreams, in_one_thread, load_streams
 from ..errors import ProgressCallback, Warn
 from ..parallel import ReadAhead
 
@@ -22,5 +22,7 @@ def start_reading(
     paths: Sequence[Path], spec: RoleSpec, max_gap: float, workers: int
 ) -> ReadAhead[DemoStreams]:
     """Start reading ``paths`` (as :func:`~lira_cli.demo.streams.load_streams`) in
-    ``workers`` worker processes."""
-    return ReadAhead(paths, partial(_read_streams, spec=spec, max_gap=max_gap), workers)
+    ``workers`` worker processes, each reading in one thread (this process uses the other
+    core meanwhile)."""
+    reader = partial(_read_streams, spec=spec, max_gap=max_gap)
+    return ReadAhead(paths, reader, workers, setup=in_one_thread)

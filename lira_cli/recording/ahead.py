@@ -22,6 +22,15 @@ T = TypeVar("T")
 READ_AHEAD = 2
 
 
+def in_one_thread() -> None:
+    """Read in the calling thread from now on, with no helper: for a worker process, whose
+    parent uses the other core meanwhile (hashing, importing), where a helper thread only
+    takes turns with the decoding (measured: the read of one large recording in a worker
+    is as fast or faster without it)."""
+    global READ_AHEAD  # noqa: PLW0603 - set once, in a worker process
+    READ_AHEAD = 0
+
+
 def read_ahead(jobs: Iterable[Callable[[], T]], depth: int | None = None) -> Iterator[T]:
     """``job()`` of every job in order, up to ``depth`` of them (default :data:`READ_AHEAD`)
     running ahead in one helper thread.

@@ -10,14 +10,13 @@ from the storage files it holds.
 
 from __future__ import annotations
 
+import re
 import sqlite3
 from collections.abc import Collection, Iterable, Iterator
 from dataclasses import replace
 from functools import partial
 from pathlib import Path
 from typing import Any
-
-from rosbags.rosbag2 import Reader
 
 from ..errors import RecordingError
 from .base import (
@@ -58,6 +57,9 @@ class RosbagsRecording:
     def __init__(self, path: Path) -> None:
         self.path = path
         self.report = ReadReport()
+        # Imported here: a bag read from its storage files alone never needs it (50 ms).
+        from rosbags.rosbag2 import Reader  # noqa: PLC0415
+
         try:
             self._reader: Any = Reader(path)
             self._reader.open()
@@ -256,6 +258,23 @@ def _max(a: float | None, b: float | None) -> float | None:
     return b if a is None else a if b is None else max(a, b)
 
 
+#: ``compression_mode`` as rosbag2 and rosbags write it for a bag compressed neither per
+#: file nor per message.
+_UNCOMPRESSED = re.compile(r"^  compression_mode: *(?:''|\"\")? *$", re.MULTILINE)
+
+
+def says_uncompressed(metadata: Path) -> bool:
+    """``metadata.yaml`` says, in the form rosbag2 writes it, that the bag is not compressed:
+    then its storage files are read on their own and nothing else in it is needed (rosbags'
+    YAML reader would cost a tenth of a second). Anything else goes through rosbags."""
+    try:
+        text = metadata.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return False
+    first = text.split("\n", 1)[0].rstrip()
+    return first == "rosbag2_bagfile_information:" and len(_UNCOMPRESSED.findall(text)) == 1
+
+
 def open_bag_directory(path: Path) -> Recording:
     """Open a rosbag2 directory (with or without ``metadata.yaml``).
 
@@ -263,7 +282,8 @@ def open_bag_directory(path: Path) -> Recording:
         RecordingError: The directory holds no storage file lira can read.
     """
     problem = None
-    if (path / "metadata.yaml").is_file():
+    metadata = path / "metadata.yaml"
+    if metadata.is_file() and not says_uncompressed(metadata):
         try:
             whole = RosbagsRecording(path)
         except RecordingError as err:
