@@ -17,7 +17,7 @@ from ..geometry.tf import TfEdge, TfTree
 from ..geometry.tracks import Gap, GripperTrack
 from ..geometry.transforms import FloatArray
 from ..recording import TopicStats
-from ..recording.ahead import in_one_thread  # noqa: F401 - for the workers of learn.reading
+from ..recording.ahead import in_one_thread as in_one_thread  # noqa: PLC0414 - re-exported for learn.reading
 from .inventory import Inventory, PoseSeries, take_inventory
 from .roles import Roles, RoleSpec, Source, resolve_roles
 
