@@ -29,6 +29,7 @@ Run: ``python benchmarks/bench_learn.py [--seconds 37] [--runs 3]``.
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import subprocess
 import sys
@@ -39,7 +40,6 @@ from pathlib import Path
 import numpy as np
 from rosbags.rosbag1 import Writer
 
-import lira_cli
 from lira_cli.sim.conventions import franka_ros1
 from lira_cli.sim.franka_msgs import ROS1_TYPES
 from lira_cli.sim.motion import Demonstrator, pose, translate
@@ -217,13 +217,21 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=37.0, help="length of each recording")
     parser.add_argument("--runs", type=int, default=3)
     args = parser.parse_args()
-    # As installed: lira's modules compiled once (the container libraries' are, by pip).
-    subprocess.run(
-        [sys.executable, "-m", "compileall", "-q", str(Path(lira_cli.__file__).parent)], check=True
-    )
     lira = [sys.executable, "-m", "lira_cli"]
+    here = Path.cwd()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
+        # Every run starts in the temporary folder, so that a source tree in the working
+        # directory (a clone) is not what `python -m lira_cli` imports: the installed lira
+        # is, as for a user. Its modules are compiled once, as pip compiles the container
+        # libraries'; without this, with PYTHONDONTWRITEBYTECODE set, every run would
+        # compile lira anew (0.2 s).
+        os.chdir(folder)
+        package = subprocess.run(
+            [sys.executable, "-c", "import lira_cli, os; print(os.path.dirname(lira_cli.__file__))"],
+            capture_output=True, text=True, check=True,
+        ).stdout.strip()  # fmt: skip
+        subprocess.run([sys.executable, "-m", "compileall", "-q", package], check=True)
         bags = []
         for seed in range(2):
             bag = folder / f"demo{seed}.bag"
@@ -282,6 +290,7 @@ def main() -> None:
                 f"reading pass alone, {name}: lira {reading:.2f} s, raw walk {raw:.2f} s, "
                 f"{reading / raw:.2f}x"
             )
+        os.chdir(here)
         shutil.rmtree(folder, ignore_errors=True)
 
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import mmap
 import subprocess
 import sys
 from collections.abc import Sequence
@@ -24,14 +23,6 @@ def fingerprint(path: Path) -> str:
     files = [path] if path.is_file() else sorted(p for p in path.iterdir() if p.is_file())
     for file in files:
         with file.open("rb") as stream:
-            # Mapped, the file is hashed where the page cache holds it, in one call that
-            # releases the GIL throughout (no copy into blocks, no GIL between them).
-            try:
-                with mmap.mmap(stream.fileno(), 0, access=mmap.ACCESS_READ) as mapped:
-                    digest.update(mapped)
-                continue
-            except (ValueError, OSError):  # an empty file, or one that cannot be mapped
-                pass
             while block := stream.read(1 << 20):
                 digest.update(block)
     return digest.hexdigest()

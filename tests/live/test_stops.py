@@ -215,8 +215,7 @@ def test_sigterm_while_moving_stops_as_ctrl_c_does_but_exits_143(
              "--robot", robot.address, "--execute", "--protocol", "jsonl"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         )  # fmt: skip
-        assert eventually(lambda: robot.arm.goals >= 1)
-        time.sleep(0.5)  # on the way (5 cm at 0.1 m/s)
+        assert eventually(lambda: robot.arm.goals >= 1 and _from_home(robot) > 0.01)  # on the way
         process.send_signal(signal.SIGTERM)
         stdout, stderr = process.communicate(timeout=30)
         assert eventually(lambda: robot.arm.goals == 2)  # segment 1's goal, then the hold

@@ -474,7 +474,7 @@ def test_query_view_shows_the_waiting_question_and_the_final_state_until_the_vie
                     process.stdin.flush()
                 event = json.loads(process.stdout.readline())
             # The query is over; the server still serves its final state to this viewer.
-            time.sleep(0.5)
+            time.sleep(0.5)  # a chance to end too early, which it must not take (a negative check)
             assert process.poll() is None
             objects = _subscribe(ws, channels, "/lira/objects", 8)
             final = _next_message(ws, objects, 8)
