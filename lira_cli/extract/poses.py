@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ..arrays import distinct
 from ..geometry.transforms import FloatArray, matrix_quaternions
 from .fields import choose_times, get, header, stamp_columns, time_paths, xyz, xyzw
 from .rows import Rows
@@ -212,7 +213,7 @@ class PoseAccumulator:
         if spec.child_frame_id:
             first = int(np.argmin(order))
             self._child((int(order[first]), 0), str(columns[spec.child_frame_id][first, 0]))
-        self.frame_ids.update(np.unique(columns[f"{spec.header}.frame_id"][:, 0]).tolist())
+        self.frame_ids.update(distinct(columns[f"{spec.header}.frame_id"][:, 0]).tolist())
         stamps = stamp_columns(columns, f"{spec.header}.stamp")[:, 0]
         values = np.concatenate([columns[p].astype(np.float64) for p in spec.values], axis=1)
         self.rows.extend(order, 0, stamps, log_times, values)

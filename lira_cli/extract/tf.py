@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ..arrays import distinct
 from ..geometry.transforms import FloatArray
 from .fields import get, header, stamp_columns, stamp_seconds, xyz, xyzw
 from .rows import Rows
@@ -140,7 +141,7 @@ class TfAccumulator:
         )
         stripped = [str(name).lstrip("/") for name in names]
         pairs = codes[: m * k] * len(names) + codes[m * k :]
-        for pair in np.unique(pairs):
+        for pair in distinct(pairs):
             chosen = pairs == pair
             parent, child = stripped[pair // len(names)], stripped[pair % len(names)]
             edge = self._edge(parent, child, static)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..arrays import distinct
 from ..errors import DataError
 from .tracks import Gap, PoseTrack
 from .transforms import FloatArray, identity_transforms, invert_transforms
@@ -88,7 +89,7 @@ class TfTree:
         lca = self._lowest_common_ancestor(source, target)
         edges = self._edges_up(source, lca) + self._edges_up(target, lca)
         times = [e.track.times for e in edges if not e.track.static]
-        return np.unique(np.concatenate(times)) if times else None
+        return distinct(np.concatenate(times)) if times else None
 
     def is_static_between(self, source: str, target: str) -> bool:
         """True when every edge between the two frames is static."""

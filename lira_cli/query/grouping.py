@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..arrays import distinct
 from ..geometry.transforms import FloatArray, geodesic_angles
 from ..model import Pose, Segment, TaskModel, pose_from_pq, transforms_from_poses
 from .placing import BoolArray, IntArray, Placed, place_goals, rank_order
@@ -162,7 +163,7 @@ class Grouped:
         """
         if (taken & ~self.taken).any():
             return None
-        gone = np.unique(self.labels[self.taken & ~taken])
+        gone = distinct(self.labels[self.taken & ~taken])
         if np.isin(self.labels[taken], gone).any():
             return None
         keep = np.ones(len(self.groups), dtype=bool)

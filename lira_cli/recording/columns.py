@@ -25,6 +25,8 @@ from typing import Any, Literal
 import numpy as np
 from rosbags.typesys.base import normalize_fieldname
 
+from ..arrays import distinct
+
 Encoding = Literal["cdr", "ros1"]
 IntArray = np.ndarray[Any, np.dtype[np.int64]]
 
@@ -280,15 +282,15 @@ class _Walk:
                 self._string(op, state)
             else:
                 counts = self._count(op, state)
-                distinct = np.unique(counts)
-                if len(distinct) > 1:
-                    for count in distinct:
+                counts_seen = distinct(counts)
+                if len(counts_seen) > 1:
+                    for count in counts_seen:
                         # Re-read the same count in each part; there it is one value.
                         sub = state.subset(counts == count)
                         sub.pos = sub.pos - 4
                         self._walk(list(todo), index, sub)
                     return
-                count = int(distinct[0]) if len(distinct) else 0
+                count = int(counts_seen[0]) if len(counts_seen) else 0
                 if op.base is None and count * len(op.element) > _MOST_OPS:
                     # A damaged count (or an absurd message): decoded one by one instead,
                     # rather than unrolled into millions of steps.
@@ -353,7 +355,7 @@ class _Walk:
     def _texts(self, body: IntArray, size: IntArray, state: _State) -> np.ndarray:
         """The strings as ``str``; a message whose string is not UTF-8 is marked invalid."""
         texts = np.full(len(body), "", dtype=object)
-        for n in np.unique(size[state.ok]):
+        for n in distinct(size[state.ok]):
             if n == 0:
                 continue
             chosen = np.flatnonzero(state.ok & (size == n))
