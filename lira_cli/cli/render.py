@@ -3,6 +3,7 @@ and the teacher's answers (``lira history``, ``lira inspect``)."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from datetime import datetime, timezone
 from typing import TYPE_CHECKING
 
@@ -19,12 +20,12 @@ if TYPE_CHECKING:
     from ..survey import FrameRow, Survey, TopicRow
 
 
-def candidate_name(frames: list[str]) -> str:
+def candidate_name(frames: Sequence[str]) -> str:
     """``box1`` or ``left+right`` for a pair."""
     return "+".join(frames)
 
 
-def group_names(group: list[list[str]]) -> str:
+def group_names(group: Sequence[Sequence[str]]) -> str:
     """The candidates of a group, in one order wherever a group is shown (by name)."""
     return ", ".join(sorted(candidate_name(c) for c in group))
 

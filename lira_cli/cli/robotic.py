@@ -23,6 +23,7 @@ from .jsonl import JsonLines
 from .live import Connected
 from .output import note_line
 from .querying import FrontEnd, Outcome
+from .render import group_names
 
 
 def _number(value: float, digits: int = 3) -> str:
@@ -38,7 +39,7 @@ def _value(key: str, value: Any) -> str:
     if isinstance(value, list | tuple) and all(isinstance(v, float | int) for v in value):
         return " ".join(_number(v) for v in value)
     if isinstance(value, list | tuple):  # a group's candidates
-        return ", ".join(sorted("+".join(c) for c in value))
+        return group_names(value)
     return str(value)
 
 
@@ -109,7 +110,7 @@ class Robotic(FrontEnd):
 
     def _pass_over(self, event: Ask, why: str, session: Session) -> None:
         """Push and move are answered at the goal: one the arm may not go to is passed over."""
-        group = ", ".join("+".join(f) for f in event.group)
+        group = group_names(event.group)
         self.robot.report(
             {"event": "passed_over", "segment": event.segment, "group": event.group,
              "reason": f"{why}; the arm may not go there to be corrected"}
