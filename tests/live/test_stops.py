@@ -102,15 +102,17 @@ def test_ctrl_c_while_moving_holds_the_arm_where_it_is(
 ) -> None:
     task = copy_task(stacking, tmp_path)
     with sim_robot(speed=0.1) as robot:
-        # Once the arm has set off towards segment 1's goal (1 cm from home at 0.1 m/s).
-        _when(lambda: robot.arm.goals >= 1 and _from_home(robot) > 0.01, _thread.interrupt_main)
+        # Once the arm has set off towards segment 1's goal (4 cm from home at 0.1 m/s).
+        _when(lambda: robot.arm.goals >= 1 and _from_home(robot) > 0.04, _thread.interrupt_main)
         result = _query(lira, task, robot.address)
         assert eventually(lambda: robot.arm.goals == 2)  # the goal of segment 1, then the hold
         assert robot.arm.goal is not None
         held = robot.arm.goal[:3, 3]
         said = _events(result.stdout)
         first = np.array(next(e["goal"]["position"] for e in said if e["event"] == "goal_sent"))
-        # Held on the way: neither at home nor at the goal of segment 1.
+        # Held on the way: neither at home nor at the goal of segment 1. The pose lira holds is
+        # the last it received, seen up to 5 mm (50 ms) behind the arm on a busy machine: 3 cm
+        # is a margin of 6x.
         assert np.linalg.norm(held - HOME[:3, 3]) > 0.01
         assert np.linalg.norm(held - first) > 0.01
         assert eventually(lambda: bool(np.linalg.norm(robot.arm.ee[:3, 3] - held) < 0.005))
