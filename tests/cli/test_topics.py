@@ -133,7 +133,7 @@ def test_topics_names_the_container_and_each_topics_encoding(lira: Lira) -> None
 
     assert header_fields(bag, SAMPLES / "boxes" / "demo1.bag")[:4] == [
         "ROS1 bag",
-        "252.7 kB",
+        "252.4 kB",
         "2 chunks",
         "compression lz4",
     ]
