@@ -15,6 +15,7 @@ import typer
 
 from ..errors import UsageError
 from .options import check_numbers, given
+from .telling import Told
 
 if TYPE_CHECKING:
     from ..demo.roles import RoleSpec
@@ -195,6 +196,7 @@ class Connected:
     robot_state: LiveState | None
     clients: list[FoxgloveClient]
     settings: RobotSettings
+    told: Told
 
     @property
     def on_robot(self) -> bool:
@@ -209,32 +211,37 @@ class Connected:
 
 
 def connect(live: LiveRun, model: TaskModel, spec: RoleSpec) -> Connected:
-    """Connect, subscribe, and wait for every frame's first pose.
+    """Connect (advertising the robot's goal and action topics at once), subscribe, and wait
+    for every frame's first pose.
 
     Raises:
-        LiveError: No server, a topic that cannot be decoded, frames still missing after ``--wait``.
+        LiveError: No server, a topic that cannot be decoded, frames still missing after
+            ``--wait``, a topic of lira's the bridge refuses.
     """
     from ..live.client import FoxgloveClient
+    from ..live.robot import advertise_topics
     from ..live.state import LiveState, task_roles
 
-    roles = task_roles(model, spec)
-    wait = live.settings.wait
-    clients = [FoxgloveClient(live.scene, timeout=wait)]
+    roles, wait, told = task_roles(model, spec), live.settings.wait, Told()
+    clients: list[FoxgloveClient] = []
     try:
-        same = live.robot == live.scene
-        scene_state = LiveState(clients[0], roles, robot=same)
-        scene_state.subscribe(wait)
-        robot_state = scene_state if same else None
-        if live.robot is not None and not same:
-            clients.append(FoxgloveClient(live.robot, timeout=wait))
-            robot_state = LiveState(clients[1], roles, robot=True)
-            robot_state.subscribe(wait)
-        scene = scene_state.wait_scene(wait, live.scene)
+        for url in dict.fromkeys([live.scene, live.robot]):
+            if url is not None:
+                clients.append(FoxgloveClient(url, timeout=wait))
+                told.listen_to(clients[-1])
+        robot = clients[-1] if live.robot is not None else None
+        if robot is not None:
+            advertise_topics(robot, live.settings)
+        states = [LiveState(c, roles, robot=c is robot) for c in clients]
+        for state in states:
+            state.subscribe()
+        scene = states[0].wait_scene(wait, live.scene)
     except BaseException:
         for client in clients:
             client.close()
         raise
-    return Connected(scene, scene_state, robot_state, clients, live.settings)
+    robot_state = states[-1] if robot is not None else None
+    return Connected(scene, states[0], robot_state, clients, live.settings, told)
 
 
 def live_scene(
@@ -249,7 +256,7 @@ def live_scene(
         raise UsageError(msg)
     connected = connect(live, model, spec)
     if live.robot is None:
-        connected.close()
+        connected.close()  # its statuses were said on stderr
     return connected
 
 
@@ -260,7 +267,9 @@ def robotic(front: FrontEnd, connected: Connected, model: TaskModel, mode: Feedb
     from ..live.robot import Robot
     from .robotic import Robotic
 
-    robot = Robot(connected.robot_state, model, connected.settings, Robotic.reporter(front))
+    report = Robotic.reporter(front)
+    connected.told.attach(report)
+    robot = Robot(connected.robot_state, model, connected.settings, report)
     return Robotic(front, connected, robot, mode)
 
 

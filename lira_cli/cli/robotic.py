@@ -24,29 +24,7 @@ from .live import Connected
 from .output import note_line
 from .querying import FrontEnd, Outcome
 from .render import group_names
-
-
-def _number(value: float, digits: int = 3) -> str:
-    """``value`` to ``digits`` decimals, never ``-0.000``."""
-    return f"{round(float(value), digits) + 0.0:.{digits}f}"
-
-
-def _value(key: str, value: Any) -> str:
-    if key == "error":  # metres in the protocol, millimetres for people
-        return f"{_number(1000.0 * float(value), 1)} mm"
-    if isinstance(value, dict) and "position" in value:
-        value = value["position"]
-    if isinstance(value, list | tuple) and all(isinstance(v, float | int) for v in value):
-        return " ".join(_number(v) for v in value)
-    if isinstance(value, list | tuple):  # a group's candidates
-        return group_names(value)
-    return str(value)
-
-
-def _text(payload: dict[str, Any]) -> str:
-    """A robot event for people: ``robot: goal sent: segment 2, goal 0.400 0.000 0.080, ...``."""
-    parts = [f"{k} {_value(k, v)}" for k, v in payload.items() if k != "event"]
-    return f"robot: {payload['event'].replace('_', ' ')}: " + ", ".join(parts)
+from .telling import robot_text
 
 
 class Robotic(FrontEnd):
@@ -71,7 +49,12 @@ class Robotic(FrontEnd):
         """Where the robot's events go: protocol lines with JSON lines, notes otherwise."""
         if isinstance(inner, JsonLines):
             return inner.emit
-        return lambda payload: note_line(_text(payload))
+
+        def said(payload: dict[str, Any]) -> None:
+            if payload["event"] != "status":  # a status is said on stderr already
+                note_line(robot_text(payload))
+
+        return said
 
     def _go(self, segment: int, goal: Any) -> None:
         if self.at != tuple(goal.position):
@@ -154,6 +137,7 @@ class Robotic(FrontEnd):
             self.robot.hold()
             self.inner.finish(outcome)
         finally:
+            self.robot.close()
             self.connected.close()
 
 

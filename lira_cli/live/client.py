@@ -6,7 +6,11 @@ reads ``serverInfo`` and ``advertise``, subscribes to channels by id, takes
 binary Message Data frames (opcode 1: subscription id, receive time, payload),
 and, where the server has the ``clientPublish`` capability, advertises
 channels of its own and sends Client Message Data (opcode 1: channel id,
-payload) in an encoding of the server's ``supportedEncodings``.
+payload) in an encoding of the server's ``supportedEncodings``. Every
+``status`` the server sends is kept for the user (:meth:`FoxgloveClient.check`
+hands it on); an error status naming a channel lira advertised (a topic not on
+foxglove_bridge's ``client_topic_whitelist``, a type it does not know) is a
+refusal, which every wait then reports.
 
 Messages are decoded with the recording room's decoder factories
 (:func:`lira_cli.recording.typesys.codec_for`) from the schema the server
@@ -20,6 +24,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import re
 import struct
 import threading
 import time
@@ -37,6 +42,25 @@ SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.websocket.v1")
 INSTALL = 'pip install "lira-cli[live]"'
 #: A message handler: ``(message type pkg/Name, decoded message, receive time (monotonic s))``.
 Handler = Callable[[str, Any, float], None]
+#: The protocol's status levels.
+LEVELS = {0: "info", 1: "warning", 2: "error"}
+
+
+@dataclass(frozen=True)
+class Status:
+    """A status message of the server: ``level`` info, warning or error."""
+
+    level: str
+    message: str
+
+
+def _fix_for(reason: str) -> str:
+    """What the user can do about a bridge refusing one of lira's topics."""
+    if "whitelist" in reason:
+        return "allow the topic in foxglove_bridge's client_topic_whitelist parameter (for example `rosparam set /foxglove_bridge/client_topic_whitelist \"['.*']\"`, then restart the bridge), or publish on an allowed topic with --goal-topic and --action-topic"
+    if "type" in reason:
+        return "the bridge cannot find the message type: install its package where foxglove_bridge runs"
+    return "see the bridge's log for why"
 
 
 class LiveError(LiraError):
@@ -97,8 +121,16 @@ class FoxgloveClient:
         self.info: dict[str, Any] = {}
         self.channels: dict[str, ServerChannel] = {}
         self.lost: str | None = None
-        self.statuses: list[str] = []
+        self.statuses: list[Status] = []
+        #: Why the server refused one of lira's channels, once it has.
+        self.refused: str | None = None
+        self._unseen: list[Status] = []
+        self._on_status: Callable[[Status], None] | None = None
+        self._watchers: list[Callable[[], None]] = []
+        self._advertised = 0  # advertise messages taken in, for the watchers
+        self._watched = 0
         self._lock = threading.Lock()
+        self._send_lock = threading.Lock()
         self._handlers: dict[int, tuple[ServerChannel, Handler, Decoder]] = {}
         self._next_subscription = 1
         self._next_channel = 1
@@ -185,12 +217,32 @@ class FoxgloveClient:
                         str(c.get("schema") or ""),
                     )
                     self.channels[channel.topic] = channel
+                self._advertised += 1
         elif op == "unadvertise":
             with self._lock:
                 gone = set(message.get("channelIds") or [])
                 self.channels = {t: c for t, c in self.channels.items() if c.id not in gone}
-        elif op == "status" and message.get("level", 0) >= 2:
-            self.statuses.append(str(message.get("message", "")))
+        elif op == "status":
+            self._on_status_message(message)
+
+    def _on_status_message(self, message: dict[str, Any]) -> None:
+        level = message.get("level", 0)
+        status = Status(LEVELS.get(level, str(level)), str(message.get("message", "")))
+        with self._lock:
+            self.statuses.append(status)
+            self._unseen.append(status)
+            if status.level == "error" and self.refused is None:
+                topic = self._ours_in(status.message)
+                if topic is not None:
+                    self.refused = f"{self.url}: the bridge refused lira's topic {topic}: {status.message}; {_fix_for(status.message)}; nothing was sent to the arm on it"
+
+    def _ours_in(self, text: str) -> str | None:
+        """The topic of lira's own channels that a server's message names, if any."""
+        for topic, (channel, _, _) in self._published.items():
+            named = re.search(rf"(?<![\w/]){re.escape(topic)}(?![\w/])", text)
+            if named or re.search(rf"\bchannel {channel}\b", text, re.IGNORECASE):
+                return topic
+        return None
 
     def _on_binary(self, frame: bytes) -> None:
         if len(frame) < 13 or frame[0] != 1:
@@ -209,9 +261,36 @@ class FoxgloveClient:
     # --- what the query uses ------------------------------------------------------------
 
     def check(self) -> None:
-        """Raise the lost connection, if it was lost."""
+        """Raise the lost connection or a refused channel; hand on the statuses received
+        since (see :meth:`listen`) and let the watchers see newly advertised channels. Every
+        wait calls it, in the thread that waits."""
         if self.lost is not None:
             raise LiveError(self.lost)
+        with self._lock:
+            unseen, self._unseen = self._unseen, []
+            advertised, self._watched = self._advertised != self._watched, self._advertised
+        for status in unseen:
+            if self._on_status is not None:
+                self._on_status(status)
+        if advertised:
+            for watcher in self._watchers:
+                watcher()
+        if self.refused is not None:
+            raise LiveError(self.refused)
+
+    def listen(self, on_status: Callable[[Status], None]) -> None:
+        """Hand every status of the server to ``on_status`` (those already received first)."""
+        self._on_status = on_status
+
+    def watch(self, on_advertise: Callable[[], None]) -> None:
+        """Call ``on_advertise`` (from :meth:`check`) whenever the server advertised channels."""
+        self._watchers.append(on_advertise)
+        self._watched = -1
+
+    @property
+    def server_name(self) -> str:
+        """The name the server gives itself (``foxglove_bridge``), or ``a Foxglove server``."""
+        return str(self.info.get("name") or "a Foxglove server")
 
     @property
     def capabilities(self) -> list[str]:
@@ -284,7 +363,9 @@ class FoxgloveClient:
         raise LiveError(msg)
 
     def advertise(self, topic: str, msgtype: str, custom: dict[str, str] | None = None) -> None:
-        """Advertise a topic of ``msgtype`` (``pkg/Name``) in the server's encoding."""
+        """Advertise a topic of ``msgtype`` (``pkg/Name``) in the server's encoding (once)."""
+        if topic in self._published:
+            return
         encoding = self.publish_encoding()
         registry = TypeRegistry(2 if encoding == "cdr" else 1, custom)
         text, _ = registry.definition(msgtype)
@@ -317,9 +398,11 @@ class FoxgloveClient:
         self._send(struct.pack("<BI", 1, channel) + payload)
 
     def _send(self, data: str | bytes) -> None:
-        self.check()
+        if self.lost is not None:
+            raise LiveError(self.lost)
         try:
-            self._ws.send(data)
+            with self._send_lock:  # the goal stream's thread and the query's both send
+                self._ws.send(data)
         except Exception as err:  # noqa: BLE001 - a failed send is a lost connection
             self.lost = self.lost or f"{self.url}: the connection was lost ({err})"
             raise LiveError(self.lost) from None
@@ -330,11 +413,12 @@ class FoxgloveClient:
         try:
             if self._published and self.lost is None:
                 ids = [c for c, _, _ in self._published.values()]
-                self._ws.send(json.dumps({"op": "unadvertise", "channelIds": ids}))
+                with self._send_lock:
+                    self._ws.send(json.dumps({"op": "unadvertise", "channelIds": ids}))
             self._ws.close()
         except Exception:  # noqa: BLE001 - closing what is already gone is fine
             pass
         self._thread.join(timeout=2.0)
 
 
-__all__ = ["SUBPROTOCOLS", "FoxgloveClient", "Handler", "LiveError", "ServerChannel"]
+__all__ = ["SUBPROTOCOLS", "FoxgloveClient", "Handler", "LiveError", "ServerChannel", "Status"]

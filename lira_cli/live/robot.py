@@ -1,7 +1,8 @@
 """The robot of ``lira query --robot``: send a goal, wait until it is reached, act, feel the teacher.
 
 Goals go out as ``geometry_msgs/PoseStamped`` in the base frame on the goal
-topic (the equilibrium pose of a Cartesian impedance controller); actions as
+topic (the equilibrium pose of a Cartesian impedance controller), published
+again at a steady rate until the next one (:mod:`.stream`); actions as
 ``std_msgs/String`` (``grasp``, ``release``) on the action topic. A goal
 counts as reached when the measured end-effector rests within the reach
 tolerance of it; an action is done when the gripper event is seen in the live
@@ -23,10 +24,11 @@ import numpy as np
 from ..demo.events import Thresholds, detect_events
 from ..geometry.transforms import FloatArray, pq_from_transforms
 from ..model import Answer, Feedback, Pose, TaskModel
-from .client import LiveError
+from .client import FoxgloveClient, LiveError
 from .feel import find_push, path_deviation, resting_at
 from .settings import ACTION_TOPIC, GOAL_TOPIC, RobotSettings
 from .state import LiveState
+from .stream import GoalStream
 
 #: How often (s) the robot loop looks at the live state.
 TICK = 0.02
@@ -42,6 +44,13 @@ def workspace(model: TaskModel, margin: float) -> tuple[FloatArray, FloatArray]:
     goals = [s.ee_goal.position for d in model.demonstrations for s in d.segments]
     points = np.array(goals, dtype=np.float64).reshape(-1, 3)
     return points.min(axis=0) - margin, points.max(axis=0) + margin
+
+
+def advertise_topics(client: FoxgloveClient, settings: RobotSettings) -> None:
+    """Advertise the goal and action topics: at connect time, so that the bridge's
+    publishers have their subscribers long before the first goal."""
+    client.advertise(settings.goal_topic, "geometry_msgs/PoseStamped")
+    client.advertise(settings.action_topic, "std_msgs/String")
 
 
 def _pose_fields(position: Any, orientation: Any, base: str) -> dict[str, Any]:
@@ -90,14 +99,17 @@ class Robot:
         self.felt_until = 0.0
         self.force_bias = np.zeros(3)
         self._check_roles()
-        self.client.advertise(settings.goal_topic, "geometry_msgs/PoseStamped")
-        self.client.advertise(settings.action_topic, "std_msgs/String")
+        advertise_topics(self.client, settings)
+        self.goals = GoalStream(
+            self.client, settings.goal_topic, lambda p, q: _pose_fields(p, q, self.base)
+        )
 
     def _check_roles(self) -> None:
-        """The robot's own topics must be there before anything is published."""
+        """The robot's own topics must be there (within ``wait``) before anything is published."""
         roles = self.state.roles
         needed = {"end-effector (--ee)": roles.ee.name if roles.ee.kind == "topic" else None,
                   "gripper": roles.gripper or None}  # fmt: skip
+        self.client.wait_for([t for t in needed.values() if t], self.settings.wait)
         for role, topic in needed.items():
             if topic is not None and topic not in self.client.channels:
                 msg = f"{self.client.url}: the server does not advertise the {role} topic {topic} of the task"
@@ -141,9 +153,7 @@ class Robot:
         position = np.array(goal.position, dtype=np.float64)
         self.start = self.ee()[:3, 3].copy()
         self.force_bias = self._force_now()
-        self.client.publish(
-            self.settings.goal_topic, _pose_fields(goal.position, goal.orientation, self.base)
-        )
+        self.goals.set(goal.position, goal.orientation)
         self.sent = position
         self.sent_at = time.monotonic()
         self.held_since = None
@@ -337,7 +347,7 @@ class Robot:
             return
         p, q = pq_from_transforms(np.asarray(latest)[np.newaxis])
         try:
-            self.client.publish(self.settings.goal_topic, _pose_fields(p[0], q[0], self.base))
+            self.goals.set(p[0], q[0])
         except LiveError:
             return
         self.report(
@@ -348,5 +358,9 @@ class Robot:
             }
         )
 
+    def close(self) -> None:
+        """Stop publishing the goal (the last one, a hold, published a moment longer)."""
+        self.goals.stop()
 
-__all__ = ["ACTION_TOPIC", "GOAL_TOPIC", "Robot", "RobotSettings", "workspace"]
+
+__all__ = ["ACTION_TOPIC", "GOAL_TOPIC", "Robot", "RobotSettings", "advertise_topics", "workspace"]

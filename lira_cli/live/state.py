@@ -153,14 +153,19 @@ class LiveState:
         self.has_force = False
         self.subscribed: set[str] = set()
 
-    def subscribe(self, timeout: float) -> None:
-        """Subscribe to every topic the roles need that the server advertises within ``timeout``."""
-        wanted = [*self.roles.topics(self.robot), *TF_TOPICS]
-        self.client.wait_for(wanted, timeout)
-        for topic in wanted:
+    def subscribe(self) -> None:
+        """Subscribe to every topic the roles may need (and TF) that the server advertises, now
+        and whenever it advertises more: nothing waits for a topic the scene can do without
+        (``/tf`` where every frame comes from its own topic), and one advertised late is
+        still taken."""
+        self.client.watch(self._subscribe_advertised)
+        self._subscribe_advertised()
+
+    def _subscribe_advertised(self) -> None:
+        for topic in [*self.roles.topics(self.robot), *TF_TOPICS]:
             if topic in self.client.channels and topic not in self.subscribed:
-                self.client.subscribe(topic, self._handler(topic))
                 self.subscribed.add(topic)
+                self.client.subscribe(topic, self._handler(topic))
 
     def _handler(self, topic: str) -> Handler:
         if topic in TF_TOPICS:

@@ -75,7 +75,9 @@ class Arm:
     carried: str | None = None
     carried_in_ee: FloatArray = field(default_factory=lambda: np.eye(4))
     force: FloatArray = field(default_factory=lambda: np.zeros(3))
+    #: Goals received (a goal published again counts once), and goal messages received.
     goals: int = 0
+    goal_messages: int = 0
     actions: list[str] = field(default_factory=list)
 
 
@@ -216,8 +218,11 @@ class SimRobot:
                 self._act(str(msg.data))
             elif hasattr(msg, "pose"):
                 p, o = msg.pose.position, msg.pose.orientation
-                self.arm.goal = _matrix((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
-                self.arm.goals += 1
+                goal = _matrix((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
+                self.arm.goal_messages += 1
+                if self.arm.goal is None or not np.array_equal(goal, self.arm.goal):
+                    self.arm.goals += 1  # the same equilibrium published again is no new goal
+                self.arm.goal = goal
 
     def _act(self, action: str) -> None:
         arm = self.arm

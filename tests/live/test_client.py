@@ -16,7 +16,7 @@ from lira_cli.live.state import LiveState, task_roles
 from lira_cli.model import load_model
 from lira_cli.sim.robot import ACTION_TOPIC, FRANKA_TOPIC, GOAL_TOPIC
 from lira_cli.sim.tasks import TASKS
-from tests.live.servers import eventually, old_bridge, sdk_server, sent_until, sim_robot
+from tests.live.servers import PATIENCE, eventually, old_bridge, sdk_server, sent_until, sim_robot
 
 SCENE = TASKS["stacking"].scenes["scenario_2"]
 
@@ -53,6 +53,7 @@ def test_the_original_subprotocol_offered_alone_works_with_a_server_that_speaks_
 def test_cdr_and_ros1_channels_decode_poses_tf_and_a_franka_state(stacking: Path, ros: int) -> None:
     with sim_robot(ros=ros, franka=True) as robot:
         client = FoxgloveClient(robot.address)
+        assert client.wait_for(["/tf", FRANKA_TOPIC], PATIENCE) == []  # advertised after serverInfo
         encoding = "cdr" if ros == 2 else "ros1"
         schema = "ros2msg" if ros == 2 else "ros1msg"
         assert client.supported_encodings == [encoding]
@@ -65,7 +66,7 @@ def test_cdr_and_ros1_channels_decode_poses_tf_and_a_franka_state(stacking: Path
         assert client.channels[FRANKA_TOPIC].msgtype == "franka_msgs/FrankaState"
         spec = RoleSpec(ee=FRANKA_TOPIC)
         state = LiveState(client, task_roles(load_model(stacking), spec), robot=True)
-        state.subscribe(3.0)
+        state.subscribe()
         scene = state.wait_scene(10.0, robot.address)
         for name, pose in SCENE.items():  # mocap in world, brought into the base through /tf_static
             assert np.allclose(scene.frames[name][:3, 3], pose[:3, 3], atol=1e-9)
