@@ -46,6 +46,9 @@ class LiraError(Exception):
         self.details = list(details)
         #: A front end has already told a program (``--protocol jsonl``'s ``error`` event).
         self.reported = False
+        #: Events that came before it and no front end showed yet (a robot's ``connected``
+        #: and ``status``): a program is told them first.
+        self.events: list[dict[str, object]] = []
 
     def __str__(self) -> str:
         return self.message

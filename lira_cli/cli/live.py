@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from ..errors import UsageError
+from ..errors import LiraError, UsageError
 from .options import check_numbers, given
 from .telling import Told
 
@@ -236,9 +236,11 @@ def connect(live: LiveRun, model: TaskModel, spec: RoleSpec) -> Connected:
         for state in states:
             state.subscribe()
         scene = states[0].wait_scene(wait, live.scene)
-    except BaseException:
+    except BaseException as err:
         for client in clients:
             client.close()
+        if isinstance(err, LiraError):
+            err.events = told.waiting
         raise
     robot_state = states[-1] if robot is not None else None
     return Connected(scene, states[0], robot_state, clients, live.settings, told)

@@ -98,6 +98,7 @@ def said_before_start(err: LiraError) -> None:
     """An error that stopped a query before its session started, as the JSON-lines
     protocol's ``error`` and ``done`` events on stdout."""
     for event in (
+        *err.events,
         {"event": "error", "message": err.message},
         {"event": "done", "questions": 0, "written": None},
     ):

@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
+import re
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 from typing import Any
 
 import foxglove
@@ -67,10 +69,27 @@ def sdk_server(**options: Any) -> Iterator[tuple[Any, Any]]:
         server.stop()
 
 
+def _filtered(frame: Any, keep: Callable[[dict[str, Any]], bool]) -> Any:
+    """An ``advertise`` frame with only the channels ``keep`` keeps (None: none left)."""
+    if not isinstance(frame, str) or '"advertise"' not in frame:
+        return frame
+    message = json.loads(frame)
+    if message.get("op") != "advertise":
+        return frame
+    message["channels"] = [c for c in message["channels"] if keep(c)]
+    return json.dumps(message) if message["channels"] else None
+
+
 @contextlib.contextmanager
-def old_bridge(target: str) -> Iterator[str]:
+def old_bridge(
+    target: str, *, whitelist: str | None = None, hide: Collection[str] = ()
+) -> Iterator[str]:
     """A relay on a free port that accepts only ``foxglove.websocket.v1`` and passes every
-    frame to and from ``target`` (which speaks ``foxglove.sdk.v1``, the same protocol)."""
+    frame to and from ``target`` (which speaks ``foxglove.sdk.v1``, the same protocol).
+
+    ``whitelist``: as foxglove_bridge's ``client_topic_whitelist``, a client's advertisement
+    of a topic it does not match is refused with the bridge's own status message.
+    ``hide``: topics of the server never advertised to the client."""
     loop = asyncio.new_event_loop()
     ready = threading.Event()
     address: list[str] = []
@@ -79,15 +98,27 @@ def old_bridge(target: str) -> Iterator[str]:
     async def relay(client: ServerConnection) -> None:
         async with connect(target, subprotocols=["foxglove.sdk.v1"]) as upstream:  # type: ignore[list-item]
 
-            async def pump(a: Any, b: Any) -> None:
+            async def pump(a: Any, b: Any, keep: Callable[[dict[str, Any]], bool]) -> None:
                 with contextlib.suppress(websockets.ConnectionClosed):
                     async for frame in a:
-                        await b.send(frame)
+                        passed = _filtered(frame, keep)
+                        if passed is not None:
+                            await b.send(passed)
+
+            async def refuse(channel: dict[str, Any]) -> None:
+                text = f"Can't advertise channel {channel['id']}, topic '{channel['topic']}' not whitelisted"
+                await client.send(json.dumps({"op": "status", "level": 2, "message": text}))
+
+            def allowed(channel: dict[str, Any]) -> bool:
+                if whitelist is None or re.fullmatch(whitelist, channel["topic"]):
+                    return True
+                asyncio.get_running_loop().create_task(refuse(channel))
+                return False
 
             await asyncio.wait(
                 [
-                    asyncio.create_task(pump(client, upstream)),
-                    asyncio.create_task(pump(upstream, client)),
+                    asyncio.create_task(pump(client, upstream, allowed)),
+                    asyncio.create_task(pump(upstream, client, lambda c: c["topic"] not in hide)),
                 ],
                 return_when=asyncio.FIRST_COMPLETED,
             )
