@@ -66,6 +66,12 @@ def _timeline(seconds: float, seed: int) -> object:
     return teacher.timeline()
 
 
+def _convert() -> str:
+    """rosbags' converter, installed beside this Python (a virtualenv need not be activated)."""
+    beside = Path(sys.executable).with_name("rosbags-convert")
+    return str(beside) if beside.exists() else shutil.which("rosbags-convert") or "rosbags-convert"
+
+
 def write_franka_bag(path: Path, seconds: float, seed: int, compression: str = "none") -> None:
     """A franka_ros bag: FrankaState at 1 kHz next to a camera, mocap, gripper and /tf_static;
     uncompressed as ``rosbag record`` writes, or ``lz4``/``bz2`` chunks (``--lz4``, ``--bz2``)."""
@@ -243,7 +249,7 @@ def main() -> None:
         for bag in bags:
             dst = folder / f"{bag.stem}_mcap"
             subprocess.run(
-                ["rosbags-convert", "--src", str(bag), "--dst", str(dst), "--dst-storage", "mcap",
+                [_convert(), "--src", str(bag), "--dst", str(dst), "--dst-storage", "mcap",
                  "--compress", "zstd", "--compress-mode", "storage"],
                 check=True, capture_output=True,
             )  # fmt: skip
