@@ -1,0 +1,103 @@
+"""The physical Panda: franka_ros's Cartesian impedance law in MuJoCo, felt as a teacher feels it.
+
+A spring of the stiffness set: a hand's steady 10 N moves the end-effector F/K (2.5 cm at
+400 N/m) and the controller takes it back when the hand lets go; a new equilibrium is
+approached through the controller's filter, never jumped to; the external force estimate
+reads the hand's force, plus its bias."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lira_cli.sim.tasks import TASKS
+
+pytest.importorskip("mujoco", reason="the physical robot needs mujoco (pip install lira-cli[sim])")
+
+from lira_cli.sim.physics.impedance import Gains
+from lira_cli.sim.physics.robot import PhysicalPanda
+
+SCENE = TASKS["stacking"].scenes["scenario_2"]
+
+
+@pytest.mark.parametrize("stiffness", [200.0, 400.0, 600.0])
+def test_a_hands_steady_force_moves_the_arm_force_over_stiffness_and_it_springs_back(
+    stiffness: float,
+) -> None:
+    arm = PhysicalPanda(SCENE, Gains(translational=stiffness))
+    arm.run(0.5)
+    start, _ = arm.ee_pose()
+    arm.wrench[:3] = [0.0, 10.0, 0.0]
+    arm.run(0.1)
+    early, _ = arm.ee_pose()
+    arm.run(2.9)
+    pushed, _ = arm.ee_pose()
+    moved = pushed - start
+    assert moved[1] == pytest.approx(10.0 / stiffness, rel=0.05)
+    assert abs(moved[0]) < 1e-3 and abs(moved[2]) < 1e-3  # noqa: PT018
+    assert 0.0 < early[1] - start[1] < moved[1]  # a spring with mass: not there at once
+    arm.wrench[:] = 0.0
+    arm.run(3.0)
+    back, _ = arm.ee_pose()
+    assert np.linalg.norm(back - start) < 5e-4
+
+
+def test_a_new_equilibrium_is_approached_through_the_filter_and_reached() -> None:
+    arm = PhysicalPanda(SCENE)
+    start, orientation = arm.ee_pose()
+    goal = start + np.array([0.1, -0.05, -0.1])
+    arm.set_equilibrium(goal, orientation)
+    arm.run(0.05)
+    soon, _ = arm.ee_pose()
+    assert np.linalg.norm(soon - start) < 0.03  # filtered: 50 ms in, only part of the way
+    arm.run(2.95)
+    reached, held = arm.ee_pose()
+    assert np.linalg.norm(reached - goal) < 1e-3
+    assert abs(float(held @ orientation)) == pytest.approx(1.0, abs=1e-4)
+
+
+def test_the_torque_rate_is_limited_as_franka_ros_limits_it() -> None:
+    arm = PhysicalPanda(SCENE)
+    start, orientation = arm.ee_pose()
+    arm.set_equilibrium(start + np.array([0.3, 0.0, 0.0]), orientation)
+    last = arm.controller.tau_last.copy()
+    for _ in range(200):
+        arm.step()
+        assert np.max(np.abs(arm.controller.tau_last - last)) <= 1.0 + 1e-9
+        last = arm.controller.tau_last.copy()
+
+
+def test_the_external_force_estimate_is_the_hands_force_with_its_bias() -> None:
+    bias = np.array([0.5, -0.3, 1.2])
+    arm = PhysicalPanda(SCENE, force_bias=bias)
+    assert np.allclose(arm.external_force(), bias)
+    arm.wrench[:3] = [-8.0, 0.0, 4.0]
+    arm.run(1.0)
+    assert np.allclose(arm.external_force(), bias + np.array([-8.0, 0.0, 4.0]), atol=1e-3)
+
+
+def test_the_boxes_rest_on_the_table_where_the_scene_puts_them() -> None:
+    arm = PhysicalPanda(SCENE)
+    arm.run(1.0)
+    for name, pose in SCENE.items():
+        assert np.linalg.norm(arm.object_pose(name)[:3, 3] - pose[:3, 3]) < 1e-3
+
+
+def test_a_grasp_holds_a_box_by_friction_and_carries_it() -> None:
+    arm = PhysicalPanda(SCENE)
+    _, down = arm.ee_pose()
+    box = arm.object_pose("box_2")[:3, 3]
+    arm.set_equilibrium(box + np.array([0.0, 0.0, 0.1]), down)
+    arm.run(2.5)
+    arm.set_equilibrium(box + np.array([0.0, 0.0, -0.02]), down)
+    arm.run(2.0)
+    arm.grasp(30.0)
+    arm.run(0.8)
+    assert 0.045 < arm.width < 0.052  # holding 5 cm
+    arm.set_equilibrium(box + np.array([0.0, 0.0, 0.15]), down)
+    arm.run(2.5)
+    lifted = arm.object_pose("box_2")[:3, 3]
+    assert lifted[2] - box[2] > 0.12
+    arm.move(0.08)
+    arm.run(1.5)
+    assert arm.object_pose("box_2")[:3, 3][2] < lifted[2] - 0.05  # let go: it falls
