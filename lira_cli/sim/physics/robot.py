@@ -143,9 +143,11 @@ class PhysicalPanda:
                 self.hand,
                 data.qfrc_applied,
             )
-        self.tau_ext = jacobian.T @ self.wrench
         self._fingers()
         mj.mj_step(self.model, data)
+        # The joint torques from outside the arm: the hand's, and every contact's (the weight
+        # of a box held, a box pressed on the table).
+        self.tau_ext = np.array(data.qfrc_applied[:7]) + np.array(data.qfrc_constraint[:7])
         self.time += self.model.opt.timestep
 
     def _fingers(self) -> None:
