@@ -89,6 +89,13 @@ WorkspaceMarginOption = Annotated[
         "Refuse goals farther (m) outside the box of the demonstrated goals. \\[default: {workspace_margin}]",
     ),
 ]
+ApproachOption = Annotated[
+    float | None,
+    _option(
+        "--approach",
+        "Go to each goal from this far (m) above it: up, over, then down (a physical arm must not sweep its fingers through the boxes). \\[default: {approach}]",
+    ),
+]
 PushDistanceOption = Annotated[
     float | None,
     _option(
@@ -137,6 +144,7 @@ _ROBOT = (
     "motion_timeout",
     "event_timeout",
     "workspace_margin",
+    "approach",
 )
 
 
@@ -169,8 +177,8 @@ def live_run(scene: Path, flags: dict[str, Any]) -> LiveRun | None:
     from ..live.settings import FeelSettings, RobotSettings
 
     address, robot = ws_address(scene), flags.get("robot")
-    numbers = {f"--{k.replace('_', '-')}": flags.get(k) for k in (*_FEEL, *_ROBOT[2:])}
-    check_numbers(positive=numbers)
+    numbers = {f"--{k.replace('_', '-')}": flags.get(k) for k in (*_FEEL, *_ROBOT[2:-1])}
+    check_numbers(positive=numbers, non_negative={"--approach": flags.get("approach")})
     if robot is not None and ws_address(robot) is None:
         msg = f"--robot {robot}: give the robot's Foxglove bridge as ws://HOST:PORT"
         raise UsageError(msg)

@@ -207,6 +207,7 @@ def query(
     motion_timeout: lv.MotionTimeoutOption = None,
     event_timeout: lv.EventTimeoutOption = None,
     workspace_margin: lv.WorkspaceMarginOption = None,
+    approach: lv.ApproachOption = None,
     push_distance: lv.PushDistanceOption = None,
     push_force: lv.PushForceOption = None,
     push_time: lv.PushTimeOption = None,

@@ -98,6 +98,8 @@ class Robot:
         #: Until when the arm was felt: an answer asked again is felt anew, not from the same push.
         self.felt_until = 0.0
         self.force_bias = np.zeros(3)
+        #: Move feedback: a hand holds the arm, and the equilibrium follows it.
+        self.complying = False
         self._check_roles()
         advertise_topics(self.client, settings)
         self.goals = GoalStream(
@@ -151,17 +153,38 @@ class Robot:
             msg = f"segment {segment}: {why}; nothing was sent there: widen it with --workspace-margin M if the arm may go there"
             raise LiveError(msg)
         position = np.array(goal.position, dtype=np.float64)
+        self._approach(segment, position, goal.orientation)
         self.start = self.ee()[:3, 3].copy()
         self.force_bias = self._force_now()
         self.goals.set(goal.position, goal.orientation)
         self.sent = position
         self.sent_at = time.monotonic()
         self.held_since = None
+        self.complying = False
         self.said_reached = False
         self.report(
             {"event": "goal_sent", "segment": segment, "topic": self.settings.goal_topic,
              "goal": {"position": list(goal.position), "orientation": list(goal.orientation)}}
         )  # fmt: skip
+
+    def _approach(self, segment: int, position: FloatArray, orientation: Any) -> None:
+        """With ``approach``: up from where the arm is to the travel height (``approach``
+        above the goal, or the arm's own height if higher), over the goal, each reached; the
+        goal itself is then sent as any goal."""
+        if not self.settings.approach:
+            return
+        here = self.ee()[:3, 3]
+        travel = max(float(here[2]), float(position[2]) + self.settings.approach)
+        waypoints = [np.array([here[0], here[1], travel]), np.array([*position[:2], travel])]
+        for waypoint in waypoints:
+            if np.linalg.norm(self.ee()[:3, 3] - waypoint) <= self.settings.feel.reach_tolerance:
+                continue
+            self.sent, self.sent_at = waypoint, time.monotonic()
+            self.goals.set(waypoint.tolist(), orientation)
+            while not self.reached():
+                self.client.check()
+                self._timed_out(segment)
+                time.sleep(TICK)
 
     def _recent(self, since: float) -> tuple[FloatArray, FloatArray]:
         times, values = self.state.ee.since(since)
@@ -234,8 +257,9 @@ class Robot:
             time.sleep(TICK)
 
     def _force_now(self) -> FloatArray:
-        """The force estimate just before a goal is sent (median of 0.3 s): its bias, say the
-        weight of what the arm carries, is no push."""
+        """The force estimate now (median of 0.3 s), taken just before a goal is sent and again
+        when the arm first rests on it: its bias, the weight of what the arm carries, a contact
+        at the goal, is no push."""
         _, values = self.state.force.since(time.monotonic() - LET_GO)
         if not values:
             return np.zeros(3)
@@ -285,6 +309,7 @@ class Robot:
                 if push is not None:
                     return self._pushed(segment, push[0], push[1], kind, threshold)
             else:
+                self._comply()
                 times, positions = self._recent(since)
                 rest = resting_at(times, positions, feel.move_rest, feel.rest_radius)
                 assert self.sent is not None
@@ -304,6 +329,10 @@ class Robot:
             if self.reached():
                 if reached_at is None:
                     self._say_reached(segment)
+                    if self.held_since is None:
+                        # At rest on the goal, no hand is on the arm: what the force estimate
+                        # reads now (a box set down on another pressing back) is no push.
+                        self.force_bias = self._force_now()
                 reached_at = reached_at or now
                 self.held_since = self.held_since or now - 0.3
                 if now - reached_at >= feel.answer_wait:
@@ -312,6 +341,27 @@ class Robot:
                 reached_at = None
                 self._timed_out(segment)
             time.sleep(TICK)
+
+    def _comply(self) -> None:
+        """Move feedback: while a hand holds the arm off the goal, the equilibrium follows the
+        arm (the measured pose is sent as the equilibrium), so that its spring does not pull
+        against the teacher; the goal asked about stays the one the answer is judged from."""
+        assert self.sent is not None
+        assert self.start is not None
+        latest = self.state.ee.latest()
+        if latest is None:
+            return
+        at = np.asarray(latest, dtype=np.float64)
+        here = at[:3, 3]
+        # Off the commanded path while on the way, off the goal once there: a hand.
+        if self.held_since is None:
+            off = path_deviation(here[np.newaxis], self.start, self.sent)[0]
+        else:
+            off = here - self.sent
+        if self.complying or np.linalg.norm(off) > self.settings.feel.push_distance:
+            self.complying = True
+            p, q = pq_from_transforms(at[np.newaxis])
+            self.goals.set(p[0].tolist(), q[0].tolist())
 
     def _pushed(
         self, segment: int, taken: float, direction: FloatArray, kind: str, threshold: float

@@ -43,6 +43,8 @@ class RobotSettings:
         motion_timeout: Seconds a goal may take to be reached.
         event_timeout: Seconds an action may take to show as a gripper event.
         workspace_margin: Goals farther (m) outside the box of the demonstrated goals are refused.
+        approach: Go to each goal from this far (m) above it: up from where the arm is, over,
+            then down to the goal (0: straight to the goal).
     """
 
     goal_topic: str = GOAL_TOPIC
@@ -51,4 +53,5 @@ class RobotSettings:
     motion_timeout: float = 30.0
     event_timeout: float = 10.0
     workspace_margin: float = 0.15
+    approach: float = 0.0
     feel: FeelSettings = field(default_factory=FeelSettings)

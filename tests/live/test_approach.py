@@ -1,0 +1,57 @@
+"""``--approach M``: each goal reached from M above it (up, over, down), as a physical arm must
+be sent to a grasp; the protocol still says one ``goal_sent`` a goal."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from lira_cli.sim.robot import SimRobot
+from tests.live.servers import sim_robot
+from tests.support import Lira, assert_clean_failure, query_jsonl
+
+
+class Heard:
+    """Every distinct goal the robot received, in order."""
+
+    def __init__(self, robot: SimRobot) -> None:
+        self.goals: list[np.ndarray] = []
+        original = robot.on_message_data
+
+        def listen(client: object, channel: int, data: bytes) -> None:
+            original(client, channel, data)
+            goal = robot.arm.goal
+            if goal is not None and (
+                not self.goals or not np.allclose(self.goals[-1], goal[:3, 3])
+            ):
+                self.goals.append(goal[:3, 3].copy())
+
+        robot.on_message_data = listen  # type: ignore[method-assign,assignment]
+
+
+def test_with_approach_the_arm_goes_up_over_and_down_to_each_goal(
+    lira: Lira, stacking: Path
+) -> None:
+    with sim_robot(speed=0.6) as robot:
+        heard = Heard(robot)
+        args: list[str | Path] = [stacking, "--scene", robot.address, "--robot", robot.address, "--execute",
+                "--dry-run", "--approach", "0.1"]  # fmt: skip
+        result, said = query_jsonl(lira, args, ["quit"])
+    assert result.exit_code == 130, result.stderr
+    sent = [np.array(e["goal"]["position"]) for e in said if e["event"] == "goal_sent"]
+    assert len(sent) == 2  # segment 1's goal, segment 2's proposal: one event a goal
+    grasp, asked = sent
+    # home (0.45 m up) is above grasp + 0.1: over the grasp at home's height, then down;
+    # then up from the grasp to 0.1 above the proposed goal, over it, and down
+    expected = [
+        [grasp[0], grasp[1], 0.45], grasp,
+        [grasp[0], grasp[1], asked[2] + 0.1], [asked[0], asked[1], asked[2] + 0.1], asked,
+    ]  # fmt: skip
+    assert len(heard.goals) == len(expected)  # the hold at the end: where the arm rests, asked
+    assert np.allclose(np.array(heard.goals), np.array(expected, dtype=float), atol=2e-3)
+
+
+def test_a_negative_approach_is_refused_before_anything_is_read(lira: Lira, stacking: Path) -> None:
+    result = lira("query", stacking, "--scene", "ws://127.0.0.1:9", "--approach", "-0.1")
+    assert_clean_failure(result, 2, "--approach must not be negative, got -0.1")
