@@ -98,6 +98,9 @@ class SimRobot:
             unmodelled load does on a real arm.
         realtime: Run the control loop on its own, in real time; without it the robot moves
             only when :meth:`run_for` steps it (simulated time, for tests).
+        physics: The arm is the physical Panda (:mod:`.physics`, MuJoCo) under Cartesian
+            impedance control: the teacher's hand is a force, a grasped box is held by
+            friction, the force estimate is libfranka's (``force_noise`` its noise).
     """
 
     def __init__(
@@ -116,6 +119,7 @@ class SimRobot:
         seed: int = 0,
         host: str = "127.0.0.1",
         realtime: bool = True,
+        physics: bool = False,
     ) -> None:
         self.objects = {k: v.copy() for k, v in objects.items()}
         self.ros, self.franka, self.teacher = ros, franka, teacher
@@ -136,6 +140,14 @@ class SimRobot:
         self._decoders: dict[int, tuple[str, Any]] = {}
         self._held: FloatArray | None = None
         self._grasped_at = np.full(3, np.nan)
+        self.physical: Any = None
+        if physics:
+            from .physics.arm import PhysicalArm  # noqa: PLC0415 - mujoco only when asked for
+
+            self.physical = PhysicalArm(self.objects, HOME, force_noise=force_noise, seed=seed)
+            self.arm.ee, self.arm.width, self.objects, self.arm.force = self.physical.state(
+                self.objects
+            )
         foxglove = importlib.import_module("foxglove")
         websocket = importlib.import_module("foxglove.websocket")
         self.context = foxglove.Context()
@@ -223,10 +235,14 @@ class SimRobot:
                 if self.arm.goal is None or not np.array_equal(goal, self.arm.goal):
                     self.arm.goals += 1  # the same equilibrium published again is no new goal
                 self.arm.goal = goal
+                if self.physical is not None:
+                    self.physical.goal(goal)
 
     def _act(self, action: str) -> None:
         arm = self.arm
         arm.actions.append(action)
+        if self.physical is not None:
+            self.physical.act(action)
         if action == "grasp":
             nearest = min(
                 self.objects,
@@ -270,7 +286,33 @@ class SimRobot:
             self._tick(self._clock, START_STAMP + self._clock)
             self._clock += self.dt
 
+    def _teacher_meant(self) -> FloatArray | None:
+        """Where the teacher means the carried object to go (None: nothing carried)."""
+        arm = self.arm
+        if self.teacher is None or arm.carried is None:
+            return None
+        carried = self.objects[arm.carried] if self.physical else arm.ee @ arm.carried_in_ee
+        return self.teacher.meant(arm.carried, self.objects, arm.ee[:3, 3] - carried[:3, 3])
+
+    def _teacher_goal(self) -> FloatArray | None:
+        """The goal the teacher judges: not where the arm grasped."""
+        goal = self.arm.goal[:3, 3] if self.arm.goal is not None else None
+        return None if goal is None or np.allclose(goal, self._grasped_at) else goal
+
+    def _physical_step(self, now: float) -> None:
+        arm, physical = self.arm, self.physical
+        if self.teacher is not None:
+            touch = self.teacher.touch(
+                now, self._teacher_goal(), arm.ee[:3, 3], physical.at_rest(), self._teacher_meant()
+            )
+            physical.touched(touch)
+        physical.run(self.dt)
+        arm.ee, arm.width, self.objects, arm.force = physical.state(self.objects)
+
     def _step(self, now: float) -> None:
+        if self.physical is not None:
+            self._physical_step(now)
+            return
         arm = self.arm
         if arm.goal is not None:
             step = arm.goal[:3, 3] - arm.equilibrium[:3, 3]
@@ -284,16 +326,9 @@ class SimRobot:
         arm.ee = arm.equilibrium.copy()
         arm.force = np.zeros(3)
         if self.teacher is not None:
-            meant = None
-            if arm.carried is not None:
-                carried = arm.ee @ arm.carried_in_ee
-                meant = self.teacher.meant(
-                    arm.carried, self.objects, arm.ee[:3, 3] - carried[:3, 3]
-                )
-            goal = arm.goal[:3, 3] if arm.goal is not None else None
-            if goal is not None and np.allclose(goal, self._grasped_at):
-                goal = None  # where it grasped: the teacher judges the goals it is carried to
-            touch = self.teacher.touch(now, goal, arm.ee[:3, 3], at_rest, meant)
+            touch = self.teacher.touch(
+                now, self._teacher_goal(), arm.ee[:3, 3], at_rest, self._teacher_meant()
+            )
             if touch.held_at is not None:
                 arm.ee[:3, 3] = touch.held_at
                 self._held = touch.held_at

@@ -65,6 +65,11 @@ def _arguments() -> argparse.Namespace:
     parser.add_argument(
         "--jitter", type=float, default=0.0, metavar="M", help="motion-capture noise (m)"
     )
+    parser.add_argument(
+        "--physics",
+        action="store_true",
+        help="a physical Panda (MuJoCo, pip install lira-cli[sim]) under Cartesian impedance control at 1 kHz: the hand pushes with a force, boxes are held by friction; run lira with --approach 0.1",
+    )
     return parser.parse_args()
 
 
@@ -114,6 +119,7 @@ def main() -> None:
         teacher=teacher,
         speed=args.speed,
         jitter=args.jitter,
+        physics=args.physics,
     )
     print(
         f"simulated robot at {robot.address}; goals on {GOAL_TOPIC}, actions on {ACTION_TOPIC}; Ctrl-C stops",

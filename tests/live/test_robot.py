@@ -5,6 +5,8 @@ moves the arm (push, move)."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -162,5 +164,55 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
             np.linalg.norm(robot.objects["box_5"][:3, 3] - (spot + np.array([0.0, 0.0, 0.02])))
             < 0.01
         )
+    kinds = [h.answer.kind for h in load_model(task).history]
+    assert kinds == [a["answer"] for a in answers]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["push", "move"])
+def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_follows(
+    stacking: Path, tmp_path: Path, mode: Feedback
+) -> None:
+    pytest.importorskip("mujoco", reason="the physical robot needs mujoco (lira-cli[sim])")
+    # The arm a spring under franka_ros's impedance law, the hand a force (a push of 10 N, felt
+    # in the noisy force estimate; a move dragging the arm, which lira makes compliant), boxes
+    # held by friction; box 5 goes where the demonstration put it. Goals are approached from
+    # 10 cm above: straight on, the open fingers sweep box 1 off its place.
+    model = load_model(stacking)
+    spot = next(
+        np.array(c.relative_goal.position)
+        for c in model.segments[5].candidates
+        if c.frames == [model.base_frame]
+    )
+    hands: Hands = "push" if mode == "push" else "move"
+    teacher = ScriptedTeacher(stacking_intent(), hands, spots={"box_5": spot})
+    meant = {**truth("stacking"), 6: [model.base_frame]}
+    [(questions, answers)] = file_answers(stacking, mode, ("scenario_2",), meant)
+    task = copy_task(stacking, tmp_path)
+    options = {"franka": True, "force_noise": 1.0, "physics": True}
+    with sim_robot("scenario_2", teacher=teacher, **options) as robot:
+        # lira in a process of its own, as beside a robot: the physics' 1 kHz loop in this one
+        # must not wait for lira's turn at the interpreter lock
+        extra = ("--ee", FRANKA_TOPIC, "--approach", "0.1")
+        result = subprocess.run(
+            [sys.executable, "-m", "lira_cli", "query", str(task), "--scene", robot.address,
+             "--robot", robot.address, "--execute", "--feedback", mode, "--protocol", "jsonl",
+             *FAST, *extra],
+            capture_output=True, text=True, stdin=subprocess.DEVNULL, check=False, timeout=600,
+        )  # fmt: skip
+        assert result.returncode == 0, (result.stdout[-3000:], result.stderr)
+        said = events(result.stdout)
+        assert said[-1] == {"event": "done", "questions": questions, "written": str(task)}
+        felt = [e for e in said if e["event"] == ("push" if mode == "push" else "moved")]
+        assert len(felt) == sum(a["answer"] == mode for a in answers) >= 1
+        if mode == "push":
+            assert {e["signal"] for e in felt} == {"force"}
+        assert_stacked(robot, {k: v for k, v in stacking_intent().items() if k != "box_5"})
+        # Released where the demonstration put it (on box 6 then, 5 cm up), it falls to the
+        # table below: there, within 1 cm, upright on the table.
+        placed = robot.objects["box_5"]
+        assert np.linalg.norm(placed[:2, 3] - spot[:2]) < 0.01
+        assert placed[2, 3] == pytest.approx(BOX, abs=0.003)
+        assert placed[2, 2] > 0.99
     kinds = [h.answer.kind for h in load_model(task).history]
     assert kinds == [a["answer"] for a in answers]

@@ -53,6 +53,8 @@ TCP = 0.1034
 #: Where the fingers' slide joints are (m above the hand's base) and how wide they open.
 FINGER_BASE = 0.0584
 FINGER_TRAVEL = 0.04
+#: Finger damping (N s/m): a grasp's 20 N closes the fingers at franka_gripper's 0.1 m/s.
+FINGER_DAMPING = 100.0
 #: A configuration with the hand pointing down, in front of the base.
 READY_Q = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, math.pi / 4)
 BOX_MASS = 0.1
@@ -91,7 +93,7 @@ def _hand() -> str:
     fingers = "".join(
         f'<body name="{side}_finger" pos="0 0 {FINGER_BASE}"{quat} gravcomp="1">'
         '<inertial mass="0.015" pos="0 0 0.02" diaginertia="2.4e-6 2.4e-6 7.5e-7"/>'
-        f'<joint name="finger_{side}" type="slide" axis="0 1 0" range="0 {FINGER_TRAVEL}" damping="20"/>'
+        f'<joint name="finger_{side}" type="slide" axis="0 1 0" range="0 {FINGER_TRAVEL}" damping="{FINGER_DAMPING}"/>'
         '<geom type="box" size="0.01 0.005 0.027" pos="0 0.005 0.027" class="pad"/></body>'
         for side, quat in (("left", ""), ("right", ' quat="0 0 0 1"'))
     )

@@ -1,0 +1,99 @@
+"""The physical Panda as the simulated robot's arm: goals, actions and the teacher's hand in,
+the end-effector, fingers, objects and force estimate out, every control period.
+
+:class:`~lira_cli.sim.robot.SimRobot` made with ``physics=True`` steps this
+instead of its kinematic arm. The scripted teacher's touch becomes a force at
+the hand: a push's profile (up to :data:`~lira_cli.sim.hands.PUSH_DEPTH`) is
+scaled to :data:`PUSH_FORCE` at its peak; a move is the hand holding the
+end-effector on a stiff spring (:data:`HAND_STIFFNESS`) towards where it
+means, so the arm's own stiffness pulls against it as it would a person's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from ...geometry.transforms import FloatArray, pq_from_transforms
+from ..hands import PUSH_DEPTH, Touch
+from .impedance import Gains
+from .robot import PhysicalPanda
+
+#: The teacher's push at its peak (N), and the hand's stiffness (N/m) and damping (N s/m) when
+#: it moves the arm.
+PUSH_FORCE = 10.0
+HAND_STIFFNESS = 2000.0
+HAND_DAMPING = 80.0
+#: Seconds the arm settles at its first equilibrium before the robot is served.
+SETTLE = 2.0
+#: The grasp force (N) of franka_gripper's grasp action lira's ``grasp`` stands for.
+GRASP_FORCE = 20.0
+
+
+class PhysicalArm:
+    """The physical arm behind the simulated robot's server.
+
+    Args:
+        objects: Object frames (top centre) in the base frame.
+        home: The end-effector's first equilibrium.
+        gains: The controller's stiffness.
+        force_bias: Bias (N) of the external force estimate.
+        force_noise: Its noise (N).
+    """
+
+    def __init__(
+        self,
+        objects: dict[str, FloatArray],
+        home: FloatArray,
+        gains: Gains | None = None,
+        force_bias: FloatArray | None = None,
+        force_noise: float = 0.0,
+        seed: int = 0,
+    ) -> None:
+        self.panda = PhysicalPanda(objects, gains, force_bias, force_noise, seed)
+        self.goal(home)
+        self.panda.run(SETTLE)
+
+    def goal(self, transform: FloatArray) -> None:
+        """A new equilibrium pose."""
+        p, q = pq_from_transforms(np.asarray(transform)[np.newaxis])
+        self.panda.set_equilibrium(p[0], q[0])
+
+    def act(self, action: str) -> None:
+        """``grasp`` (franka_gripper's grasp) or ``release`` (a move to open)."""
+        if action == "grasp":
+            self.panda.grasp(GRASP_FORCE)
+        elif action == "release":
+            self.panda.move(0.08)
+
+    def at_rest(self) -> bool:
+        """The equilibrium has reached its target and the arm has stopped there."""
+        c = self.panda.controller
+        settled = np.linalg.norm(c.position_target - c.position_d) < 1e-3
+        return bool(settled and np.linalg.norm(self.panda.jacobian()[:3] @ self.panda.dq) < 0.01)
+
+    def touched(self, touch: Touch) -> None:
+        """The teacher's hand on the arm from now on, as a force at the hand."""
+        wrench = np.zeros(6)
+        if touch.held_at is not None:
+            ee = self.panda.ee_pose()[0]
+            velocity = self.panda.jacobian()[:3] @ self.panda.dq
+            wrench[:3] = HAND_STIFFNESS * (touch.held_at - ee) - HAND_DAMPING * velocity
+        else:
+            wrench[:3] = PUSH_FORCE / PUSH_DEPTH * np.asarray(touch.offset)
+        self.panda.wrench = wrench
+
+    def run(self, seconds: float) -> None:
+        """Step the physics ``seconds`` (control at 1 kHz)."""
+        self.panda.run(seconds)
+
+    def state(
+        self, names: Iterable[str]
+    ) -> tuple[FloatArray, float, dict[str, FloatArray], FloatArray]:
+        """The end-effector, the fingers' width, every object's frame, the force estimate."""
+        objects = {name: self.panda.object_pose(name) for name in names}
+        return self.panda.ee_matrix(), self.panda.width, objects, self.panda.external_force()
+
+
+__all__ = ["GRASP_FORCE", "HAND_STIFFNESS", "PUSH_FORCE", "PhysicalArm"]
