@@ -46,6 +46,8 @@ FRANKA_TOPIC = "/franka_state_controller/franka_states"
 FINGER_SPEED = 0.1
 #: Pushing the arm 1 m away from its equilibrium takes this force (N/m): the controller's stiffness.
 STIFFNESS = 500.0
+#: How late (s) the real-time loop may fall before simulated time runs slower than the clock.
+BEHIND = 0.1
 #: The stamp (epoch seconds) of simulated time 0 of a robot stepped by ``run_for``.
 START_STAMP = 1_767_225_600.0
 
@@ -170,6 +172,8 @@ class SimRobot:
         if franka:
             self._channel(FRANKA_TOPIC, "franka_msgs/FrankaState")
         self._running = True
+        #: Simulated seconds a wall-clock second, over the last second (real time: 1.0).
+        self.realtime_factor = 1.0
         self._ticks = 0
         self._clock = 0.0
         self._thread: threading.Thread | None = None
@@ -262,10 +266,18 @@ class SimRobot:
     # --- the control loop -------------------------------------------------------------
 
     def _loop(self) -> None:
-        next_time = time.monotonic()
+        """Tick in real time; more than :data:`BEHIND` late, simulated time runs slower than the
+        wall clock (said by :attr:`realtime_factor`) instead of catching up in a burst."""
+        next_time = window = time.monotonic()
+        ticks = 0
         while self._running:
             self._tick(time.monotonic(), time.time())
-            next_time += self.dt
+            ticks += 1
+            now = time.monotonic()
+            if now - window >= 1.0:
+                self.realtime_factor = ticks * self.dt / (now - window)
+                window, ticks = now, 0
+            next_time = max(next_time + self.dt, now - BEHIND)
             time.sleep(max(0.0, next_time - time.monotonic()))
 
     def _tick(self, now: float, stamp: float) -> None:

@@ -6,6 +6,7 @@ import argparse
 import functools
 import json
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -73,6 +74,20 @@ def _arguments() -> argparse.Namespace:
     return parser.parse_args()
 
 
+def _report_pace(robot: SimRobot, physics: bool) -> None:
+    """Say the real-time factor once the robot runs, and whenever it falls behind."""
+    control = "physics and control at 1 kHz" if physics else "kinematic, 100 Hz"
+    time.sleep(5.0)
+    print(f"simulated robot: {robot.realtime_factor:.2f}x real time ({control})", flush=True)
+    while True:
+        time.sleep(5.0)
+        if robot.realtime_factor < 0.95:
+            print(
+                f"simulated robot: falling behind: {robot.realtime_factor:.2f}x real time ({control}); lira's timeouts count wall-clock seconds",
+                flush=True,
+            )
+
+
 def _put(values: list[str]) -> list[str]:
     boxes = []
     for value in values:
@@ -125,6 +140,7 @@ def main() -> None:
         f"simulated robot at {robot.address}; goals on {GOAL_TOPIC}, actions on {ACTION_TOPIC}; Ctrl-C stops",
         flush=True,
     )
+    threading.Thread(target=_report_pace, args=(robot, args.physics), daemon=True).start()
     try:
         if keyboard is None:
             while True:

@@ -4,15 +4,18 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
+from typing import Any
 
 import foxglove
 import numpy as np
+import pytest
 from rosbags.typesys import Stores, get_types_from_idl, get_typestore
 
 from lira_cli.live.client import FoxgloveClient
 from lira_cli.sim.hands import KeyboardTeacher
 from lira_cli.sim.tasks import HOME
-from tests.live.servers import sdk_server, sent_until, sim_robot
+from tests.live.servers import eventually, sdk_server, sent_until, sim_robot
 
 IDL = """module lab_msgs {
   module msg {
@@ -41,6 +44,44 @@ def test_a_typed_push_and_move_act_on_the_simulated_arm() -> None:
         assert "type push" in teacher.command("jump")
 
 
+def _said(stdout: Any) -> str:
+    """The robot's next line, past its pace reports (``simulated robot: 1.00x real time``)."""
+    while (line := stdout.readline()).startswith("simulated robot: "):
+        pass
+    return str(line)
+
+
+class _SlowHand(KeyboardTeacher):
+    """A hand that takes 30 ms a control period of 10 ms to think."""
+
+    def touch(self, *args: Any) -> Any:
+        time.sleep(0.03)
+        return super().touch(*args)
+
+
+def test_a_robot_that_cannot_keep_up_says_its_real_time_factor() -> None:
+    with sim_robot(teacher=_SlowHand()) as robot:
+        assert eventually(lambda: robot.realtime_factor < 0.5)
+
+
+def test_the_physical_robot_says_how_fast_it_runs() -> None:
+    pytest.importorskip("mujoco", reason="the physical robot needs mujoco (lira-cli[sim])")
+    process = subprocess.Popen(
+        [sys.executable, "-m", "lira_cli.sim.robot", "--port", "0", "--physics", "--franka"],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert process.stdout is not None
+        assert process.stdout.readline().startswith("simulated robot at ws://127.0.0.1:")
+        pace = process.stdout.readline()
+        assert pace.startswith("simulated robot: ")
+        assert pace.endswith("x real time (physics and control at 1 kHz)\n")
+    finally:
+        process.terminate()
+        process.wait(10)
+
+
 def test_the_simulated_robot_runs_from_the_command_line() -> None:
     process = subprocess.Popen(
         [sys.executable, "-m", "lira_cli.sim.robot", "--port", "0", "--hands", "keyboard"],
@@ -57,10 +98,10 @@ def test_the_simulated_robot_runs_from_the_command_line() -> None:
         client = FoxgloveClient(address)
         assert "/vrpn_mocap/box_1/pose" in client.channels or client.wait_for(["/tf"], 3.0) == []
         client.close()
-        assert "type push" in process.stdout.readline()
+        assert "type push" in _said(process.stdout)
         process.stdin.write("push +x\n")
         process.stdin.flush()
-        assert process.stdout.readline().startswith("pushing towards +1.00")
+        assert _said(process.stdout).startswith("pushing towards +1.00")
     finally:
         process.terminate()
         process.wait(10)
