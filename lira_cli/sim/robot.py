@@ -414,6 +414,7 @@ class SimRobot:
                         "O_T_EE_d": o_t_ee,
                         "O_F_ext_hat_K": [*map(float, force), 0.0, 0.0, 0.0],
                         "robot_mode": 2,
+                        **(self.physical.joints() if self.physical is not None else {}),
                     },
                 )
             )

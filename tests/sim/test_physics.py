@@ -101,3 +101,21 @@ def test_a_grasp_holds_a_box_by_friction_and_carries_it() -> None:
     arm.move(0.08)
     arm.run(1.5)
     assert arm.object_pose("box_2")[:3, 3][2] < lifted[2] - 0.05  # let go: it falls
+
+
+def test_the_franka_state_of_the_physical_robot_has_its_joints_and_torques() -> None:
+    from lira_cli.sim.physics.arm import PhysicalArm
+    from lira_cli.sim.tasks import HOME
+
+    arm = PhysicalArm(SCENE, HOME)
+    arm.panda.wrench[:3] = [0.0, 0.0, -10.0]
+    arm.run(1.0)
+    joints = arm.joints()
+    assert np.allclose(joints["q"], arm.panda.q)
+    assert all(len(v) == 7 for v in joints.values())
+    expected = np.array(joints["tau_J_d"]) + np.asarray(arm.panda.data.qfrc_gravcomp[:7])
+    assert np.allclose(np.array(joints["tau_J"]) - expected, joints["tau_ext_hat_filtered"])
+    # the hand's 10 N down at the hand, seen at the joints (J^T F)
+    assert np.allclose(
+        joints["tau_ext_hat_filtered"], arm.panda.jacobian()[:3].T @ [0, 0, -10.0], atol=0.05
+    )

@@ -88,6 +88,22 @@ class PhysicalArm:
         """Step the physics ``seconds`` (control at 1 kHz)."""
         self.panda.run(seconds)
 
+    def joints(self) -> dict[str, list[float]]:
+        """FrankaState's joint fields: measured ``q`` and ``dq``; ``tau_J_d`` the torque
+        commanded (gravity apart, as libfranka takes it); ``tau_J`` the link-side torque, what the
+        model expects (the command and gravity) plus ``tau_ext_hat_filtered``, which libfranka
+        defines as their difference."""
+        p = self.panda
+        commanded = np.asarray(p.data.ctrl[:7], dtype=np.float64)
+        gravity = np.asarray(p.data.qfrc_gravcomp[:7], dtype=np.float64)
+        return {
+            "q": p.q.tolist(),
+            "dq": p.dq.tolist(),
+            "tau_J_d": commanded.tolist(),
+            "tau_J": (commanded + gravity + p.tau_ext).tolist(),
+            "tau_ext_hat_filtered": p.tau_ext.tolist(),
+        }
+
     def state(
         self, names: Iterable[str]
     ) -> tuple[FloatArray, float, dict[str, FloatArray], FloatArray]:
