@@ -52,11 +52,10 @@ BEHIND = 0.1
 START_STAMP = 1_767_225_600.0
 
 
-def _fields(transform: FloatArray) -> dict[str, Any]:
-    p, q = pq_from_transforms(transform[np.newaxis])
+def _pq_fields(p: FloatArray, q: FloatArray) -> dict[str, Any]:
     return {
-        "position": dict(zip("xyz", map(float, p[0]), strict=True)),
-        "orientation": dict(zip("xyzw", map(float, q[0]), strict=True)),
+        "position": dict(zip("xyz", map(float, p), strict=True)),
+        "orientation": dict(zip("xyzw", map(float, q), strict=True)),
     }
 
 
@@ -174,6 +173,8 @@ class SimRobot:
         self._running = True
         #: Simulated seconds a wall-clock second, over the last second (real time: 1.0).
         self.realtime_factor = 1.0
+        #: The lowest real-time factor of any second so far.
+        self.slowest = 1.0
         self._ticks = 0
         self._clock = 0.0
         self._thread: threading.Thread | None = None
@@ -276,6 +277,7 @@ class SimRobot:
             now = time.monotonic()
             if now - window >= 1.0:
                 self.realtime_factor = ticks * self.dt / (now - window)
+                self.slowest = min(self.slowest, self.realtime_factor)
                 window, ticks = now, 0
             next_time = max(next_time + self.dt, now - BEHIND)
             time.sleep(max(0.0, next_time - time.monotonic()))
@@ -370,16 +372,19 @@ class SimRobot:
     def _messages(self, t: float, tick: int) -> list[tuple[str, dict[str, Any]]]:
         arm = self.arm
         out: list[tuple[str, dict[str, Any]]] = []
-        for name, transform in self.objects.items():
-            fields = {
-                "header": _header(t, "world"),
-                "pose": _fields(BASE_IN_WORLD @ self._noisy(transform)),
-            }
-            out.append((f"/vrpn_mocap/{name}/pose", fields))
         ee = self._noisy(arm.ee)
-        out.append(
-            ("/tf", {"transforms": [transform_fields(t, "panda_link0", "panda_hand_tcp", ee)]})
-        )
+        # Every pose of this period turned into position and quaternion at once (a call a
+        # pose took a fifth of the physical robot's time).
+        worlds = [BASE_IN_WORLD @ self._noisy(transform) for transform in self.objects.values()]
+        p, q = pq_from_transforms(np.stack([*worlds, ee]))
+        for i, name in enumerate(self.objects):
+            fields = {"header": _header(t, "world"), "pose": _pq_fields(p[i], q[i])}
+            out.append((f"/vrpn_mocap/{name}/pose", fields))
+        tcp = _pq_fields(p[-1], q[-1])
+        transform = {"translation": tcp["position"], "rotation": tcp["orientation"]}
+        tf = {"header": _header(t, "panda_link0"), "child_frame_id": "panda_hand_tcp",
+              "transform": transform}  # fmt: skip
+        out.append(("/tf", {"transforms": [tf]}))
         if tick % 20 == 0:  # as a latched topic: late subscribers get it soon
             out.append(
                 (

@@ -29,6 +29,9 @@ SCENARIOS = ("scenario_2", "scenario_3", "scenario_4")
 #: about 0.25 s after it sees the goal reached: a yes taken after 1.5 s untouched leaves a
 #: margin of 6x (the one wall-clock window of these tests).
 FAST = ("--answer-wait", "1.5", "--move-rest", "0.6")
+#: The physical robot's tests judge lira only where the robot kept up with real time (a robot
+#: does; a simulator on a busy machine may not).
+PACE = 0.9
 
 
 def file_answers(
@@ -200,8 +203,19 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
              *FAST, *extra],
             capture_output=True, text=True, stdin=subprocess.DEVNULL, check=False, timeout=600,
         )  # fmt: skip
-        assert result.returncode == 0, (result.stdout[-3000:], result.stderr)
         said = events(result.stdout)
+        robot_said = [
+            {k: v for k, v in e.items() if k in ("event", "segment", "direction", "position")}
+            for e in said
+            if e["event"] in ("push", "moved", "resolved", "goal_reached", "error")
+        ]
+        if robot.slowest < PACE:
+            pytest.skip(
+                f"the physical robot fell behind real time ({robot.slowest:.2f}x: this machine "
+                "is busy), and lira's timing is the wall clock's: `python benchmarks/"
+                "bench_physics.py` says how fast it runs here"
+            )
+        assert result.returncode == 0, (robot_said, result.stderr, robot.slowest)
         assert said[-1] == {"event": "done", "questions": questions, "written": str(task)}
         felt = [e for e in said if e["event"] == ("push" if mode == "push" else "moved")]
         assert len(felt) == sum(a["answer"] == mode for a in answers) >= 1

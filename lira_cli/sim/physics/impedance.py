@@ -7,7 +7,8 @@ Per control period (1 kHz):
   round) turned into the base frame and negated;
 - ``tau_task = J^T (-K e - D J dq)``, with ``D = 2 sqrt(K)`` (damping ratio 1);
 - ``tau_null = (I - J^T J^T+) (k_n (q_n - q) - 2 sqrt(k_n) dq)``, which holds the
-  arm's elbow near the configuration it started in;
+  arm's elbow near the configuration it started in (``J^T+`` the controller's damped
+  pseudo-inverse);
 - ``tau_d = tau_task + tau_null + coriolis``, each joint's change from the last
   command limited to ``delta_tau_max`` (1 Nm a period, ``saturateTorqueRate``);
 - then the equilibrium, stiffness and damping move towards their targets by an
@@ -114,8 +115,7 @@ class CartesianImpedance:
         damping = 2.0 * np.sqrt(self.stiffness)
         velocity = jacobian @ dq
         tau_task = jacobian.T @ (-self.stiffness @ error - damping @ velocity)
-        pinv = np.linalg.pinv(jacobian.T, rcond=1e-2)
-        projector = np.eye(len(q)) - jacobian.T @ pinv
+        projector = np.eye(len(q)) - jacobian.T @ damped_pinv_of_transpose(jacobian)
         k = self.nullspace
         tau_null = projector @ (k * (self.q_nullspace - q) - 2.0 * np.sqrt(k) * dq)
         tau_d = tau_task + tau_null + coriolis
@@ -131,6 +131,17 @@ class CartesianImpedance:
         self.position_d = a * self.position_target + (1 - a) * self.position_d
         q = _slerp(self.orientation_d, self.orientation_target, a)
         self.orientation_d = q
+
+
+#: The damping of franka_example_controllers' ``pseudoInverse`` (its damped form).
+PINV_DAMPING = 0.2
+
+
+def damped_pinv_of_transpose(jacobian: FloatArray) -> FloatArray:
+    """The damped pseudo-inverse of ``J^T`` as franka_example_controllers computes it
+    (singular values ``s / (s^2 + 0.2^2)``): ``(J J^T + 0.04 I)^-1 J``, one 6x6 solve."""
+    gram = jacobian @ jacobian.T + PINV_DAMPING**2 * np.eye(len(jacobian))
+    return np.asarray(np.linalg.solve(gram, jacobian), dtype=np.float64)
 
 
 def _rotation(q: FloatArray) -> FloatArray:
@@ -155,4 +166,4 @@ def _slerp(a: FloatArray, b: FloatArray, t: float) -> FloatArray:
     return np.asarray(out / np.linalg.norm(out), dtype=np.float64)
 
 
-__all__ = ["DELTA_TAU_MAX", "FILTER", "CartesianImpedance", "Gains"]
+__all__ = ["DELTA_TAU_MAX", "FILTER", "CartesianImpedance", "Gains", "damped_pinv_of_transpose"]
