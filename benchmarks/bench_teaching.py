@@ -6,8 +6,9 @@ simulated robot with ``--physics --franka`` for scenarios 2, 3 and 4, the
 scripted teacher meaning box 1 on 2, 3 on 4, 5 on 6. It measures what the
 paper claims:
 
-- wrong task reproductions: a box released anywhere but on top of the box
-  the teacher meant (more than 1 cm off, or tipped), as physics left it;
+- wrong task reproductions: a box moved anywhere but on top of the box the
+  teacher meant (more than 1 cm off, or tipped), as physics left it; a box
+  never moved (the query stopped first) is said apart;
 - the teacher's physical contact: seconds the hand's force was on the arm,
   per correction;
 - the teaching time: seconds from the first goal sent to the last release, all
@@ -32,6 +33,7 @@ import numpy as np
 
 from lira_cli.sim.hands import ScriptedTeacher, Touch
 from lira_cli.sim.robot import FRANKA_TOPIC, SimRobot, stacking_intent
+from lira_cli.sim.serve import demonstrated_spot
 from lira_cli.sim.tasks import BOX, TASKS
 
 SAMPLE = Path(__file__).resolve().parents[1] / "sample_data" / "stacking" / "demo1.mcap"
@@ -52,26 +54,40 @@ class TimedTeacher(ScriptedTeacher):
         return touch
 
 
-def wrong(robot: SimRobot) -> list[str]:
-    """Boxes not on top of the box the teacher meant (1 cm, upright)."""
-    out = []
+def placed(robot: SimRobot, scene: dict[str, Any], put: list[str]) -> tuple[list[str], list[str]]:
+    """The boxes moved somewhere the teacher did not mean (on top of the box meant, 1 cm,
+    upright; or, put where the demonstration put them, on the table there): wrong task
+    reproductions; and the boxes never moved (the query stopped before them)."""
+    wrong, left = [], []
     for top, bottom in stacking_intent().items():
-        meant = robot.objects[bottom][:3, 3] + [0.0, 0.0, BOX]
         pose = robot.objects[top]
-        if np.linalg.norm(pose[:3, 3] - meant) > 0.01 or pose[2, 2] < 0.99:
-            out.append(f"{top} not on {bottom}")
-    return out
+        if np.linalg.norm(pose[:3, 3] - scene[top][:3, 3]) < 0.01:
+            left.append(top)
+            continue
+        if top in put:
+            spot = demonstrated_spot(top)
+            right = (
+                np.linalg.norm(pose[:2, 3] - spot[:2]) <= 0.01 and abs(pose[2, 3] - BOX) <= 0.003
+            )
+        else:
+            meant = robot.objects[bottom][:3, 3] + [0.0, 0.0, BOX]
+            right = bool(np.linalg.norm(pose[:3, 3] - meant) <= 0.01)
+        if not right or pose[2, 2] < 0.99:
+            wrong.append(top)
+    return wrong, left
 
 
-def teach(mode: str, folder: Path) -> dict[str, Any]:
-    task = folder / f"{mode}.json"
+def teach(mode: str, put: list[str], folder: Path) -> dict[str, Any]:
+    task = folder / f"{mode}-{'-'.join(put)}.json"
     lira = [sys.executable, "-m", "lira_cli"]
     subprocess.run([*lira, "learn", str(SAMPLE), "-o", str(task)], check=True, capture_output=True)
     rows = []
     for scenario in SCENARIOS:
-        teacher = TimedTeacher(stacking_intent(), mode)  # type: ignore[arg-type]
+        spots = {box: demonstrated_spot(box) for box in put}
+        teacher = TimedTeacher(stacking_intent(), mode, spots=spots)  # type: ignore[arg-type]
+        scene = TASKS["stacking"].scenes[scenario]
         robot = SimRobot(
-            TASKS["stacking"].scenes[scenario], teacher=teacher, franka=True,
+            scene, teacher=teacher, franka=True,
             force_noise=1.0, physics=True,
         )  # fmt: skip
         try:
@@ -85,41 +101,47 @@ def teach(mode: str, folder: Path) -> dict[str, Any]:
             took = time.monotonic() - started
             events = [json.loads(line) for line in done.stdout.splitlines()]
             felt = [e for e in events if e["event"] in ("push", "moved")]
+            wrong, left = placed(robot, scene, put)
             rows.append({
                 "scenario": scenario, "exit": done.returncode, "seconds": took,
                 "questions": events[-1].get("questions") if events else None,
-                "corrections": len(felt), "contact": teacher.contact, "wrong": wrong(robot),
+                "corrections": len(felt), "contact": teacher.contact, "wrong": wrong, "left": left,
                 "pace": robot.realtime_factor,
                 "error": done.stderr.strip().splitlines()[-1] if done.returncode else "",
             })  # fmt: skip
         finally:
             robot.stop()
-    return {"mode": mode, "rows": rows}
+    return {"mode": mode, "put": put, "rows": rows}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("--modes", nargs="+", default=["push", "move"], choices=["push", "move"])
+    parser.add_argument(
+        "--put", nargs="*", default=["box_5"], metavar="BOX",
+        help="the teacher puts these where the demonstration put them (a correction each)",
+    )  # fmt: skip
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         for mode in args.modes:
-            result = teach(mode, Path(tmp))
+            result = teach(mode, args.put, Path(tmp))
             total = sum(r["seconds"] for r in result["rows"])
             corrections = sum(r["corrections"] for r in result["rows"])
             contact = sum(r["contact"] for r in result["rows"])
             wrongs = sum(len(r["wrong"]) for r in result["rows"])
-            print(f"{mode}:")
+            print(f"{mode}, the teacher putting {', '.join(args.put) or 'nothing'} elsewhere:")
             for r in result["rows"]:
                 print(
                     f"  {r['scenario']}: exit {r['exit']}, {r['questions']} questions, "
                     f"{r['corrections']} corrections, {r['contact']:.1f} s of contact, "
                     f"{r['seconds']:.0f} s, {r['pace']:.2f}x real time"
-                    + (f", wrong: {', '.join(r['wrong'])}" if r["wrong"] else "")
+                    + (f", wrongly placed: {', '.join(r['wrong'])}" if r["wrong"] else "")
+                    + (f", not placed: {', '.join(r['left'])}" if r["left"] else "")
                     + (f" ({r['error']})" if r["error"] else "")
                 )
-            per = contact / corrections if corrections else 0.0
+            per = f"{contact / corrections:.1f} s" if corrections else "no correction needed"
             print(
-                f"  wrong task reproductions: {wrongs}; contact per correction: {per:.1f} s; "
+                f"  wrong task reproductions: {wrongs}; contact per correction: {per}; "
                 f"teaching time {total:.0f} s against {KINESTHETIC:.0f} s of kinesthetic "
                 f"teaching: {total / KINESTHETIC:.2f}x"
             )
