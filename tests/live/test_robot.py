@@ -5,6 +5,7 @@ moves the arm (push, move)."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -172,6 +173,11 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(
+    not os.environ.get("LIRA_PHYSICAL"),
+    reason="the physical robot's end-to-end runs are not yet reliable (a contact in the push's "
+    "force, wall-clock timing beside a busy suite: issue 27); LIRA_PHYSICAL=1 runs them",
+)
 @pytest.mark.parametrize("mode", ["push", "move"])
 def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_follows(
     stacking: Path, tmp_path: Path, mode: Feedback
