@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from lira_cli.demo.roles import RoleSpec
+from lira_cli.geometry.transforms import FloatArray
 from lira_cli.model import Feedback, load_model
 from lira_cli.query import QuerySettings, Session, load_scene
 from lira_cli.sim.hands import Hands, ScriptedTeacher
@@ -63,6 +64,25 @@ def file_answers(
         out.append((session.questions, answers))
         model = session.model
     return out
+
+
+def box_5_elsewhere(
+    stacking: Path, mode: Feedback
+) -> tuple[FloatArray, ScriptedTeacher, int, list[dict[str, Any]]]:
+    """A teacher who means box 5 where the demonstration put it in the robot's own coordinates
+    (the base frame's candidate) instead of on box 6: that place, the teacher, and the questions
+    and answers of scenario 2 on files for that meaning."""
+    model = load_model(stacking)
+    spot = next(
+        np.array(c.relative_goal.position)
+        for c in model.segments[5].candidates
+        if c.frames == [model.base_frame]
+    )
+    hands: Hands = "push" if mode == "push" else "move"
+    teacher = ScriptedTeacher(stacking_intent(), hands, spots={"box_5": spot})
+    meant = {**truth("stacking"), 6: [model.base_frame]}
+    [(questions, answers)] = file_answers(stacking, mode, ("scenario_2",), meant)
+    return spot, teacher, questions, answers
 
 
 def events(stdout: str) -> list[dict[str, Any]]:
@@ -133,16 +153,7 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
 ) -> None:
     # Box 5 goes where the demonstration put it in the robot's own coordinates (the base
     # frame's candidate), not on box 6 as the priors propose first.
-    model = load_model(stacking)
-    spot = next(
-        np.array(c.relative_goal.position)
-        for c in model.segments[5].candidates
-        if c.frames == [model.base_frame]
-    )
-    hands: Hands = "push" if mode == "push" else "move"
-    teacher = ScriptedTeacher(stacking_intent(), hands, spots={"box_5": spot})
-    meant = {**truth("stacking"), 6: [model.base_frame]}
-    [(questions, answers)] = file_answers(stacking, mode, ("scenario_2",), meant)
+    spot, teacher, questions, answers = box_5_elsewhere(stacking, mode)
     corrections = sum(a["answer"] == mode for a in answers)
     assert corrections >= 1
     task = copy_task(stacking, tmp_path)
@@ -187,16 +198,7 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
     # in the noisy force estimate; a move dragging the arm, which lira makes compliant), boxes
     # held by friction; box 5 goes where the demonstration put it. Goals are approached from
     # 10 cm above: straight on, the open fingers sweep box 1 off its place.
-    model = load_model(stacking)
-    spot = next(
-        np.array(c.relative_goal.position)
-        for c in model.segments[5].candidates
-        if c.frames == [model.base_frame]
-    )
-    hands: Hands = "push" if mode == "push" else "move"
-    teacher = ScriptedTeacher(stacking_intent(), hands, spots={"box_5": spot})
-    meant = {**truth("stacking"), 6: [model.base_frame]}
-    [(questions, answers)] = file_answers(stacking, mode, ("scenario_2",), meant)
+    spot, teacher, questions, answers = box_5_elsewhere(stacking, mode)
     task = copy_task(stacking, tmp_path)
     options = {"franka": True, "force_noise": 1.0, "physics": True}
     with sim_robot("scenario_2", teacher=teacher, **options) as robot:
