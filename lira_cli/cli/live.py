@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from ..errors import LiraError, UsageError
+from ..live.settings import Compliance
 from .options import check_numbers, given
 from .telling import Told
 
@@ -96,6 +97,13 @@ ApproachOption = Annotated[
         "Go to each goal from this far (m) above it: up, over, then down (a physical arm must not sweep its fingers through the boxes). \\[default: {approach}]",
     ),
 ]
+ComplianceOption = Annotated[
+    Compliance | None,
+    _option(
+        "--compliance",
+        "Move feedback: follow (the measured pose sent as the equilibrium) or stiffness (also comply and stiff on the action topic, for a node that zeroes the controller's stiffness). \\[default: {compliance}]",
+    ),
+]
 PushDistanceOption = Annotated[
     float | None,
     _option(
@@ -145,6 +153,7 @@ _ROBOT = (
     "event_timeout",
     "workspace_margin",
     "approach",
+    "compliance",
 )
 
 
@@ -177,7 +186,8 @@ def live_run(scene: Path, flags: dict[str, Any]) -> LiveRun | None:
     from ..live.settings import FeelSettings, RobotSettings
 
     address, robot = ws_address(scene), flags.get("robot")
-    numbers = {f"--{k.replace('_', '-')}": flags.get(k) for k in (*_FEEL, *_ROBOT[2:-1])}
+    counted = (*_FEEL, "wait", "motion_timeout", "event_timeout", "workspace_margin")
+    numbers = {f"--{k.replace('_', '-')}": flags.get(k) for k in counted}
     check_numbers(positive=numbers, non_negative={"--approach": flags.get("approach")})
     if robot is not None and ws_address(robot) is None:
         msg = f"--robot {robot}: give the robot's Foxglove bridge as ws://HOST:PORT"

@@ -208,6 +208,7 @@ def query(
     event_timeout: lv.EventTimeoutOption = None,
     workspace_margin: lv.WorkspaceMarginOption = None,
     approach: lv.ApproachOption = None,
+    compliance: lv.ComplianceOption = None,
     push_distance: lv.PushDistanceOption = None,
     push_force: lv.PushForceOption = None,
     push_time: lv.PushTimeOption = None,

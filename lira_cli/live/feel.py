@@ -8,6 +8,9 @@ tested on synthetic noise:
   commanded path, or the arm's estimate of the external force) whose size
   stays above a threshold for a minimum time; its direction is the mean of
   the signal over that run;
+- the hand has *let go* once the signal's running median (over
+  :data:`SMOOTH` seconds, so that sensor noise cannot keep a hand on the arm)
+  has stayed below half the push threshold for a quiet time;
 - the arm is *at rest* when its positions over a window stay within a small
   radius of their mean and do not drift; a *move* is the arm at rest away
   from the goal.
@@ -18,6 +21,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry.transforms import FloatArray
+
+#: Seconds of signal whose median is compared when telling that the hand let go.
+SMOOTH = 0.1
 
 
 def path_deviation(positions: FloatArray, start: FloatArray, goal: FloatArray) -> FloatArray:
@@ -53,6 +59,35 @@ def find_push(
     return None
 
 
+def let_go_at(
+    times: FloatArray, signal: FloatArray, threshold: float, quiet: float, after: float
+) -> float | None:
+    """When the hand let go of the arm: the start of the run, after ``after`` and up to the
+    last sample, in which the size of the signal's running median (over :data:`SMOOTH`
+    seconds, axis by axis) has stayed below ``threshold``, once it has lasted ``quiet`` seconds; None
+    while it has not (yet).
+
+    A running median, not every sample: the size of a force estimate with 1 N of noise on
+    each axis is 1.6 N on average and above half of a 5 N threshold one sample in twenty,
+    which would keep the hand on the arm for ever; the median of 0.1 s is, with the hand
+    gone, about half a newton.
+    """
+    keep = times >= after
+    times, values = times[keep], signal[keep]
+    if len(times) == 0:
+        return None
+    first = np.searchsorted(times, times - SMOOTH)
+    smooth = np.linalg.norm(
+        [np.median(values[a : i + 1], axis=0) for i, a in enumerate(first)], axis=1
+    )
+    pressed = np.flatnonzero(smooth >= threshold)
+    # The quiet run starts after the last sample still pressed (or at the first sample).
+    start = int(pressed[-1]) + 1 if len(pressed) else 0
+    if start >= len(times) or times[-1] - times[start] < quiet:
+        return None
+    return float(times[start])
+
+
 def resting_at(
     times: FloatArray, positions: FloatArray, window: float, radius: float
 ) -> FloatArray | None:
@@ -77,4 +112,4 @@ def resting_at(
     return np.asarray(mean, dtype=np.float64)
 
 
-__all__ = ["find_push", "path_deviation", "resting_at"]
+__all__ = ["SMOOTH", "find_push", "let_go_at", "path_deviation", "resting_at"]

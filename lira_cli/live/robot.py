@@ -25,7 +25,7 @@ from ..demo.events import Thresholds, detect_events
 from ..geometry.transforms import FloatArray, pq_from_transforms
 from ..model import Answer, Feedback, Pose, TaskModel
 from .client import FoxgloveClient, LiveError
-from .feel import find_push, path_deviation, resting_at
+from .feel import find_push, let_go_at, path_deviation, resting_at
 from .settings import ACTION_TOPIC, GOAL_TOPIC, RobotSettings
 from .state import LiveState
 from .stream import GoalStream
@@ -152,10 +152,10 @@ class Robot:
         if why is not None:
             msg = f"segment {segment}: {why}; nothing was sent there: widen it with --workspace-margin M if the arm may go there"
             raise LiveError(msg)
+        self._stiffen(segment)
         position = np.array(goal.position, dtype=np.float64)
         self._approach(segment, position, goal.orientation)
         self.start = self.ee()[:3, 3].copy()
-        self.force_bias = self._force_now()
         self.goals.set(goal.position, goal.orientation)
         self.sent = position
         self.sent_at = time.monotonic()
@@ -170,10 +170,14 @@ class Robot:
     def _approach(self, segment: int, position: FloatArray, orientation: Any) -> None:
         """With ``approach``: up from where the arm is to the travel height (``approach``
         above the goal, or the arm's own height if higher), over the goal, each reached; the
-        goal itself is then sent as any goal."""
-        if not self.settings.approach:
-            return
+        goal itself is then sent as any goal. An arm already at the goal (within the push
+        distance: a teacher moved it there) is sent straight to it."""
         here = self.ee()[:3, 3]
+        if (
+            not self.settings.approach
+            or np.linalg.norm(here - position) <= self.settings.feel.push_distance
+        ):
+            return
         travel = max(float(here[2]), float(position[2]) + self.settings.approach)
         waypoints = [np.array([here[0], here[1], travel]), np.array([*position[:2], travel])]
         for waypoint in waypoints:
@@ -257,9 +261,9 @@ class Robot:
             time.sleep(TICK)
 
     def _force_now(self) -> FloatArray:
-        """The force estimate now (median of 0.3 s), taken just before a goal is sent and again
-        when the arm first rests on it: its bias, the weight of what the arm carries, a contact
-        at the goal, is no push."""
+        """The force estimate now (median of 0.3 s), taken when the arm first rests on a goal:
+        its bias, the weight of what the arm carries, a box set down on another pressing back,
+        is no push."""
         _, values = self.state.force.since(time.monotonic() - LET_GO)
         if not values:
             return np.zeros(3)
@@ -267,8 +271,12 @@ class Robot:
 
     def _push_signal(self, since: float) -> tuple[FloatArray, FloatArray, float, str]:
         feel = self.settings.feel
-        if self.state.has_force:
-            times, values = self.state.force.since(since)
+        if self.state.has_force and self.held_since is not None:
+            # A force is felt while the arm holds the goal, against its reading when it came
+            # to rest there. On the way, a box set down on another, the table, or the arm's
+            # own acceleration press on it just as a hand would: there a push is what takes
+            # the arm off its path, which none of those do.
+            times, values = self.state.force.since(max(since, self.held_since))
             forces = np.array(values, dtype=np.float64).reshape(-1, 3) - self.force_bias
             return times, forces, feel.push_force, "force"
         assert self.start is not None
@@ -309,7 +317,7 @@ class Robot:
                 if push is not None:
                     return self._pushed(segment, push[0], push[1], kind, threshold)
             else:
-                self._comply()
+                self._comply(segment)
                 times, positions = self._recent(since)
                 rest = resting_at(times, positions, feel.move_rest, feel.rest_radius)
                 assert self.sent is not None
@@ -342,7 +350,21 @@ class Robot:
                 self._timed_out(segment)
             time.sleep(TICK)
 
-    def _comply(self) -> None:
+    def _stiffness(self, segment: int | None, action: str) -> None:
+        """With ``--compliance stiffness``: ``comply`` or ``stiff`` on the action topic."""
+        if self.settings.compliance != "stiffness":
+            return
+        self.client.publish(self.settings.action_topic, {"data": action})
+        event = {"event": "action", "segment": segment, "action": action}
+        self.report({**event, "topic": self.settings.action_topic})
+
+    def _stiffen(self, segment: int | None) -> None:
+        """The arm made compliant for a move gets its stiffness back (before the next goal)."""
+        if self.complying:
+            self.complying = False
+            self._stiffness(segment, "stiff")
+
+    def _comply(self, segment: int) -> None:
         """Move feedback: while a hand holds the arm off the goal, the equilibrium follows the
         arm (the measured pose is sent as the equilibrium), so that its spring does not pull
         against the teacher; the goal asked about stays the one the answer is judged from."""
@@ -359,6 +381,8 @@ class Robot:
         else:
             off = here - self.sent
         if self.complying or np.linalg.norm(off) > self.settings.feel.push_distance:
+            if not self.complying:
+                self._stiffness(segment, "comply")
             self.complying = True
             p, q = pq_from_transforms(at[np.newaxis])
             self.goals.set(p[0].tolist(), q[0].tolist())
@@ -375,20 +399,32 @@ class Robot:
             }
         )
         # The answer is given when the hand lets go, so that the push is not felt again: the
-        # signal, from the push on, has stayed below half the threshold for LET_GO seconds
-        # (the next goal's force bias is then measured over that quiet time, with no hand in it).
+        # signal's running median, from the push on, has stayed below half the threshold for
+        # LET_GO seconds, or the arm has come back to rest at the goal it held (a box pressed
+        # on another may leave the force estimate a newton or two off its reference, by
+        # friction; a hand still on the arm would keep it off the goal).
         deadline = time.monotonic() + self.settings.motion_timeout
         while time.monotonic() < deadline:
             self.client.check()
             times, signal, _, _ = self._push_signal(taken)
-            now = time.monotonic()
-            pressed = times[np.linalg.norm(signal, axis=1) >= threshold / 2]
-            quiet_since = float(pressed[-1]) if len(pressed) else taken
-            if now - quiet_since >= LET_GO and int((times > quiet_since).sum()) > 3:
+            if let_go_at(times, signal, threshold / 2, LET_GO, taken) is not None or self._back(
+                taken
+            ):
                 break
             time.sleep(TICK)
         d = (float(direction[0]), float(direction[1]), float(direction[2]))
         return Answer(kind="push", direction=d)
+
+    def _back(self, since: float) -> bool:
+        """Holding a goal, the arm rests again within half the push distance of it, over the
+        last LET_GO seconds since ``since``."""
+        if self.held_since is None or self.sent is None:
+            return False
+        times, positions = self._recent(since)
+        rest = resting_at(times, positions, LET_GO, self.settings.feel.rest_radius)
+        return rest is not None and bool(
+            np.linalg.norm(rest - self.sent) <= self.settings.feel.push_distance / 2
+        )
 
     def hold(self) -> None:
         """Command the arm to stay where it is (after a stop, an error or the end)."""
@@ -398,6 +434,7 @@ class Robot:
         p, q = pq_from_transforms(np.asarray(latest)[np.newaxis])
         try:
             self.goals.set(p[0], q[0])
+            self._stiffen(None)
         except LiveError:
             return
         self.report(

@@ -4,9 +4,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 GOAL_TOPIC = "/cartesian_impedance_example_controller/equilibrium_pose"
 ACTION_TOPIC = "/lira/action"
+#: How lira makes the arm compliant while a teacher moves it: ``follow`` sends the measured
+#: pose as the equilibrium; ``stiffness`` also publishes ``comply`` on the action topic (and
+#: ``stiff`` when it sends the next goal), for a node that sets the controller's
+#: translational stiffness to zero and back.
+Compliance = Literal["follow", "stiffness"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +51,7 @@ class RobotSettings:
         workspace_margin: Goals farther (m) outside the box of the demonstrated goals are refused.
         approach: Go to each goal from this far (m) above it: up from where the arm is, over,
             then down to the goal (0: straight to the goal).
+        compliance: How the arm is made compliant while a teacher moves it (:data:`Compliance`).
     """
 
     goal_topic: str = GOAL_TOPIC
@@ -54,4 +61,5 @@ class RobotSettings:
     event_timeout: float = 10.0
     workspace_margin: float = 0.15
     approach: float = 0.0
+    compliance: Compliance = "follow"
     feel: FeelSettings = field(default_factory=FeelSettings)

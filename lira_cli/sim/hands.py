@@ -22,12 +22,19 @@ Hands = Literal["push", "move", "none"]
 #: How far (m) the teacher pushes the arm, and for how long (s).
 PUSH_DEPTH = 0.03
 PUSH_TIME = 0.8
-#: How fast (m/s) the teacher moves the arm.
+#: How fast (m/s) the teacher moves the arm, speeding up and slowing down at MOVE_ACCEL
+#: (m/s^2), as a hand does.
 MOVE_SPEED = 0.2
+MOVE_ACCEL = 0.5
 #: A goal this close (m) to the teacher's is right.
 RIGHT = 0.01
 #: The teacher waits this long (s) after the arm holds a wrong goal.
 REACTION = 0.3
+#: Having moved the arm to the place meant, the hand holds it there (within half of
+#: :data:`RIGHT`) this long (s) before it lets go: on a compliant arm the equilibrium lira
+#: sends follows the arm, so a hand that let go at once would leave it where the
+#: equilibrium lagged, short of the place.
+HOLD = 1.5
 
 
 @dataclass
@@ -60,11 +67,15 @@ class ScriptedTeacher:
     say: Callable[[str], None] | None = None
     #: The robot's control period (s), set by the robot.
     dt: float = 0.01
+    #: When (the robot's clock) each push began and the hand let go.
+    pushes: list[tuple[float, float]] = field(default_factory=list)
     _pushed: list[FloatArray] = field(default_factory=list)
     _push_start: float | None = None
     _push_dir: FloatArray = field(default_factory=lambda: np.zeros(3))
     _wrong_since: float | None = None
     _held: FloatArray | None = None
+    _there_since: float | None = None
+    _speed: float = 0.0
 
     def meant(
         self, carried: str, objects: dict[str, FloatArray], ee_in_object: FloatArray
@@ -90,12 +101,24 @@ class ScriptedTeacher:
         if self.hands == "none" or meant is None or goal is None:
             self._held = None
             return Touch()
-        if np.linalg.norm(goal - meant) < RIGHT:
+        # Holding the arm, the hand lets go only once it has held it at the place it means:
+        # on the way, the equilibrium lira sends to make the arm compliant (where the arm is)
+        # passes near that place too.
+        there = self._held is not None and bool(np.linalg.norm(ee - meant) < RIGHT / 2)
+        if not there:
+            self._there_since = None
+        elif self._there_since is None:
+            self._there_since = t
+        arrived = self._held is None or (
+            self._there_since is not None and t - self._there_since >= HOLD
+        )
+        if np.linalg.norm(goal - meant) < RIGHT and arrived:
             if self._push_start is not None:
+                self.pushes.append((self._push_start, t))
                 self._push_start = None
                 self._say("let go (lira sent the arm to the place I mean)")
             if self._held is not None:
-                self._say(f"lira sent the arm to {_at(goal)}, where I held it: letting go")
+                self._say(f"lira holds the arm at {_at(goal)}, the place I mean: letting go")
             self._held = None  # the robot is sent to the right place: let go
             self._wrong_since = None
             return Touch()
@@ -110,7 +133,7 @@ class ScriptedTeacher:
         if t - self._wrong_since < REACTION:
             return Touch()
         if self.hands == "move":
-            self._held = ee.copy()
+            self._held, self._speed = ee.copy(), 0.0
             self._say(f"the arm holds {_at(goal)}, not the place I mean: moving it to {_at(meant)}")
             return self._move(ee, meant)
         if any(np.linalg.norm(goal - g) < 1e-4 for g in self._pushed):
@@ -133,6 +156,7 @@ class ScriptedTeacher:
         assert self._push_start is not None
         elapsed = t - self._push_start
         if elapsed > PUSH_TIME:
+            self.pushes.append((self._push_start, t))
             self._push_start = None
             self._wrong_since = None
             self._say("let go")
@@ -145,8 +169,11 @@ class ScriptedTeacher:
         dt = self.dt
         step = meant - self._held
         distance = float(np.linalg.norm(step))
+        self._speed = min(
+            MOVE_SPEED, self._speed + MOVE_ACCEL * dt, np.sqrt(2 * MOVE_ACCEL * distance)
+        )
         if distance > 1e-9:
-            self._held = self._held + step * min(1.0, MOVE_SPEED * dt / distance)
+            self._held = self._held + step * min(1.0, max(self._speed, 1e-3) * dt / distance)
         return Touch(held_at=self._held.copy())
 
 

@@ -78,6 +78,8 @@ class Arm:
     force: FloatArray = field(default_factory=lambda: np.zeros(3))
     #: Goals received (a goal published again counts once), and goal messages received.
     goals: int = 0
+    #: When (the robot's clock, as the teacher's) each of those goals arrived.
+    goal_times: list[float] = field(default_factory=list)
     goal_messages: int = 0
     actions: list[str] = field(default_factory=list)
 
@@ -95,6 +97,7 @@ class SimRobot:
         rate: Control and publishing rate (Hz).
         jitter: Motion-capture noise (m, standard deviation) on every published pose.
         force_noise: Noise (N, standard deviation) of the force estimate.
+        force_bias: Bias (N, base frame) of the force estimate, as a force sensor's.
         load_weight: What a carried object adds to the force estimate (N, down), as an
             unmodelled load does on a real arm.
         realtime: Run the control loop on its own, in real time; without it the robot moves
@@ -116,6 +119,7 @@ class SimRobot:
         rate: float = 100.0,
         jitter: float = 0.0,
         force_noise: float = 0.0,
+        force_bias: tuple[float, float, float] = (0.0, 0.0, 0.0),
         load_weight: float = 0.0,
         seed: int = 0,
         host: str = "127.0.0.1",
@@ -127,7 +131,9 @@ class SimRobot:
         self.speed, self.dt, self.jitter, self.force_noise = speed, 1.0 / rate, jitter, force_noise
         self.rng = np.random.default_rng(seed)
         self.load_weight = load_weight
+        self.force_bias = np.asarray(force_bias, dtype=np.float64)
         self.arm = Arm()
+        self._now = 0.0
         self.lock = threading.Lock()
         if teacher is not None:
             teacher.dt = self.dt
@@ -145,7 +151,9 @@ class SimRobot:
         if physics:
             from .physics.arm import PhysicalArm  # noqa: PLC0415 - mujoco only when asked for
 
-            self.physical = PhysicalArm(self.objects, HOME, force_noise=force_noise, seed=seed)
+            self.physical = PhysicalArm(
+                self.objects, HOME, force_bias=self.force_bias, force_noise=force_noise, seed=seed
+            )
             self.arm.ee, self.arm.width, self.objects, self.arm.force = self.physical.state(
                 self.objects
             )
@@ -239,6 +247,7 @@ class SimRobot:
                 self.arm.goal_messages += 1
                 if self.arm.goal is None or not np.array_equal(goal, self.arm.goal):
                     self.arm.goals += 1  # the same equilibrium published again is no new goal
+                    self.arm.goal_times.append(self._now)
                 self.arm.goal = goal
                 if self.physical is not None:
                     self.physical.goal(goal)
@@ -324,6 +333,7 @@ class SimRobot:
         arm.ee, arm.width, self.objects, arm.force = physical.state(self.objects)
 
     def _step(self, now: float) -> None:
+        self._now = now
         if self.physical is not None:
             self._physical_step(now)
             return
@@ -406,9 +416,11 @@ class SimRobot:
             )
         )
         if self.franka:
-            force = arm.force + (
-                self.rng.normal(0.0, self.force_noise, 3) if self.force_noise else 0.0
-            )
+            force = arm.force
+            if self.physical is None:  # the physical arm's estimate has its own bias and noise
+                force = force + self.force_bias
+                if self.force_noise:
+                    force = force + self.rng.normal(0.0, self.force_noise, 3)
             o_t_ee = ee.T.reshape(-1).tolist()
             out.append(
                 (

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lira_cli.live.feel import find_push, path_deviation, resting_at
+from lira_cli.live.feel import find_push, let_go_at, path_deviation, resting_at
 from lira_cli.live.settings import FeelSettings
 
 RATE = 125.0
@@ -76,3 +76,26 @@ def test_a_push_while_moving_is_taken_off_the_path() -> None:
     path = (goal - start) / np.linalg.norm(goal - start)
     across = sideways - (sideways @ path) * path
     assert felt @ (across / np.linalg.norm(across)) > np.cos(np.radians(10.0))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_hand_has_let_go_once_the_force_is_quiet_though_its_noise_is_not(seed: int) -> None:
+    # 10 N for 0.8 s, then nothing but the estimate's noise (1 N an axis, whose size is above
+    # half the 5 N threshold one sample in twenty): let go within half a second of the hand.
+    rng = np.random.default_rng(seed)
+    times = _times(4.0)
+    direction = np.array([0.6, 0.8, 0.0])
+    pressed = (times >= 1.0) & (times < 1.8)
+    forces = 10.0 * pressed[:, np.newaxis] * direction + rng.normal(0.0, 1.0, (len(times), 3))
+    taken = 1.15
+    quiet = 0.3
+    # While the hand is on the arm (and just after), it has not let go.
+    for now in (1.3, 1.79, 1.8 + quiet - 0.05):
+        seen = times <= now
+        assert let_go_at(times[seen], forces[seen], FEEL.push_force / 2, quiet, taken) is None
+    let_go = let_go_at(times, forces, FEEL.push_force / 2, quiet, taken)
+    assert let_go is not None
+    assert 1.8 <= let_go < 1.8 + 0.2
+    # Pressing again (a second push) is a hand on the arm again.
+    again = forces + 10.0 * (times >= 3.8)[:, np.newaxis] * direction
+    assert let_go_at(times, again, FEEL.push_force / 2, quiet, taken) is None

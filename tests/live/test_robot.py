@@ -90,6 +90,14 @@ def events(stdout: str) -> list[dict[str, Any]]:
     return [json.loads(line) for line in stdout.splitlines() if line.strip()]
 
 
+def assert_answered_after_let_go(robot: SimRobot, teacher: ScriptedTeacher, pushes: int) -> None:
+    """Each push was answered once, after the hand let go: no goal reached the robot while the
+    teacher's hand was on the arm."""
+    assert len(teacher.pushes) == pushes
+    for start, end in teacher.pushes:
+        assert not [t for t in robot.arm.goal_times if start <= t <= end], (start, end)
+
+
 def assert_stacked(robot: SimRobot, intent: dict[str, str] | None = None) -> None:
     """Every object ends within 1 cm of where the teacher meant: on top of its target."""
     for top, bottom in (intent or stacking_intent()).items():
@@ -159,10 +167,13 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
     task = copy_task(stacking, tmp_path)
     # With a FrankaState end-effector, the arm's force estimate is the push (noisy, as is mocap).
     force = signal == "force"
-    # A carried box weighs 8 N in the force estimate (an unmodelled load): no push either.
+    # A carried box weighs 8 N in the force estimate (an unmodelled load), which is biased as a
+    # force sensor is: no push either.
     noisy = (
-        {"franka": True, "force_noise": 1.0, "jitter": 0.001, "load_weight": 8.0} if force else {}
-    )
+        {"franka": True, "force_noise": 1.0, "jitter": 0.001, "load_weight": 8.0,
+         "force_bias": (1.5, -2.0, 3.0)}
+        if force else {}
+    )  # fmt: skip
     extra = ("--ee", FRANKA_TOPIC) if force else ()
     with sim_robot("scenario_2", teacher=teacher, speed=0.6, **noisy) as robot:
         result = run_live(lira, task, robot, mode, "", *extra)
@@ -173,6 +184,7 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
         assert len(felt) == corrections
         if signal:
             assert {e["signal"] for e in felt} == {signal}
+            assert_answered_after_let_go(robot, teacher, corrections)
         assert_stacked(robot, {k: v for k, v in stacking_intent().items() if k != "box_5"})
         # Grasped 2 cm below its top: the box's frame stands 2 cm above the end-effector.
         assert (
@@ -229,6 +241,7 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
         assert len(felt) == sum(a["answer"] == mode for a in answers) >= 1
         if mode == "push":
             assert {e["signal"] for e in felt} == {"force"}
+            assert_answered_after_let_go(robot, teacher, len(felt))
         assert_stacked(robot, {k: v for k, v in stacking_intent().items() if k != "box_5"})
         # Released where the demonstration put it (on box 6 then, 5 cm up), it falls to the
         # table below: there, within 1 cm, upright on the table.

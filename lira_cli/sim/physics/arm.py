@@ -12,6 +12,7 @@ means, so the arm's own stiffness pulls against it as it would a person's.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import replace
 
 import numpy as np
 
@@ -51,7 +52,12 @@ class PhysicalArm:
         force_noise: float = 0.0,
         seed: int = 0,
     ) -> None:
-        self.panda = PhysicalPanda(objects, gains, force_bias, force_noise, seed)
+        self.gains = gains or Gains()
+        self.panda = PhysicalPanda(objects, self.gains, force_bias, force_noise, seed)
+        #: The hand's force on the arm (N), each control period: (simulated time, size).
+        self.hand: list[tuple[float, float]] = []
+        self._held_at: FloatArray | None = None
+        self._held_time = 0.0
         self.goal(home)
         self.panda.run(SETTLE)
 
@@ -61,11 +67,17 @@ class PhysicalArm:
         self.panda.set_equilibrium(p[0], q[0])
 
     def act(self, action: str) -> None:
-        """``grasp`` (franka_gripper's grasp) or ``release`` (a move to open)."""
+        """``grasp`` (franka_gripper's grasp) or ``release`` (a move to open); ``comply`` and
+        ``stiff`` as a lab's node turns them into the controller's dynamic reconfigure: the
+        translational stiffness (and with it the damping) to zero, and back."""
         if action == "grasp":
             self.panda.grasp(GRASP_FORCE)
         elif action == "release":
             self.panda.move(0.08)
+        elif action == "comply":
+            self.panda.controller.set_gains(replace(self.gains, translational=0.0))
+        elif action == "stiff":
+            self.panda.controller.set_gains(self.gains)
 
     def at_rest(self) -> bool:
         """The equilibrium has reached its target and the arm has stopped there."""
@@ -79,10 +91,33 @@ class PhysicalArm:
         if touch.held_at is not None:
             ee = self.panda.ee_pose()[0]
             velocity = self.panda.jacobian()[:3] @ self.panda.dq
-            wrench[:3] = HAND_STIFFNESS * (touch.held_at - ee) - HAND_DAMPING * velocity
+            # The hand's damping is against the arm's motion relative to the hand's own.
+            last = self._held_at if self._held_at is not None else touch.held_at
+            hand_velocity = (touch.held_at - last) / max(self.panda.time - self._held_time, 1e-9)
+            self._held_at, self._held_time = np.array(touch.held_at), self.panda.time
+            wrench[:3] = HAND_STIFFNESS * (touch.held_at - ee) - HAND_DAMPING * (
+                velocity - hand_velocity
+            )
         else:
+            self._held_at = None
             wrench[:3] = PUSH_FORCE / PUSH_DEPTH * np.asarray(touch.offset)
         self.panda.wrench = wrench
+        self.hand.append((self.panda.time, float(np.linalg.norm(wrench[:3]))))
+
+    def contacts(self, above: float = 1.0) -> list[tuple[float, float, float]]:
+        """Each time the teacher's hand was on the arm (its force above ``above`` N): start and
+        end (simulated s) and the largest force (N)."""
+        out: list[tuple[float, float, float]] = []
+        start: float | None = None
+        peak = 0.0
+        for t, size in [*self.hand, (float("inf"), 0.0)]:
+            if size > above:
+                start = t if start is None else start
+                peak = max(peak, size)
+            elif start is not None:
+                out.append((start, t, peak))
+                start, peak = None, 0.0
+        return out
 
     def run(self, seconds: float) -> None:
         """Step the physics ``seconds`` (control at 1 kHz)."""
