@@ -145,16 +145,8 @@ AnswerWaitOption = Annotated[
 ]
 
 _FEEL = ("push_distance", "push_force", "push_time", "reach_tolerance", "move_rest", "answer_wait")
-_ROBOT = (
-    "goal_topic",
-    "action_topic",
-    "wait",
-    "motion_timeout",
-    "event_timeout",
-    "workspace_margin",
-    "approach",
-    "compliance",
-)
+_COUNTED = ("wait", "motion_timeout", "event_timeout", "workspace_margin")
+_ROBOT = ("goal_topic", "action_topic", *_COUNTED, "approach", "compliance")
 
 
 def ws_address(scene: Path | str | None) -> str | None:
@@ -186,8 +178,7 @@ def live_run(scene: Path, flags: dict[str, Any]) -> LiveRun | None:
     from ..live.settings import FeelSettings, RobotSettings
 
     address, robot = ws_address(scene), flags.get("robot")
-    counted = (*_FEEL, "wait", "motion_timeout", "event_timeout", "workspace_margin")
-    numbers = {f"--{k.replace('_', '-')}": flags.get(k) for k in counted}
+    numbers = {f"--{k.replace('_', '-')}": flags.get(k) for k in (*_FEEL, *_COUNTED)}
     check_numbers(positive=numbers, non_negative={"--approach": flags.get("approach")})
     if robot is not None and ws_address(robot) is None:
         msg = f"--robot {robot}: give the robot's Foxglove bridge as ws://HOST:PORT"

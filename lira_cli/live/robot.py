@@ -289,12 +289,7 @@ class Robot:
             positions - self.sent,
             path_deviation(positions, self.start, self.sent),
         )
-        return (
-            times,
-            deviation,
-            feel.push_distance,
-            "displacement",
-        )
+        return times, deviation, feel.push_distance, "displacement"
 
     def feel(self, segment: int, mode: Feedback) -> Answer:
         """The teacher's answer felt in the arm: a push, a move, or the goal held untouched (yes)."""

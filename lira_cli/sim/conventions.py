@@ -131,7 +131,9 @@ def franka_ros1(
                 _ns(t),
                 {
                     "header": _header(t, ""),
-                    "q": _joint_angles(t),
+                    "q": _joint_angles(t)
+                    if timeline.joints is None
+                    else timeline.joints[i].tolist(),
                     "O_T_EE": o_t_ee.tolist(),
                     "O_T_EE_d": o_t_ee.tolist(),
                     "F_T_EE": (HAND_IN_FLANGE @ TCP_IN_HAND).T.reshape(-1).tolist(),

@@ -58,6 +58,9 @@ class ScriptedTeacher:
             instead: a place on the table rather than on an object.
         say: Where the hand says what it does, as it does it (a line each: a push, a
             move, letting go), for a person watching.
+        right: A goal this close (m) to the teacher's place is right (:data:`RIGHT`); a
+            task learned from a kinesthetic demonstration places a box where the teacher's
+            own hand put it then, a few millimetres off centre.
     """
 
     intended: dict[str, str]
@@ -65,6 +68,7 @@ class ScriptedTeacher:
     heights: dict[str, float] = field(default_factory=dict)
     spots: dict[str, FloatArray] = field(default_factory=dict)
     say: Callable[[str], None] | None = None
+    right: float = RIGHT
     #: The robot's control period (s), set by the robot.
     dt: float = 0.01
     #: When (the robot's clock) each push began and the hand let go.
@@ -104,7 +108,7 @@ class ScriptedTeacher:
         # Holding the arm, the hand lets go only once it has held it at the place it means:
         # on the way, the equilibrium lira sends to make the arm compliant (where the arm is)
         # passes near that place too.
-        there = self._held is not None and bool(np.linalg.norm(ee - meant) < RIGHT / 2)
+        there = self._held is not None and bool(np.linalg.norm(ee - meant) < self.right / 2)
         if not there:
             self._there_since = None
         elif self._there_since is None:
@@ -112,7 +116,7 @@ class ScriptedTeacher:
         arrived = self._held is None or (
             self._there_since is not None and t - self._there_since >= HOLD
         )
-        if np.linalg.norm(goal - meant) < RIGHT and arrived:
+        if np.linalg.norm(goal - meant) < self.right and arrived:
             if self._push_start is not None:
                 self.pushes.append((self._push_start, t))
                 self._push_start = None

@@ -53,12 +53,14 @@ class Timeline:
         ee2base: ``(n, 4, 4)`` end-effector (TCP) poses.
         width: ``(n,)`` gripper width, m.
         objects: Name to ``(n, 4, 4)`` object frame poses in the base.
+        joints: ``(n, 7)`` the arm's joint angles, where a physical arm measured them.
     """
 
     times: FloatArray
     ee2base: FloatArray
     width: FloatArray
     objects: dict[str, FloatArray] = field(default_factory=dict)
+    joints: FloatArray | None = None
 
 
 class Demonstrator:

@@ -19,7 +19,6 @@ from __future__ import annotations
 import importlib
 import threading
 import time
-from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
@@ -33,6 +32,7 @@ from ..geometry.transforms import (
 )
 from ..recording.typesys import SCHEMA_FORMATS, codec_for
 from ..writing.typesys import TypeRegistry
+from .arm import Arm
 from .conventions import BASE_IN_WORLD, transform_fields
 from .franka_msgs import ERRORS, FRANKA_STATE, ROS1_TYPES
 from .hands import Hand
@@ -62,26 +62,6 @@ def _pq_fields(p: FloatArray, q: FloatArray) -> dict[str, Any]:
 def _header(t: float, frame: str) -> dict[str, Any]:
     ns = round(t * 1e9)
     return {"stamp": {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}, "frame_id": frame}
-
-
-@dataclass
-class Arm:
-    """The arm's state: the controller's equilibrium, the end-effector, the gripper, what it carries."""
-
-    equilibrium: FloatArray = field(default_factory=HOME.copy)
-    ee: FloatArray = field(default_factory=HOME.copy)
-    goal: FloatArray | None = None
-    width: float = OPEN_WIDTH
-    target_width: float = OPEN_WIDTH
-    carried: str | None = None
-    carried_in_ee: FloatArray = field(default_factory=lambda: np.eye(4))
-    force: FloatArray = field(default_factory=lambda: np.zeros(3))
-    #: Goals received (a goal published again counts once), and goal messages received.
-    goals: int = 0
-    #: When (the robot's clock, as the teacher's) each of those goals arrived.
-    goal_times: list[float] = field(default_factory=list)
-    goal_messages: int = 0
-    actions: list[str] = field(default_factory=list)
 
 
 class SimRobot:

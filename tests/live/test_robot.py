@@ -5,7 +5,6 @@ moves the arm (push, move)."""
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -196,27 +195,26 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(
-    not os.environ.get("LIRA_PHYSICAL"),
-    reason="the physical robot's end-to-end runs are not yet reliable (a contact in the push's "
-    "force, wall-clock timing beside a busy suite: issue 27); LIRA_PHYSICAL=1 runs them",
-)
 @pytest.mark.parametrize("mode", ["push", "move"])
 def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_follows(
-    stacking: Path, tmp_path: Path, mode: Feedback
+    kinesthetic: Path, tmp_path: Path, mode: Feedback
 ) -> None:
     pytest.importorskip("mujoco", reason="the physical robot needs mujoco (lira-cli[sim])")
     # The arm a spring under franka_ros's impedance law, the hand a force (a push of 10 N, felt
     # in the noisy force estimate; a move dragging the arm, which lira makes compliant), boxes
     # held by friction; box 5 goes where the demonstration put it. Goals are approached from
     # 10 cm above: straight on, the open fingers sweep box 1 off its place.
-    spot, teacher, questions, answers = box_5_elsewhere(stacking, mode)
-    task = copy_task(stacking, tmp_path)
-    options = {"franka": True, "force_noise": 1.0, "physics": True}
+    # The task is learned from a kinesthetic demonstration on the same physical arm.
+    spot, teacher, questions, answers = box_5_elsewhere(kinesthetic, mode)
+    # The demonstration's own hand set boxes down up to 6 mm off centre: the teacher judges
+    # which box the arm is over (2 cm), as a person does.
+    teacher.right = 0.02
+    task = copy_task(kinesthetic, tmp_path)
+    options = {"franka": True, "force_noise": 1.0, "force_bias": (1.5, -2.0, 3.0), "physics": True}
     with sim_robot("scenario_2", teacher=teacher, **options) as robot:
         # lira in a process of its own, as beside a robot: the physics' 1 kHz loop in this one
         # must not wait for lira's turn at the interpreter lock
-        extra = ("--ee", FRANKA_TOPIC, "--approach", "0.1")
+        extra = ("--ee", FRANKA_TOPIC, "--approach", "0.1", "--compliance", "stiffness")
         result = subprocess.run(
             [sys.executable, "-m", "lira_cli", "query", str(task), "--scene", robot.address,
              "--robot", robot.address, "--execute", "--feedback", mode, "--protocol", "jsonl",
@@ -239,9 +237,17 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
         assert said[-1] == {"event": "done", "questions": questions, "written": str(task)}
         felt = [e for e in said if e["event"] == ("push" if mode == "push" else "moved")]
         assert len(felt) == sum(a["answer"] == mode for a in answers) >= 1
+        contacts = robot.physical.contacts()  # the hand's force above 1 N
         if mode == "push":
             assert {e["signal"] for e in felt} == {"force"}
             assert_answered_after_let_go(robot, teacher, len(felt))
+            # The paper: about a second of contact a correction.
+            assert len(contacts) == len(felt)
+            assert all(end - start <= 1.5 for start, end, _ in contacts), contacts
+        else:
+            # lira made the arm compliant (comply, then stiff before the next goal).
+            actions = [e["action"] for e in said if e["event"] == "action"]
+            assert actions.count("comply") == actions.count("stiff") == len(felt)
         assert_stacked(robot, {k: v for k, v in stacking_intent().items() if k != "box_5"})
         # Released where the demonstration put it (on box 6 then, 5 cm up), it falls to the
         # table below: there, within 1 cm, upright on the table.
