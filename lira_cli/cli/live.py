@@ -228,8 +228,8 @@ def connect(live: LiveRun, model: TaskModel, spec: RoleSpec) -> Connected:
             ``--wait``, a topic of lira's the bridge refuses.
     """
     from ..live.client import FoxgloveClient
-    from ..live.robot import advertise_topics
     from ..live.state import LiveState, task_roles
+    from ..live.stream import advertise_topics
 
     roles, wait, told = task_roles(model, spec), live.settings.wait, Told()
     clients: list[FoxgloveClient] = []

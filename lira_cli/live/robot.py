@@ -24,11 +24,11 @@ import numpy as np
 from ..demo.events import Thresholds, detect_events
 from ..geometry.transforms import FloatArray, pq_from_transforms
 from ..model import Answer, Feedback, Pose, TaskModel
-from .client import FoxgloveClient, LiveError
+from .client import LiveError
 from .feel import find_push, let_go_at, path_deviation, resting_at
 from .settings import ACTION_TOPIC, GOAL_TOPIC, RobotSettings
 from .state import LiveState
-from .stream import GoalStream
+from .stream import GoalStream, advertise_topics, pose_fields, workspace
 
 #: How often (s) the robot loop looks at the live state.
 TICK = 0.02
@@ -37,31 +37,6 @@ SETTLE = 0.3
 #: The hand has let go of the arm once a push's signal stayed this long (s) below half its
 #: threshold.
 LET_GO = 0.3
-
-
-def workspace(model: TaskModel, margin: float) -> tuple[FloatArray, FloatArray]:
-    """The box (lower, upper corners) around every demonstrated end-effector goal, with a margin."""
-    goals = [s.ee_goal.position for d in model.demonstrations for s in d.segments]
-    points = np.array(goals, dtype=np.float64).reshape(-1, 3)
-    return points.min(axis=0) - margin, points.max(axis=0) + margin
-
-
-def advertise_topics(client: FoxgloveClient, settings: RobotSettings) -> None:
-    """Advertise the goal and action topics: at connect time, so that the bridge's
-    publishers have their subscribers long before the first goal."""
-    client.advertise(settings.goal_topic, "geometry_msgs/PoseStamped")
-    client.advertise(settings.action_topic, "std_msgs/String")
-
-
-def _pose_fields(position: Any, orientation: Any, base: str) -> dict[str, Any]:
-    ns = time.time_ns()
-    return {
-        "header": {"stamp": {"sec": ns // 10**9, "nanosec": ns % 10**9}, "frame_id": base},
-        "pose": {
-            "position": dict(zip("xyz", map(float, position), strict=True)),
-            "orientation": dict(zip("xyzw", map(float, orientation), strict=True)),
-        },
-    }
 
 
 class Robot:
@@ -103,7 +78,7 @@ class Robot:
         self._check_roles()
         advertise_topics(self.client, settings)
         self.goals = GoalStream(
-            self.client, settings.goal_topic, lambda p, q: _pose_fields(p, q, self.base)
+            self.client, settings.goal_topic, lambda p, q: pose_fields(p, q, self.base)
         )
 
     def _check_roles(self) -> None:
@@ -204,9 +179,17 @@ class Robot:
         return rest is not None and float(np.linalg.norm(rest - self.sent)) <= tolerance
 
     def _timed_out(self, segment: int) -> None:
-        if time.monotonic() - self.sent_at > self.settings.motion_timeout:
-            msg = f"segment {segment}: the robot did not reach the goal within {self.settings.motion_timeout:g} s (--motion-timeout)"
-            raise LiveError(msg)
+        if time.monotonic() - self.sent_at <= self.settings.motion_timeout:
+            return
+        msg = f"segment {segment}: the robot did not reach the goal within {self.settings.motion_timeout:g} s (--motion-timeout)"
+        assert self.sent is not None
+        times, positions = self._recent(time.monotonic() - 1.1)
+        rest = resting_at(times, positions, 1.0, self.settings.feel.rest_radius)
+        if rest is not None:
+            off = 1000 * float(np.linalg.norm(rest - self.sent))
+            tolerance = 1000 * self.settings.feel.reach_tolerance
+            msg += f": the arm rests {off:.1f} mm from it, outside --reach-tolerance ({tolerance:g} mm); an impedance controller may hold a goal a few millimetres off (friction, its nullspace term): widen --reach-tolerance if that is near enough"
+        raise LiveError(msg)
 
     def reach(self, segment: int) -> None:
         """Wait until the goal sent is reached.

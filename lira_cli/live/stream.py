@@ -19,7 +19,12 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
+
+from ..geometry.transforms import FloatArray
+from ..model import TaskModel
 from .client import FoxgloveClient, LiveError
+from .settings import RobotSettings
 
 #: How often (Hz) the goal is published again.
 RATE = 10.0
@@ -91,4 +96,30 @@ class GoalStream:
         self._thread.join(timeout=2.0)
 
 
-__all__ = ["LINGER", "RATE", "GoalStream"]
+def workspace(model: TaskModel, margin: float) -> tuple[FloatArray, FloatArray]:
+    """The box (lower, upper corners) around every demonstrated end-effector goal, with a margin."""
+    goals = [s.ee_goal.position for d in model.demonstrations for s in d.segments]
+    points = np.array(goals, dtype=np.float64).reshape(-1, 3)
+    return points.min(axis=0) - margin, points.max(axis=0) + margin
+
+
+def advertise_topics(client: FoxgloveClient, settings: RobotSettings) -> None:
+    """Advertise the goal and action topics: at connect time, so that the bridge's
+    publishers have their subscribers long before the first goal."""
+    client.advertise(settings.goal_topic, "geometry_msgs/PoseStamped")
+    client.advertise(settings.action_topic, "std_msgs/String")
+
+
+def pose_fields(position: Any, orientation: Any, base: str) -> dict[str, Any]:
+    """A ``geometry_msgs/PoseStamped`` in ``base``, stamped now."""
+    ns = time.time_ns()
+    return {
+        "header": {"stamp": {"sec": ns // 10**9, "nanosec": ns % 10**9}, "frame_id": base},
+        "pose": {
+            "position": dict(zip("xyz", map(float, position), strict=True)),
+            "orientation": dict(zip("xyzw", map(float, orientation), strict=True)),
+        },
+    }
+
+
+__all__ = ["LINGER", "RATE", "GoalStream", "advertise_topics", "pose_fields", "workspace"]

@@ -219,8 +219,9 @@ class KeyboardTeacher:
     """A person at the simulated robot's keyboard (``--hands keyboard``).
 
     ``push +x`` (``-x``, ``+y``, ... or ``push DX DY DZ``) pushes the arm 3 cm that
-    way for 0.8 s; ``move X Y Z`` (base frame, m) takes the arm there and holds it
-    until lira sends it a goal within 1 cm (or ``let go``).
+    way for 0.8 s; ``move X Y Z`` (base frame, m) takes the arm there and holds it,
+    once there, for at least 1.5 s and until lira sends it a goal within 1 cm (or
+    ``let go``).
     """
 
     dt: float = 0.01
@@ -228,6 +229,7 @@ class KeyboardTeacher:
     _push_start: float | None = None
     _target: FloatArray | None = None
     _held: FloatArray | None = None
+    _there_since: float | None = None
 
     def command(self, line: str) -> str:
         """Take one typed line; what the teacher does, or how to type it."""
@@ -272,8 +274,18 @@ class KeyboardTeacher:
                 return Touch(offset=PUSH_DEPTH * min(1.0, elapsed / 0.15) * self._push)
             self._push, self._push_start = None, None
         target = self._target
-        if target is None or (goal is not None and np.linalg.norm(goal - target) < RIGHT):
-            self._target, self._held = None, None
+        # As the scripted hand: let go once the arm has been held at the target for HOLD
+        # (lira's compliance equilibrium follows the arm, so it is near the target too).
+        there = target is not None and bool(np.linalg.norm(ee - target) < RIGHT / 2)
+        if not there:
+            self._there_since = None
+        elif self._there_since is None:
+            self._there_since = t
+        settled = self._there_since is not None and t - self._there_since >= HOLD
+        if target is None or (
+            goal is not None and np.linalg.norm(goal - target) < RIGHT and settled
+        ):
+            self._target, self._held, self._there_since = None, None, None
             return Touch()
         held = ee.copy() if self._held is None else self._held
         step = target - held

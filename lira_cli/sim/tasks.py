@@ -291,6 +291,26 @@ def _six_boxes(order: tuple[int, ...], yaw: float = 0.0) -> Layout:
     }
 
 
+def random_stacking(rng: np.random.Generator, spacing: float = 0.12) -> Layout:
+    """A random scene of the six boxes: each on the table within the grid's reach (x 0.35 to
+    0.60 m, y -0.25 to 0.25 m), turned up to 0.3 rad, every two at least ``spacing`` apart
+    (the open fingers reach 4 cm beyond a box's centre either side)."""
+    places: list[tuple[float, float]] = []
+    tries = 0
+    while len(places) < 6:
+        tries += 1
+        if tries % 1000 == 0:
+            places = []  # boxed in: start again
+        x, y = float(rng.uniform(0.35, 0.60)), float(rng.uniform(-0.25, 0.25))
+        if all(np.hypot(x - u, y - v) >= spacing for u, v in places):
+            places.append((x, y))
+    yaws = rng.uniform(-0.3, 0.3, 6)
+    return {
+        f"box_{n}": pose(x, y, BOX, float(yaw))
+        for n, ((x, y), yaw) in enumerate(zip(places, yaws, strict=True), start=1)
+    }
+
+
 def _stacking_script(teacher: Demonstrator, layout: Layout) -> None:
     for top, bottom in (("box_1", "box_2"), ("box_3", "box_4"), ("box_5", "box_6")):
         teacher.pick(top, grasp_in(0.02), BOX)
