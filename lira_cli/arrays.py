@@ -7,6 +7,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+#: Boolean and integer index arrays.
+BoolArray = npt.NDArray[np.bool_]
+IntArray = npt.NDArray[np.int64]
+
 
 def distinct(values: npt.ArrayLike) -> npt.NDArray[Any]:
     """The sorted distinct values of ``values``, as ``np.unique(values)`` gives them.
@@ -18,4 +22,4 @@ def distinct(values: npt.ArrayLike) -> npt.NDArray[Any]:
     return np.asarray(np.unique(values, return_counts=True)[0])
 
 
-__all__ = ["distinct"]
+__all__ = ["BoolArray", "IntArray", "distinct"]

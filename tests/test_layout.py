@@ -193,3 +193,30 @@ def test_the_command_line_loads_none_of_the_core_before_a_command_runs() -> None
     ).stdout.strip()
 
     assert loaded == "[]"
+
+
+def _module_name(path: Path) -> str:
+    name = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    return name.removesuffix(".__init__")
+
+
+#: Pairs allowed to name each other: ``python -m lira_cli.sim.robot`` (the documented entry
+#: point) runs the server's command line, which serves the robot.
+MUTUAL_ALLOWED = {("lira_cli.sim.robot", "lira_cli.sim.serve")}
+
+
+def test_no_two_modules_import_each_other() -> None:
+    names = {_module_name(p): p for p in PACKAGE.rglob("*.py")}
+    imports = {
+        name: {
+            target
+            for imported, _ in _imports(path)
+            for target in (imported, imported.rsplit(".", 1)[0])
+            if target in names and target != name and names[target].name != "__init__.py"
+        }
+        for name, path in names.items()
+    }
+    mutual = {
+        tuple(sorted((a, b))) for a, targets in imports.items() for b in targets if a in imports[b]
+    }
+    assert mutual <= MUTUAL_ALLOWED, sorted(mutual - MUTUAL_ALLOWED)

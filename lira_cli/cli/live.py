@@ -1,30 +1,28 @@
 """The live flags of ``lira query``: ``--scene ws://HOST:PORT`` and ``--robot ws://HOST:PORT``.
 
-The flags become a :class:`LiveRun` (built before anything is read), which
-connects to the robot's Foxglove bridge, reads the scene live and, with a
-robot, wraps the asking front end in :class:`~.robotic.Robotic`.
+The flags become a :class:`~lira_cli.live.connection.LiveRun` (built before
+anything is read); :mod:`lira_cli.live.connection` connects to the robot's
+Foxglove bridge and reads the scene live; with a robot, the asking front end
+is wrapped in :class:`~.robotic.Robotic`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from ..errors import LiraError, UsageError
+from ..errors import UsageError
+from ..live.connection import Connected, LiveRun, scene_of
 from ..live.settings import Compliance
 from .options import check_numbers, given
-from .telling import Told
+from .output import note_line
 
 if TYPE_CHECKING:
     from ..demo.roles import RoleSpec
-    from ..live.client import FoxgloveClient
-    from ..live.settings import RobotSettings
-    from ..live.state import LiveState
     from ..model import Feedback, TaskModel
-    from ..query import Scene
     from .querying import FrontEnd
 
 LIVE = "Live (a robot's Foxglove bridge)"
@@ -160,15 +158,6 @@ def ws_address(scene: Path | str | None) -> str | None:
     return None
 
 
-@dataclass(frozen=True)
-class LiveRun:
-    """Where the live scene and the robot are, and how lira treats them."""
-
-    scene: str
-    robot: str | None
-    settings: RobotSettings
-
-
 def live_run(scene: Path, flags: dict[str, Any]) -> LiveRun | None:
     """The live part of a query from its flags (``locals()`` of the command); None for a file scene.
 
@@ -196,79 +185,12 @@ def live_run(scene: Path, flags: dict[str, Any]) -> LiveRun | None:
     return LiveRun(address, ws_address(robot) if robot else None, settings)
 
 
-@dataclass
-class Connected:
-    """The live connections of a query: the scene's and, with a robot, the robot's."""
-
-    scene: Scene
-    scene_state: LiveState
-    robot_state: LiveState | None
-    clients: list[FoxgloveClient]
-    settings: RobotSettings
-    told: Told
-
-    @property
-    def on_robot(self) -> bool:
-        """A robot executes each segment: the query asks segment by segment, with the arm at
-        that segment's goal, and no rule question (a later segment's scene is not there yet)."""
-        return self.robot_state is not None
-
-    def close(self) -> None:
-        """Close every connection."""
-        for client in self.clients:
-            client.close()
-
-
-def connect(live: LiveRun, model: TaskModel, spec: RoleSpec) -> Connected:
-    """Connect (advertising the robot's goal and action topics at once), subscribe, and wait
-    for every frame's first pose.
-
-    Raises:
-        LiveError: No server, a topic that cannot be decoded, frames still missing after
-            ``--wait``, a topic of lira's the bridge refuses.
-    """
-    from ..live.client import FoxgloveClient
-    from ..live.state import LiveState, task_roles
-    from ..live.stream import advertise_topics
-
-    roles, wait, told = task_roles(model, spec), live.settings.wait, Told()
-    clients: list[FoxgloveClient] = []
-    try:
-        for url in dict.fromkeys([live.scene, live.robot]):
-            if url is not None:
-                clients.append(FoxgloveClient(url, timeout=wait))
-                told.listen_to(clients[-1])
-        robot = clients[-1] if live.robot is not None else None
-        if robot is not None:
-            advertise_topics(robot, live.settings)
-        states = [LiveState(c, roles, robot=c is robot) for c in clients]
-        for state in states:
-            state.subscribe()
-        scene = states[0].wait_scene(wait, live.scene)
-    except BaseException as err:
-        for client in clients:
-            client.close()
-        if isinstance(err, LiraError):
-            err.events = told.waiting
-        raise
-    robot_state = states[-1] if robot is not None else None
-    return Connected(scene, states[0], robot_state, clients, live.settings, told)
-
-
 def live_scene(
     live: LiveRun | None, at: float | None, model: TaskModel, spec: RoleSpec
 ) -> Connected | None:
-    """``--scene ws://``: connect and read the scene (None for a file scene); without a
-    robot, the connection is closed once the scene is read."""
-    if live is None:
-        return None
-    if at is not None:
-        msg = "--at applies to a recording, not to a live scene"
-        raise UsageError(msg)
-    connected = connect(live, model, spec)
-    if live.robot is None:
-        connected.close()  # its statuses were said on stderr
-    return connected
+    """``--scene ws://``: connected (None for a file scene), the bridges' statuses said on
+    stderr as they come."""
+    return scene_of(live, at, model, spec, note_line)
 
 
 def robotic(front: FrontEnd, connected: Connected, model: TaskModel, mode: Feedback) -> FrontEnd:
@@ -288,7 +210,6 @@ __all__ = [
     "LIVE",
     "Connected",
     "LiveRun",
-    "connect",
     "live_run",
     "live_scene",
     "robotic",

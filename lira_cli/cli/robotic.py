@@ -15,12 +15,12 @@ from typing import Any
 
 from ..geometry.transforms import FloatArray
 from ..live.client import LiveError
+from ..live.connection import Connected
 from ..live.robot import Robot
 from ..model import Answer, Feedback
 from ..query import Ask, Event, Resolved, Session
 from .answers import Quit
 from .jsonl import JsonLines
-from .live import Connected
 from .output import note_line
 from .querying import FrontEnd, Outcome
 from .render import group_names

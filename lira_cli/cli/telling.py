@@ -9,50 +9,10 @@ until it does. A status is always also a line on stderr.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from .output import note_line
+from ..live.connection import Report, Told
 from .render import group_names
-
-if TYPE_CHECKING:
-    from ..live.client import FoxgloveClient, Status
-
-Report = Callable[[dict[str, Any]], None]
-
-
-@dataclass
-class Told:
-    """The robot's events (``connected``, ``status``) from before the front end that shows
-    them exists, then handed to it; a status is also a line on stderr, whatever shows it."""
-
-    report: Report | None = None
-    waiting: list[dict[str, Any]] = field(default_factory=list)
-
-    def __call__(self, payload: dict[str, Any]) -> None:
-        if self.report is None:
-            self.waiting.append(payload)
-        else:
-            self.report(payload)
-
-    def attach(self, report: Report) -> None:
-        """Show the events so far and from now on with ``report``."""
-        self.report = report
-        for payload in self.waiting:
-            report(payload)
-        self.waiting.clear()
-
-    def listen_to(self, client: FoxgloveClient) -> None:
-        """Tell that ``client`` connected, and every status its server sends."""
-
-        def status(s: Status) -> None:
-            note_line(f"robot: {client.server_name} ({client.url}) {s.level}: {s.message}")
-            self({"event": "status", "url": client.url, "level": s.level, "message": s.message})
-
-        self({"event": "connected", "url": client.url, "subprotocol": client.subprotocol,
-              "server": client.server_name})  # fmt: skip
-        client.listen(status)
 
 
 def _number(value: float, digits: int = 3) -> str:

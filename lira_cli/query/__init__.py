@@ -19,8 +19,8 @@ if TYPE_CHECKING:
     from .events import Event as Event
     from .events import Invalid as Invalid
     from .events import Resolved as Resolved
-    from .grouping import Group as Group
     from .grouping import group_goals as group_goals
+    from .groups import Group as Group
     from .placing import project_goals as project_goals
     from .scene import Scene as Scene
     from .scene import load_scene as load_scene

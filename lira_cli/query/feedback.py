@@ -27,7 +27,7 @@ import numpy as np
 
 from ..geometry.transforms import FloatArray
 from ..model import Answer, AnswerKind
-from .grouping import Group
+from .groups import Group
 from .settings import QuerySettings
 
 #: Cosines closer than this count as one line when a push chooses the next group.

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import numpy.typing as npt
 
+from ..arrays import BoolArray, IntArray
 from ..errors import SceneError
 from ..geometry.transforms import (
     DEGENERATE_LENGTH,
@@ -28,10 +28,7 @@ from .priors import origin_distances, supports, weights
 from .table import CandidateTable
 
 if TYPE_CHECKING:
-    from .grouping import Grouped
-
-BoolArray = npt.NDArray[np.bool_]
-IntArray = npt.NDArray[np.int64]
+    from .groups import Grouped
 
 
 def project_goals(

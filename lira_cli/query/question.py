@@ -12,7 +12,8 @@ from ..geometry.transforms import FloatArray
 from ..model import Answer, Feedback, HistoryEntry, PlanSegment, Segment
 from .events import Ask
 from .feedback import Decision, Keep, Reject, Situation, decide
-from .grouping import Group, candidate_groups, proposal_order
+from .grouping import candidate_groups, proposal_order
+from .groups import Group
 from .placing import Placed
 from .settings import QuerySettings
 

@@ -31,7 +31,7 @@ from ..errors import SceneError
 from ..geometry.transforms import FloatArray
 from ..model import Feedback, HistoryEntry, Rule, RuleSegment, TaskModel
 from .events import Ask, AskRule
-from .grouping import Group
+from .groups import Group
 from .question import Question
 from .relations import Relation
 from .settings import QuerySettings

@@ -35,7 +35,7 @@ from ..model.answers import ANSWERS
 from ..model.files import path_text
 from .events import Ask, AskRule, Done, Event, Invalid, Resolved
 from .feedback import Keep, Refuse, Skip
-from .grouping import Group
+from .groups import Group
 from .placing import place_candidates
 from .priors import static_frames
 from .question import Question

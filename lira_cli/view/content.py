@@ -24,7 +24,7 @@ from ..fingerprint import fingerprint
 from ..geometry.transforms import FloatArray, pq_from_transforms
 from ..model import Answer, Demonstration, Segment, TaskModel, transforms_from_poses
 from ..query import Ask, Done, QuerySettings, Resolved, Scene, Session
-from ..query.grouping import Group
+from ..query.groups import Group
 from ..query.placing import project_goals
 
 #: Samples a second of a demonstration's path.
