@@ -114,8 +114,9 @@ def placed(robot: SimRobot, layout: Layout, put: list[str]) -> tuple[list[str], 
     return wrong, left
 
 
-def teach(task: Path, mode: str, scene: Taught) -> None:
-    """One scene of ``task`` taught live on the physical robot (the task file learns)."""
+def teach(task: Path, mode: str, scene: Taught, pictures: Path | None = None) -> None:
+    """One scene of ``task`` taught live on the physical robot (the task file learns); its
+    picture at the end in ``pictures``."""
     put = scene.put
     teacher = ScriptedTeacher(
         stacking_intent(), mode,  # type: ignore[arg-type]
@@ -140,6 +141,8 @@ def teach(task: Path, mode: str, scene: Taught) -> None:
         scene.wrong, scene.left = placed(robot, scene.layout, put)
         scene.exit, scene.pace = done.returncode, robot.slowest
         scene.error = done.stderr.strip().splitlines()[-1] if done.returncode else ""
+        if pictures is not None:
+            robot.picture(pictures / f"{mode}-{scene.name.replace(' ', '-')}.png")
     finally:
         robot.stop()
 
@@ -237,6 +240,9 @@ def main() -> None:
     )  # fmt: skip
     parser.add_argument("--random", type=int, default=20, help="random scenes in push mode")
     parser.add_argument("--trials", type=int, default=200, help="random runs of the baseline")
+    parser.add_argument(
+        "--pictures", type=Path, metavar="DIR", help="a PNG of each scene as it ended, here"
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
@@ -261,7 +267,7 @@ def main() -> None:
                     Taught(f"random {i + 1}", random_stacking(rng), []) for i in range(args.random)
                 ]
             for scene in scenes:
-                teach(task, mode, scene)
+                teach(task, mode, scene, args.pictures)
             report(
                 f"{mode}, the teacher putting {', '.join(args.put) or 'nothing'} elsewhere:", scenes
             )

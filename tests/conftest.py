@@ -5,6 +5,7 @@ Helpers that are not fixtures are in :mod:`tests.support`.
 
 from __future__ import annotations
 
+import os
 import signal
 from collections.abc import Iterator
 from pathlib import Path
@@ -13,6 +14,10 @@ import pytest
 
 from lira_cli.sim.tasks import TASKS
 from tests.support import Lira, sample_demos, sample_flags
+
+# MuJoCo renders pictures headless (EGL) when MUJOCO_GL says so as it is first imported, which
+# a test module's importorskip may do before lira's physics sets it.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 @pytest.fixture(autouse=True)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib
 import threading
 import time
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -423,6 +424,13 @@ class SimRobot:
         if self._thread is not None:
             self._thread.join(timeout=2.0)
         self.server.stop()
+
+    def picture(self, path: Path) -> None:
+        """The physical robot now, as a PNG (:mod:`.physics.picture`), its goals marked."""
+        from .physics.picture import render  # noqa: PLC0415 - mujoco only when asked for
+
+        goal = self.arm.goal[:3, 3] if self.arm.goal is not None else None
+        render(self.physical.panda, path, goal, list(getattr(self.teacher, "_pushed", [])))
 
 
 def _matrix(p: tuple[float, float, float], q: tuple[float, float, float, float]) -> FloatArray:

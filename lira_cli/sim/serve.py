@@ -71,6 +71,12 @@ def _arguments() -> argparse.Namespace:
         action="store_true",
         help="a physical Panda (MuJoCo, pip install lira-cli[sim]) under Cartesian impedance control at 1 kHz: the hand pushes with a force, boxes are held by friction; run lira with --approach 0.1",
     )
+    parser.add_argument(
+        "--picture",
+        type=Path,
+        metavar="PNG",
+        help="with --physics: when stopped, render the arm, the boxes and the last goal (green; those the teacher pushed away from, red) to this PNG",
+    )
     return parser.parse_args()
 
 
@@ -152,3 +158,6 @@ def main() -> None:
         pass
     finally:
         robot.stop()
+        if args.picture is not None and args.physics:
+            robot.picture(args.picture)
+            print(f"{args.picture}: the robot as it stopped", flush=True)

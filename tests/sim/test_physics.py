@@ -7,6 +7,10 @@ reads the hand's force, plus its bias."""
 
 from __future__ import annotations
 
+import struct
+import zlib
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -119,3 +123,26 @@ def test_the_franka_state_of_the_physical_robot_has_its_joints_and_torques() -> 
     assert np.allclose(
         joints["tau_ext_hat_filtered"], arm.panda.jacobian()[:3].T @ [0, 0, -10.0], atol=0.05
     )
+
+
+def test_a_picture_of_the_arm_the_boxes_and_the_goal_is_a_png(tmp_path: Path) -> None:
+    from lira_cli.sim.physics.picture import HEIGHT, WIDTH, render
+
+    arm = PhysicalPanda(SCENE)
+    out = tmp_path / "robot.png"
+    render(arm, out, goal=np.array([0.4, -0.2, 0.08]), corrected=[np.array([0.55, 0.2, 0.08])])
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    width, height = struct.unpack(">II", data[16:24])
+    assert (width, height) == (WIDTH, HEIGHT)
+    pixels = (
+        np.frombuffer(
+            zlib.decompress(data[data.index(b"IDAT") + 4 : data.index(b"IEND") - 8]), np.uint8
+        )
+        .reshape(HEIGHT, WIDTH * 3 + 1)[:, 1:]
+        .reshape(HEIGHT, WIDTH, 3)
+    )
+    # The goal's green and the corrected goal's red are in the picture; so is the table.
+    assert ((pixels[..., 1] > 150) & (pixels[..., 0] < 100)).sum() > 20
+    assert ((pixels[..., 0] > 150) & (pixels[..., 1] < 60) & (pixels[..., 2] < 60)).sum() > 20
+    assert not list(tmp_path.glob(".*partial"))

@@ -148,7 +148,7 @@ def panda_mjcf(objects: dict[str, FloatArray], box: float = 0.05) -> str:
   <worldbody>
     <light pos="0 0 2" dir="0 0 -1"/>
     <geom name="table" type="box" pos="0.5 0 {table - 0.02}" size="0.6 0.8 0.02" rgba="0.6 0.5 0.4 1"/>
-    <body name="link0"><geom type="cylinder" size="0.06 0.07" pos="0 0 0.07" class="link"/>{inner}</body>
+    <body name="link0"><geom type="cylinder" size="0.06 0.07" pos="0 0 0.07" class="link"/><geom type="capsule" fromto="0 0 0.1 0 0 {DH[0][1]}" size="0.05" class="link"/>{inner}</body>
     {"".join(bodies)}
   </worldbody>
   <actuator>{motors}{fingers}</actuator>

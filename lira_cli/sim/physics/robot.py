@@ -16,6 +16,7 @@ opens to a width.
 from __future__ import annotations
 
 import importlib
+import os
 from typing import Any
 
 import numpy as np
@@ -29,6 +30,9 @@ FINGER_GAIN = 2000.0
 
 
 def _mujoco() -> Any:
+    # Headless: a picture (:mod:`.picture`) renders offscreen with EGL, which MuJoCo takes
+    # from the environment when it is first imported.
+    os.environ.setdefault("MUJOCO_GL", "egl")
     return importlib.import_module("mujoco")
 
 
