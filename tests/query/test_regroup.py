@@ -10,7 +10,7 @@ import pytest
 
 from lira_cli.model import Answer
 from lira_cli.query import group_goals
-from lira_cli.query.grouping import Grouped
+from lira_cli.query.groups import Grouped
 from lira_cli.query.placing import Placed
 from tests.query.teacher import sample_session, standing
 
