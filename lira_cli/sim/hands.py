@@ -109,13 +109,8 @@ class ScriptedTeacher:
         # on the way, the equilibrium lira sends to make the arm compliant (where the arm is)
         # passes near that place too.
         there = self._held is not None and bool(np.linalg.norm(ee - meant) < self.right / 2)
-        if not there:
-            self._there_since = None
-        elif self._there_since is None:
-            self._there_since = t
-        arrived = self._held is None or (
-            self._there_since is not None and t - self._there_since >= HOLD
-        )
+        self._there_since, settled = _held_there(self._there_since, there, t)
+        arrived = self._held is None or settled
         if np.linalg.norm(goal - meant) < self.right and arrived:
             if self._push_start is not None:
                 self.pushes.append((self._push_start, t))
@@ -179,6 +174,13 @@ class ScriptedTeacher:
         if distance > 1e-9:
             self._held = self._held + step * min(1.0, max(self._speed, 1e-3) * dt / distance)
         return Touch(held_at=self._held.copy())
+
+
+def _held_there(since: float | None, there: bool, t: float) -> tuple[float | None, bool]:
+    """Since when the hand has held the arm at its place (None: it is not there now), and
+    whether it has held it there for :data:`HOLD`."""
+    since = (t if since is None else since) if there else None
+    return since, since is not None and t - since >= HOLD
 
 
 def _at(position: FloatArray) -> str:
@@ -277,11 +279,7 @@ class KeyboardTeacher:
         # As the scripted hand: let go once the arm has been held at the target for HOLD
         # (lira's compliance equilibrium follows the arm, so it is near the target too).
         there = target is not None and bool(np.linalg.norm(ee - target) < RIGHT / 2)
-        if not there:
-            self._there_since = None
-        elif self._there_since is None:
-            self._there_since = t
-        settled = self._there_since is not None and t - self._there_since >= HOLD
+        self._there_since, settled = _held_there(self._there_since, there, t)
         if target is None or (
             goal is not None and np.linalg.norm(goal - target) < RIGHT and settled
         ):
