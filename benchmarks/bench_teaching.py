@@ -8,7 +8,8 @@ kinesthetic baseline.
    simulated robot with ``--physics --franka`` (force noise 1 N, a bias), the scripted
    teacher meaning box 1 on 2, 3 on 4, 5 on 6 (``--put box_5``: box 5 where the
    demonstration put it, in the robot's coordinates, instead).
-3. In push mode, ``--random N`` random scenes of the six boxes follow, in a row.
+3. In push mode, ``--random N`` random scenes of the six boxes, a series of their own taught
+   in a row on another fresh copy of the task.
 
 What the paper claims, measured in simulated time (the physics' clock):
 
@@ -255,35 +256,33 @@ def main() -> None:
         )
         print(f"kinesthetic demonstration of scenario 1: {demo_seconds:.1f} s (simulated)")
         rows = []
-        for mode in args.modes:
-            task = folder / f"{mode}.json"
+        series = [(mode, "user study", [Taught(n, TASK.scenes[n], args.put) for n in SCENARIOS])
+                  for mode in args.modes]  # fmt: skip
+        if args.random:
+            # Random scenes, a series of their own from the demonstration: every box on the
+            # one meant (the demonstration's spot for box 5 may be taken by another box).
+            rng = np.random.default_rng(27)
+            scenes = [
+                Taught(f"random {i + 1}", random_stacking(rng), []) for i in range(args.random)
+            ]
+            series.append(("push", "random scenes", scenes))
+        for mode, label, scenes in series:
+            task = folder / f"{mode}-{label.replace(' ', '-')}.json"
             task.write_bytes(learned.read_bytes())
-            scenes = [Taught(name, TASK.scenes[name], args.put) for name in SCENARIOS]
-            if mode == "push" and args.random:
-                # Random scenes: every box on the one meant (the demonstration's spot for
-                # box 5 may be taken by another box there).
-                rng = np.random.default_rng(27)
-                scenes += [
-                    Taught(f"random {i + 1}", random_stacking(rng), []) for i in range(args.random)
-                ]
             for scene in scenes:
                 teach(task, mode, scene, args.pictures)
-            report(
-                f"{mode}, the teacher putting {', '.join(args.put) or 'nothing'} elsewhere:", scenes
-            )
-            for label, part in (("user study", scenes[:3]), ("random scenes", scenes[3:])):
-                if not part:
-                    continue
-                lira = demo_seconds + sum(s.seconds for s in part)
-                meaning = _meaning(part[0].put)
-                base, demos = baseline(demo, part, meaning, demo_seconds, args.trials, folder)
-                wrong = sum(len(s.wrong or []) for s in part)
-                contact = [c for s in part for c in s.contact or []]
-                hands = demo_seconds + sum(contact)
-                rows.append(
-                    (mode, label, len(part), wrong, max(contact, default=0.0), lira, base, demos,
-                     hands)
-                )  # fmt: skip
+            put = ", ".join(scenes[0].put) or "nothing"
+            report(f"{mode}, {label}, the teacher putting {put} elsewhere:", scenes)
+            lira = demo_seconds + sum(s.seconds for s in scenes)
+            meaning = _meaning(scenes[0].put)
+            base, demos = baseline(demo, scenes, meaning, demo_seconds, args.trials, folder)
+            wrong = sum(len(s.wrong or []) for s in scenes)
+            contact = [c for s in scenes for c in s.contact or []]
+            hands = demo_seconds + sum(contact)
+            rows.append(
+                (mode, label, len(scenes), wrong, max(contact, default=0.0), lira, base, demos,
+                 hands)
+            )  # fmt: skip
         print()
         print(
             "mode | scenes | wrong reproductions | longest contact | lira (s) | baseline (s) | "

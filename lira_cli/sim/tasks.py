@@ -291,23 +291,40 @@ def _six_boxes(order: tuple[int, ...], yaw: float = 0.0) -> Layout:
     }
 
 
+#: How far a grasped box must stand from a stack already built: the Panda hand is 20 cm
+#: across along its fingers' axis and 4.3 cm above their tips, so at a grasp (2 cm into a
+#: box on the table) it passes over a single box but not over a stack. Its half length and
+#: a box's half diagonal, whatever the yaws.
+HAND_CLEARANCE = 0.14
+#: The stacks standing when each box is grasped, in the order the task stacks them.
+_STACKS_AT_GRASP = {"box_3": ("box_2",), "box_5": ("box_2", "box_4")}
+
+
 def random_stacking(rng: np.random.Generator, spacing: float = 0.12) -> Layout:
     """A random scene of the six boxes: each on the table within the grid's reach (x 0.35 to
     0.60 m, y -0.25 to 0.25 m), turned up to 0.3 rad, every two at least ``spacing`` apart
-    (the open fingers reach 4 cm beyond a box's centre either side)."""
-    places: list[tuple[float, float]] = []
+    (the open fingers reach 4 cm beyond a box's centre either side), and a box to be grasped
+    at least :data:`HAND_CLEARANCE` from the stacks built before it."""
+
+    def apart(a: str, b: str) -> float:
+        near = b in _STACKS_AT_GRASP.get(a, ()) or a in _STACKS_AT_GRASP.get(b, ())
+        return HAND_CLEARANCE if near else spacing
+
+    names = [f"box_{n}" for n in range(1, 7)]
+    places: dict[str, tuple[float, float]] = {}
     tries = 0
-    while len(places) < 6:
+    while len(places) < len(names):
         tries += 1
         if tries % 1000 == 0:
-            places = []  # boxed in: start again
+            places = {}  # boxed in: start again
+        name = names[len(places)]
         x, y = float(rng.uniform(0.35, 0.60)), float(rng.uniform(-0.25, 0.25))
-        if all(np.hypot(x - u, y - v) >= spacing for u, v in places):
-            places.append((x, y))
-    yaws = rng.uniform(-0.3, 0.3, 6)
+        if all(np.hypot(x - u, y - v) >= apart(name, other) for other, (u, v) in places.items()):
+            places[name] = (x, y)
+    yaws = rng.uniform(-0.3, 0.3, len(names))
     return {
-        f"box_{n}": pose(x, y, BOX, float(yaw))
-        for n, ((x, y), yaw) in enumerate(zip(places, yaws, strict=True), start=1)
+        name: pose(x, y, BOX, float(yaw))
+        for (name, (x, y)), yaw in zip(places.items(), yaws, strict=True)
     }
 
 
