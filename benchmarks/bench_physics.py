@@ -1,6 +1,6 @@
 """The physical Panda's real-time factor at 1 kHz, against MuJoCo stepping the same model alone.
 
-Steps ``lira_cli.sim.physics.robot.PhysicalPanda`` (the stacking sample's six boxes
+Steps ``lira_cli.robots.physics.robot.PhysicalPanda`` (the stacking sample's six boxes
 on the table, the Cartesian impedance controller computing a torque every
 millisecond from MuJoCo's Jacobian and bias forces) through a reach and a
 push, and, in the same run, plain ``mujoco.mj_step`` of the same model with no
@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from lira_cli.sim.physics.robot import PhysicalPanda
+from lira_cli.robots.physics.robot import PhysicalPanda
 from lira_cli.sim.tasks import TASKS
 
 

@@ -200,9 +200,8 @@ def _module_name(path: Path) -> str:
     return name.removesuffix(".__init__")
 
 
-#: Pairs allowed to name each other: ``python -m lira_cli.sim.robot`` (the documented entry
-#: point) runs the server's command line, which serves the robot.
-MUTUAL_ALLOWED = {("lira_cli.sim.robot", "lira_cli.sim.serve")}
+#: Pairs allowed to name each other: none.
+MUTUAL_ALLOWED: set[tuple[str, str]] = set()
 
 
 def test_no_two_modules_import_each_other() -> None:

@@ -71,6 +71,9 @@ class Demonstrator:
         home: Initial end-effector pose.
         objects: Initial object poses in the base.
         rng: Random generator for the sensor noise and the teacher's hand.
+        speed: How fast (m/s) the hand goes from place to place.
+        pace: Every move, hold and press of the gripper takes this many times as long (a
+            person leading an arm by hand goes slower than the robot that reproduces it).
     """
 
     def __init__(
@@ -80,10 +83,12 @@ class Demonstrator:
         objects: dict[str, FloatArray],
         rng: np.random.Generator,
         speed: float = 0.25,
+        pace: float = 1.0,
     ) -> None:
         self.start = start
         self.rng = rng
         self.speed = speed
+        self.pace = pace
         self._poses: list[FloatArray] = [home[np.newaxis]]
         self._widths: list[FloatArray] = [np.array([OPEN_WIDTH])]
         self._objects = {name: [p[np.newaxis]] for name, p in objects.items()}
@@ -112,7 +117,7 @@ class Demonstrator:
         start = self.ee
         distance = float(np.linalg.norm(target[:3, 3] - start[:3, 3]))
         duration = duration if duration is not None else max(0.6, 1.5 * distance / self.speed)
-        n = max(2, round(duration * SIM_RATE))
+        n = max(2, round(duration * self.pace * SIM_RATE))
         u = np.arange(1, n + 1) / n
         s = 10 * u**3 - 15 * u**4 + 6 * u**5
         p0, q0 = pq_from_transforms(start[np.newaxis])
@@ -123,7 +128,7 @@ class Demonstrator:
 
     def hold(self, duration: float) -> None:
         """Stay still."""
-        n = max(1, round(duration * SIM_RATE))
+        n = max(1, round(duration * self.pace * SIM_RATE))
         self._extend(np.repeat(self.ee[np.newaxis], n, axis=0), np.full(n, self._widths[-1][-1]))
 
     def close(self, name: str, object_width: float, duration: float = 0.6) -> None:
@@ -139,7 +144,7 @@ class Demonstrator:
         self.hold(0.3)
 
     def _gripper(self, target: float, duration: float) -> None:
-        n = max(2, round(duration * SIM_RATE))
+        n = max(2, round(duration * self.pace * SIM_RATE))
         u = np.arange(1, n + 1) / n
         widths = self._widths[-1][-1] + (target - self._widths[-1][-1]) * u
         self._extend(np.repeat(self.ee[np.newaxis], n, axis=0), widths)

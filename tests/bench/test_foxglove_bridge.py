@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+from lira_cli.robots.robot import ACTION_TOPIC, GOAL_TOPIC
 from lira_cli.sim.conventions import BASE_IN_WORLD
-from lira_cli.sim.robot import ACTION_TOPIC, GOAL_TOPIC
 from lira_cli.sim.tasks import HOME, TASKS
 
 from ..support import SAMPLES

@@ -25,7 +25,7 @@ def kinesthetic(tmp_path_factory: pytest.TempPathFactory) -> Path:
     recorded with the topics the simulated robot serves (mocap boxes, the arm's TF) in an
     MCAP file; copy it before a query writes it."""
     pytest.importorskip("mujoco", reason="the physical robot needs mujoco (lira-cli[sim])")
-    from lira_cli.sim.physics.kinesthetic import record
+    from lira_cli.robots.physics.kinesthetic import record
 
     folder = tmp_path_factory.mktemp("kinesthetic")
     record(folder / "demo.mcap", "mcap")

@@ -17,7 +17,7 @@ import websockets
 from websockets.asyncio.client import connect
 from websockets.asyncio.server import ServerConnection, serve
 
-from lira_cli.sim.robot import SimRobot
+from lira_cli.robots.robot import SimRobot
 from lira_cli.sim.tasks import TASKS
 
 #: How long (s) a test waits for something that happens over a socket or in another process

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lira_cli.sim.robot import SimRobot
+from lira_cli.robots.robot import SimRobot
 from tests.live.servers import sim_robot
 from tests.support import Lira, assert_clean_failure, query_jsonl
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from lira_cli.sim.robot import GOAL_TOPIC
+from lira_cli.robots.robot import GOAL_TOPIC
 from tests.live.servers import old_bridge, sim_robot
 from tests.support import Lira, query_jsonl
 

@@ -14,7 +14,7 @@ from lira_cli.demo.roles import RoleSpec
 from lira_cli.live.client import FoxgloveClient, LiveError
 from lira_cli.live.state import LiveState, task_roles
 from lira_cli.model import load_model
-from lira_cli.sim.robot import ACTION_TOPIC, FRANKA_TOPIC, GOAL_TOPIC
+from lira_cli.robots.robot import ACTION_TOPIC, FRANKA_TOPIC, GOAL_TOPIC
 from lira_cli.sim.tasks import TASKS
 from tests.live.servers import PATIENCE, eventually, old_bridge, sdk_server, sent_until, sim_robot
 

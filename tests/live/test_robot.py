@@ -16,10 +16,10 @@ import pytest
 from lira_cli.demo.roles import RoleSpec
 from lira_cli.geometry.transforms import FloatArray
 from lira_cli.model import Feedback, load_model
-from lira_cli.query import QuerySettings, Session, load_scene
-from lira_cli.sim.hands import Hands, ScriptedTeacher
-from lira_cli.sim.robot import FRANKA_TOPIC, SimRobot, stacking_intent
-from lira_cli.sim.tasks import BOX
+from lira_cli.query import QuerySettings, Scene, Session, load_scene
+from lira_cli.robots.hands import Hands, ScriptedTeacher
+from lira_cli.robots.robot import FRANKA_TOPIC, SimRobot, stacking_intent
+from lira_cli.sim.tasks import BOX, random_stacking
 from tests.live.servers import sim_robot
 from tests.query.teacher import standing, truth, truthful
 from tests.support import SAMPLES, Lira, copy_task
@@ -257,3 +257,44 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
         assert placed[2, 2] > 0.99
     kinds = [h.answer.kind for h in load_model(task).history]
     assert kinds == [a["answer"] for a in answers]
+
+
+@pytest.mark.slow
+def test_on_the_physical_panda_a_random_scene_is_stacked_as_the_teacher_means(
+    kinesthetic: Path, tmp_path: Path
+) -> None:
+    # The bench's first random scene (benchmarks/bench_teaching.py --random): six boxes
+    # anywhere on the table, turned, on a task learned only from the kinesthetic
+    # demonstration: the physics grasps and stacks each box where the teacher means, asking
+    # as often as on files.
+    layout = random_stacking(np.random.default_rng(27))
+    model = load_model(kinesthetic)
+    scene = Scene("random", model.base_frame, {model.base_frame: np.eye(4), **layout})
+    session = Session(model, scene, QuerySettings(feedback="push", rules=False))
+    session.start()
+    while standing(session) is not None:
+        session.answer(truthful(session, truth("stacking"), "push"))
+    teacher = ScriptedTeacher(stacking_intent(), "push", right=0.02)
+    task = copy_task(kinesthetic, tmp_path)
+    robot = SimRobot(
+        layout, teacher=teacher, franka=True, force_noise=1.0, force_bias=(1.5, -2.0, 3.0),
+        physics=True,
+    )  # fmt: skip
+    try:
+        extra = ("--ee", FRANKA_TOPIC, "--approach", "0.1", "--reach-tolerance", "0.01")
+        result = subprocess.run(
+            [sys.executable, "-m", "lira_cli", "query", str(task), "--scene", robot.address,
+             "--robot", robot.address, "--execute", "--feedback", "push", "--protocol", "jsonl",
+             *FAST, *extra],
+            capture_output=True, text=True, stdin=subprocess.DEVNULL, check=False, timeout=600,
+        )  # fmt: skip
+    finally:
+        robot.stop()
+    if robot.slowest < PACE:
+        pytest.skip(f"the physical robot fell behind real time ({robot.slowest:.2f}x)")
+    assert result.returncode == 0, result.stderr
+    said = events(result.stdout)
+    assert said[-1]["questions"] == session.questions
+    assert [e["event"] for e in said].count("gripper") == 6
+    assert_stacked(robot)
+    assert all(robot.objects[top][2, 2] > 0.99 for top in stacking_intent())  # upright

@@ -13,7 +13,7 @@ import pytest
 from rosbags.typesys import Stores, get_types_from_idl, get_typestore
 
 from lira_cli.live.client import FoxgloveClient
-from lira_cli.sim.hands import KeyboardTeacher
+from lira_cli.robots.hands import KeyboardTeacher
 from lira_cli.sim.tasks import HOME
 from tests.live.servers import eventually, sdk_server, sent_until, sim_robot
 
@@ -67,7 +67,7 @@ def test_a_robot_that_cannot_keep_up_says_its_real_time_factor() -> None:
 def test_the_physical_robot_says_how_fast_it_runs() -> None:
     pytest.importorskip("mujoco", reason="the physical robot needs mujoco (lira-cli[sim])")
     process = subprocess.Popen(
-        [sys.executable, "-m", "lira_cli.sim.robot", "--port", "0", "--physics", "--franka"],
+        [sys.executable, "-m", "lira_cli.robots", "--port", "0", "--physics", "--franka"],
         stdout=subprocess.PIPE,
         text=True,
     )
@@ -82,9 +82,10 @@ def test_the_physical_robot_says_how_fast_it_runs() -> None:
         process.wait(10)
 
 
-def test_the_simulated_robot_runs_from_the_command_line() -> None:
+@pytest.mark.parametrize("command", ["lira_cli.robots", "lira_cli.sim.robot"])  # and its old name
+def test_the_simulated_robot_runs_from_the_command_line(command: str) -> None:
     process = subprocess.Popen(
-        [sys.executable, "-m", "lira_cli.sim.robot", "--port", "0", "--hands", "keyboard"],
+        [sys.executable, "-m", command, "--port", "0", "--hands", "keyboard"],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from lira_cli.model import load_model
-from lira_cli.sim.robot import SimRobot
+from lira_cli.robots.robot import SimRobot
 from lira_cli.sim.tasks import HOME, TASKS
 from tests.live.servers import eventually, old_bridge, sim_robot
 from tests.live.test_robot import assert_stacked, file_answers

@@ -12,7 +12,7 @@ import pytest
 
 from lira_cli.live.robot import Robot
 from lira_cli.model import Pose, load_model
-from lira_cli.sim.robot import SimRobot
+from lira_cli.robots.robot import SimRobot
 from lira_cli.sim.tasks import TASKS
 from tests.live.servers import sim_robot
 from tests.support import Lira, copy_task

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import base64
 import json
 import re
 import socket
@@ -16,7 +15,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from google.protobuf.json_format import MessageToDict
 from mcap.reader import make_reader
 
@@ -25,20 +23,12 @@ from lira_cli.model import load_model, transforms_from_poses
 from lira_cli.query import load_scene
 from lira_cli.query.placing import project_goals
 from lira_cli.sim.tasks import TASKS
+from tests.foxglove_ws import message_class, next_message, subscribe
 from tests.support import ROOT, SAMPLES, Lira
 
 FOXGLOVE_SCHEMAS = {"foxglove.FrameTransforms", "foxglove.SceneUpdate", "foxglove.Log"}
 SECOND = 1_000_000_000
 Message = tuple[str, str, dict[str, Any], int]
-
-
-def message_class(name: str, descriptor_set: bytes) -> Any:
-    """The protobuf class of ``name`` from a serialised FileDescriptorSet (as Foxglove sends it)."""
-    files = descriptor_pb2.FileDescriptorSet.FromString(descriptor_set)
-    pool = descriptor_pool.DescriptorPool()
-    for file in files.file:
-        pool.Add(file)
-    return message_factory.GetMessageClass(pool.FindMessageTypeByName(name))
 
 
 def read_view(path: Path) -> list[Message]:
@@ -382,32 +372,6 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _subscribe(ws: Any, channels: dict[str, Any], topic: str, subscription: int) -> Any:
-    """Subscribe to ``topic`` once it is advertised (``channels``: those seen); its class."""
-    while topic not in channels:
-        message = ws.recv(timeout=10)
-        if isinstance(message, str) and json.loads(message)["op"] == "advertise":
-            channels.update({c["topic"]: c for c in json.loads(message)["channels"]})
-    channel = channels[topic]
-    assert channel["encoding"] == "protobuf"
-    ws.send(
-        json.dumps(
-            {"op": "subscribe", "subscriptions": [{"id": subscription, "channelId": channel["id"]}]}
-        )
-    )
-    return message_class(channel["schemaName"], base64.b64decode(channel["schema"]))
-
-
-def _next_message(ws: Any, cls: Any, subscription: int) -> dict[str, Any]:
-    """The next message of ``subscription``, within 5 s."""
-    while True:
-        frame = ws.recv(timeout=5)
-        if isinstance(frame, bytes) and frame[0] == 1:
-            (got,) = struct.unpack_from("<I", frame, 1)
-            if got == subscription:
-                return dict(MessageToDict(cls.FromString(frame[13:])))
-
-
 def _proposed(update: dict[str, Any]) -> list[str]:
     """The lines of the labels that name the proposed group."""
     return [
@@ -459,8 +423,8 @@ def test_query_view_shows_the_waiting_question_and_the_final_state_until_the_vie
         with connect(f"ws://127.0.0.1:{port}", subprotocols=protocols) as ws:
             assert ws.subprotocol == "foxglove.sdk.v1"
             channels: dict[str, Any] = {}
-            cls = _subscribe(ws, channels, "/lira/groups", 7)
-            update = _next_message(ws, cls, 7)
+            cls = subscribe(ws, channels, "/lira/groups", 7)
+            update = next_message(ws, cls, 7)
             assert _proposed(update) == [
                 "proposed: " + ", ".join("+".join(f) for f in first["group"])
             ]
@@ -476,8 +440,8 @@ def test_query_view_shows_the_waiting_question_and_the_final_state_until_the_vie
             # The query is over; the server still serves its final state to this viewer.
             time.sleep(0.5)  # a chance to end too early, which it must not take (a negative check)
             assert process.poll() is None
-            objects = _subscribe(ws, channels, "/lira/objects", 8)
-            final = _next_message(ws, objects, 8)
+            objects = subscribe(ws, channels, "/lira/objects", 8)
+            final = next_message(ws, objects, 8)
             assert any(e["id"].startswith("object/") for e in final["entities"])
         # The viewer left: lira ends.
         process.wait(timeout=20)

@@ -1,9 +1,9 @@
 """The physical Panda as the simulated robot's arm: goals, actions and the teacher's hand in,
 the end-effector, fingers, objects and force estimate out, every control period.
 
-:class:`~lira_cli.sim.robot.SimRobot` made with ``physics=True`` steps this
+:class:`~lira_cli.robots.robot.SimRobot` made with ``physics=True`` steps this
 instead of its kinematic arm. The scripted teacher's touch becomes a force at
-the hand: a push's profile (up to :data:`~lira_cli.sim.hands.PUSH_DEPTH`) is
+the hand: a push's profile (up to :data:`~lira_cli.robots.hands.PUSH_DEPTH`) is
 scaled to :data:`PUSH_FORCE` at its peak; a move is the hand holding the
 end-effector on a stiff spring (:data:`HAND_STIFFNESS`) towards where it
 means, so the arm's own stiffness pulls against it as it would a person's.
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from ...geometry.transforms import FloatArray, pq_from_transforms
 from ..hands import PUSH_DEPTH, Touch
 from .impedance import Gains
 from .robot import PhysicalPanda
+from .scene import SceneChannel
 
 #: The teacher's push at its peak (N), and the hand's stiffness (N/m) and damping (N s/m) when
 #: it moves the arm.
@@ -118,6 +120,10 @@ class PhysicalArm:
                 out.append((start, t, peak))
                 start, peak = None, 0.0
         return out
+
+    def scene(self, context: Any, frame: str) -> SceneChannel:
+        """The arm, the table and the boxes for Foxglove, on ``context``'s server."""
+        return SceneChannel(context, frame, self.panda)
 
     def run(self, seconds: float) -> None:
         """Step the physics ``seconds`` (control at 1 kHz)."""

@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..geometry.transforms import FloatArray
-from .motion import OPEN_WIDTH
-from .tasks import HOME
+from ..sim.motion import OPEN_WIDTH
+from ..sim.tasks import HOME
 
 
 @dataclass

@@ -18,8 +18,8 @@ from lira_cli.sim.tasks import TASKS
 
 pytest.importorskip("mujoco", reason="the physical robot needs mujoco (pip install lira-cli[sim])")
 
-from lira_cli.sim.physics.impedance import Gains
-from lira_cli.sim.physics.robot import PhysicalPanda
+from lira_cli.robots.physics.impedance import Gains
+from lira_cli.robots.physics.robot import PhysicalPanda
 
 SCENE = TASKS["stacking"].scenes["scenario_2"]
 
@@ -108,7 +108,7 @@ def test_a_grasp_holds_a_box_by_friction_and_carries_it() -> None:
 
 
 def test_the_franka_state_of_the_physical_robot_has_its_joints_and_torques() -> None:
-    from lira_cli.sim.physics.arm import PhysicalArm
+    from lira_cli.robots.physics.arm import PhysicalArm
     from lira_cli.sim.tasks import HOME
 
     arm = PhysicalArm(SCENE, HOME)
@@ -126,7 +126,7 @@ def test_the_franka_state_of_the_physical_robot_has_its_joints_and_torques() -> 
 
 
 def test_a_picture_of_the_arm_the_boxes_and_the_goal_is_a_png(tmp_path: Path) -> None:
-    from lira_cli.sim.physics.picture import HEIGHT, WIDTH, render
+    from lira_cli.robots.physics.picture import HEIGHT, WIDTH, render
 
     arm = PhysicalPanda(SCENE)
     out = tmp_path / "robot.png"
@@ -146,3 +146,47 @@ def test_a_picture_of_the_arm_the_boxes_and_the_goal_is_a_png(tmp_path: Path) ->
     assert ((pixels[..., 1] > 150) & (pixels[..., 0] < 100)).sum() > 20
     assert ((pixels[..., 0] > 150) & (pixels[..., 1] < 60) & (pixels[..., 2] < 60)).sum() > 20
     assert not list(tmp_path.glob(".*partial"))
+
+
+def test_foxglove_draws_the_physical_arm_the_boxes_and_the_goal_where_the_physics_has_them() -> (
+    None
+):
+    from websockets.sync.client import connect
+    from websockets.typing import Subprotocol
+
+    from lira_cli.robots.physics.scene import TOPIC
+    from lira_cli.robots.robot import SimRobot
+    from tests.foxglove_ws import next_message, subscribe
+
+    robot = SimRobot(SCENE, physics=True, realtime=False)
+    try:
+        protocols = [Subprotocol("foxglove.sdk.v1"), Subprotocol("foxglove.websocket.v1")]
+        with connect(robot.address, subprotocols=protocols) as ws:
+            cls = subscribe(ws, {}, TOPIC, 3)
+            robot.arm.goal = robot.arm.ee.copy()  # as if lira had sent where the arm is
+            robot.arm.goal[:3, 3] += [0.0, 0.1, 0.0]
+            robot.run_for(0.3)
+            update = next_message(ws, cls, 3)
+    finally:
+        robot.stop()
+    entities = {e["id"]: e for e in update["entities"]}
+    assert {e["frameId"] for e in entities.values()} == {"panda_link0"}
+    arm = entities["robot"]
+    cubes = [
+        (np.array([c["pose"]["position"].get(k, 0.0) for k in "xyz"]), c) for c in arm["cubes"]
+    ]
+    # Every box is a 5 cm cube, its centre half a box under the frame the mocap reports.
+    for name, frame in robot.objects.items():
+        centre = frame[:3, 3] - frame[:3, 2] * 0.025
+        near = [c for at, c in cubes if np.linalg.norm(at - centre) < 1e-3]
+        assert len(near) == 1, name
+        assert [near[0]["size"][k] for k in "xyz"] == pytest.approx([0.05] * 3)
+    # The finger pads are at the end-effector, the links (cylinders) run from the base up.
+    tcp = robot.arm.ee[:3, 3]
+    assert sum(np.linalg.norm(at - tcp) < 0.06 for at, _ in cubes) == 2
+    assert len(arm["cylinders"]) >= 7
+    # lira's goal, a green ball.
+    (ball,) = entities["goal"]["spheres"]
+    at = np.array([ball["pose"]["position"].get(k, 0.0) for k in "xyz"])
+    assert at == pytest.approx(robot.arm.goal[:3, 3])
+    assert ball["color"]["g"] > 0.5

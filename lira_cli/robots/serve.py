@@ -1,4 +1,5 @@
-"""``python -m lira_cli.sim.robot``: the simulated robot served until Ctrl-C."""
+"""``python -m lira_cli.robots`` (or, as before, ``python -m lira_cli.sim.robot``): the simulated
+robot served until Ctrl-C."""
 
 from __future__ import annotations
 
@@ -13,15 +14,15 @@ from pathlib import Path
 import numpy as np
 
 from ..geometry.transforms import FloatArray, transforms_from_pq
+from ..sim.motion import translate
+from ..sim.tasks import BOX, TASKS, grasp_in
 from .hands import Hand, KeyboardTeacher, ScriptedTeacher
-from .motion import translate
 from .robot import ACTION_TOPIC, GOAL_TOPIC, SimRobot, stacking_intent
-from .tasks import BOX, TASKS, grasp_in
 
 
 def _arguments() -> argparse.Namespace:
     parser = argparse.ArgumentParser(
-        prog="python -m lira_cli.sim.robot",
+        prog="python -m lira_cli.robots",
         description="A simulated robot behind a Foxglove WebSocket server, for lira query --robot.",
     )
     parser.add_argument(

@@ -20,7 +20,7 @@ from tests.support import SAMPLES, Lira, learn_task
 
 pytest.importorskip("mujoco", reason="the physical robot needs mujoco (pip install lira-cli[sim])")
 
-from lira_cli.sim.physics.kinesthetic import demonstrate, plan
+from lira_cli.robots.physics.kinesthetic import demonstrate, plan
 
 TASK = TASKS["stacking"]
 

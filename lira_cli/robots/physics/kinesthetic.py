@@ -23,10 +23,10 @@ from typing import cast
 import numpy as np
 
 from ...geometry.transforms import FloatArray, pq_from_transforms
-from .. import Container, write_recording
-from ..conventions import franka_ros1
-from ..motion import SIM_RATE, Demonstrator, Timeline, translate
-from ..tasks import HOME, TASKS, Layout, Task
+from ...sim import Container, write_recording
+from ...sim.conventions import franka_ros1
+from ...sim.motion import SIM_RATE, Demonstrator, Timeline, translate
+from ...sim.tasks import HOME, TASKS, Layout, Task
 from .impedance import Gains
 from .robot import PhysicalPanda
 
@@ -51,9 +51,10 @@ class _Leading(Demonstrator):
         super().pick(name, grasp_in_object, object_width)
 
 
-def plan(task: Task, layout: Layout, seed: int, start: float) -> Timeline:
-    """What the teacher means to do: the task's path at :data:`SIM_RATE`, no sensor noise."""
-    teacher = _Leading(start, HOME, layout, np.random.default_rng(seed))
+def plan(task: Task, layout: Layout, seed: int, start: float, pace: float = 1.0) -> Timeline:
+    """What the teacher means to do: the task's path at :data:`SIM_RATE`, no sensor noise,
+    ``pace`` times as long as the robot would take (see :class:`~..motion.Demonstrator`)."""
+    teacher = _Leading(start, HOME, layout, np.random.default_rng(seed), pace=pace)
     teacher.hold(0.5)
     task.perform(teacher, layout)
     teacher.hold(1.0)
@@ -73,10 +74,11 @@ def _grip(panda: PhysicalPanda, target: FloatArray, velocity: FloatArray) -> Non
     panda.wrench = wrench
 
 
-def demonstrate(task: Task, layout: Layout, seed: int, start: float) -> Timeline:
-    """Lead the physical arm through ``task`` on ``layout``: what the arm, the fingers and the
-    boxes did, sampled at :data:`SIM_RATE` (``joints`` the arm's measured angles)."""
-    reference = plan(task, layout, seed, start)
+def demonstrate(task: Task, layout: Layout, seed: int, start: float, pace: float = 1.0) -> Timeline:
+    """Lead the physical arm through ``task`` on ``layout`` (at ``pace``, as :func:`plan`):
+    what the arm, the fingers and the boxes did, sampled at :data:`SIM_RATE` (``joints`` the
+    arm's measured angles)."""
+    reference = plan(task, layout, seed, start, pace)
     panda = PhysicalPanda(layout)
     panda.set_equilibrium(*_pq(reference.ee2base[0]))
     panda.run(SETTLE)  # settle at the first pose, under the controller
@@ -119,20 +121,22 @@ def _pq(transform: FloatArray) -> tuple[FloatArray, FloatArray]:
     return p[0], q[0]
 
 
-def record(path: Path, container: Container, seed: int = 2021, start: float = START) -> Timeline:
+def record(
+    path: Path, container: Container, seed: int = 2021, start: float = START, pace: float = 1.0
+) -> Timeline:
     """A kinesthetic demonstration of the user study's scenario 1 (the stacking sample's
-    layout), written to ``path`` as a lab records one: a ROS 1 bag (``bag``, ``bag-lz4``) of
-    franka_ros's topics, or a ROS 2 recording (``rosbag2``, ``mcap``) of the arm's TF and the
-    mocap topics."""
+    layout), led at ``pace`` (:func:`plan`), written to ``path`` as a lab records one: a ROS 1
+    bag (``bag``, ``bag-lz4``) of franka_ros's topics, or a ROS 2 recording (``rosbag2``,
+    ``mcap``) of the arm's TF and the mocap topics."""
     task = TASKS["stacking"]
-    timeline = demonstrate(task, task.demos[0], seed, start)
+    timeline = demonstrate(task, task.demos[0], seed, start, pace)
     messages = franka_ros1(timeline) if container.startswith("bag") else task.record(timeline)
     write_recording(path, messages, container)
     return timeline
 
 
 def main() -> None:
-    """``python -m lira_cli.sim.physics.kinesthetic OUT``: record a kinesthetic demonstration."""
+    """``python -m lira_cli.robots.physics.kinesthetic OUT``: record a kinesthetic demonstration."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument(
         "out", type=Path, help="the recording to write (.bag, .mcap, a rosbag2 folder)"
@@ -143,13 +147,20 @@ def main() -> None:
         help="default: from the name (.bag, .mcap, else rosbag2)",
     )
     parser.add_argument("--seed", type=int, default=2021, help="the teacher's hand (default 2021)")
+    parser.add_argument(
+        "--pace", type=float, default=1.0,
+        help="the hand takes this many times as long as the robot would (default 1; about 4.3 "
+        "for the paper's two-minute demonstrations)",
+    )  # fmt: skip
     args = parser.parse_args()
+    if args.pace <= 0:
+        parser.error(f"--pace {args.pace}: must be above 0")
     out: Path = args.out
     named = {".bag": "bag", ".mcap": "mcap"}.get(out.suffix, "rosbag2")
     container = cast("Container", args.container or named)
     if out.exists():
         parser.error(f"{out} exists; the recorders never overwrite: remove it or name another")
-    timeline = record(out, container, args.seed)
+    timeline = record(out, container, args.seed, pace=args.pace)
     seconds = float(timeline.times[-1] - timeline.times[0])
     print(f"{out}: a kinesthetic demonstration of {seconds:.1f} s ({container})")
 
