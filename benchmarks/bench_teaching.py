@@ -2,8 +2,8 @@
 kinesthetic baseline.
 
 1. A kinesthetic demonstration of scenario 1 is recorded on the physical arm
-   (:mod:`lira_cli.sim.physics.kinesthetic`) and ``lira learn`` reads it.
-2. For each feedback mode (push, move), on a fresh copy of that task, ``lira query
+   (:mod:`lira_cli.robots.physics.kinesthetic`) and ``lira learn`` reads it.
+2. For each feedback mode (label, push, move), on a fresh copy of that task, ``lira query
    --robot --execute`` (its own process) runs scenarios 2, 3 and 4 in a row against the
    simulated robot with ``--physics --franka`` (force noise 1 N, a bias), the scripted
    teacher meaning box 1 on 2, 3 on 4, 5 on 6 (``--put box_5``: box 5 where the
@@ -26,7 +26,7 @@ What the paper claims, measured in simulated time (the physics' clock):
   question); its time is the mean of ``--trials`` random runs. Beside it, the teacher's
   hands-on time: demonstrations and contact (lira), demonstrations (the baseline).
 
-Run: ``python benchmarks/bench_teaching.py [--modes push move] [--random 20]`` (needs
+Run: ``python benchmarks/bench_teaching.py [--modes label push move] [--random 20]`` (needs
 lira-cli[sim]; about a minute a scene).
 """
 
@@ -46,11 +46,11 @@ import numpy as np
 from lira_cli.geometry.transforms import FloatArray
 from lira_cli.model import load_model
 from lira_cli.query import QuerySettings, Scene, Session, project_goals
+from lira_cli.robots.hands import ScriptedTeacher
+from lira_cli.robots.physics.kinesthetic import record
+from lira_cli.robots.robot import FRANKA_TOPIC, SimRobot, stacking_intent
+from lira_cli.robots.serve import demonstrated_spot
 from lira_cli.sim import write_recording
-from lira_cli.sim.hands import ScriptedTeacher
-from lira_cli.sim.physics.kinesthetic import record
-from lira_cli.sim.robot import FRANKA_TOPIC, SimRobot, stacking_intent
-from lira_cli.sim.serve import demonstrated_spot
 from lira_cli.sim.tasks import BOX, TASKS, Layout, random_stacking
 from lira_cli.study.simulate import WRONG
 from lira_cli.study.teacher import TruthfulTeacher, meant_goal
@@ -62,6 +62,11 @@ LIRA = [sys.executable, "-m", "lira_cli"]
 #: controller holds some poses 6 mm off), the arm made compliant for a move, a yes after 2 s
 #: untouched.
 ANSWER_WAIT = 2.0
+#: The paper's kinesthetic demonstrations "took about two minutes each time" (s).
+PAPER_DEMO = 120.0
+#: A goal this close (m) to the teacher's is right: a task learned from a kinesthetic
+#: demonstration places a box where the teacher's hand put it then, a few mm off centre.
+RIGHT = 0.02
 FLAGS = [
     "--ee",
     FRANKA_TOPIC,
@@ -84,6 +89,7 @@ class Taught:
     seconds: float = 0.0
     questions: int = 0
     corrections: int = 0
+    waits: int = 0
     contact: list[float] | None = None
     wrong: list[str] | None = None
     left: list[str] | None = None
@@ -115,13 +121,62 @@ def placed(robot: SimRobot, layout: Layout, put: list[str]) -> tuple[list[str], 
     return wrong, left
 
 
+def judged(robot: SimRobot, layout: Layout, event: dict[str, Any], right: float) -> str:
+    """A label teacher's answer to ``event`` (an ``ask``), the arm at the proposal: yes when
+    it is where the teacher means, within ``right``: on top of the box meant for the box
+    carried, or, for a grasp, over the next box to carry (the first not yet moved)."""
+    goal = np.array(event["goal"]["position"])
+    meant = robot.meant()
+    if meant is not None:
+        return "yes" if np.linalg.norm(goal - meant) <= right else "no"
+    unmoved = [
+        top
+        for top in stacking_intent()
+        if np.linalg.norm(robot.objects[top][:3, 3] - layout[top][:3, 3]) < 0.01
+    ]
+    box = robot.objects[unmoved[0]][:3, 3] if unmoved else None
+    near = box is not None and np.linalg.norm(goal[:2] - box[:2]) <= right
+    return "yes" if near else "no"
+
+
+def query(task: Path, robot: SimRobot, mode: str, layout: Layout) -> tuple[int, list[str], str]:
+    """``lira query --robot`` on ``task`` against ``robot``: its exit code, its protocol
+    lines and its stderr; in label mode, each question answered as :func:`judged` says."""
+    command = [
+        *LIRA, "query", str(task), "--scene", robot.address, "--robot", robot.address,
+        "--execute", "--feedback", mode, "--protocol", "jsonl", *FLAGS,
+    ]  # fmt: skip
+    if mode != "label":
+        done = subprocess.run(
+            command, capture_output=True, text=True, stdin=subprocess.DEVNULL, check=False
+        )
+        return done.returncode, done.stdout.splitlines(), done.stderr
+    process = subprocess.Popen(
+        command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    assert process.stdin is not None
+    assert process.stdout is not None
+    said = []
+    for line in process.stdout:
+        said.append(line)
+        event = json.loads(line)
+        if event["event"] == "ask":
+            answer = judged(robot, layout, event, RIGHT)
+            process.stdin.write(json.dumps({"answer": answer}) + "\n")
+            process.stdin.flush()
+    process.stdin.close()
+    _, stderr = process.communicate()
+    return process.returncode, said, stderr
+
+
 def teach(task: Path, mode: str, scene: Taught, pictures: Path | None = None) -> None:
     """One scene of ``task`` taught live on the physical robot (the task file learns); its
     picture at the end in ``pictures``."""
     put = scene.put
+    hands = "none" if mode == "label" else mode
     teacher = ScriptedTeacher(
-        stacking_intent(), mode,  # type: ignore[arg-type]
-        spots={box: demonstrated_spot(box) for box in put}, right=0.02,
+        stacking_intent(), hands,  # type: ignore[arg-type]
+        spots={box: demonstrated_spot(box) for box in put}, right=RIGHT,
     )  # fmt: skip
     robot = SimRobot(
         scene.layout, teacher=teacher, franka=True, force_noise=1.0,
@@ -129,19 +184,17 @@ def teach(task: Path, mode: str, scene: Taught, pictures: Path | None = None) ->
     )  # fmt: skip
     try:
         started = robot.physical.panda.time
-        done = subprocess.run(
-            [*LIRA, "query", str(task), "--scene", robot.address, "--robot", robot.address,
-             "--execute", "--feedback", mode, "--protocol", "jsonl", *FLAGS],
-            capture_output=True, text=True, stdin=subprocess.DEVNULL, check=False,
-        )  # fmt: skip
+        code, lines, stderr = query(task, robot, mode, scene.layout)
         scene.seconds = robot.physical.panda.time - started
-        events = [json.loads(line) for line in done.stdout.splitlines()]
+        events = [json.loads(line) for line in lines]
         scene.questions = int(events[-1].get("questions") or 0) if events else 0
         scene.corrections = sum(e["event"] in ("push", "moved") for e in events)
+        # A yes on the arm is the hand's absence for --answer-wait; at the terminal, a word.
+        scene.waits = 0 if mode == "label" else scene.questions - scene.corrections
         scene.contact = [end - start for start, end, _ in robot.physical.contacts()]
         scene.wrong, scene.left = placed(robot, scene.layout, put)
-        scene.exit, scene.pace = done.returncode, robot.slowest
-        scene.error = done.stderr.strip().splitlines()[-1] if done.returncode else ""
+        scene.exit, scene.pace = code, robot.slowest
+        scene.error = stderr.strip().splitlines()[-1] if code else ""
         if pictures is not None:
             robot.picture(pictures / f"{mode}-{scene.name.replace(' ', '-')}.png")
     finally:
@@ -209,7 +262,7 @@ def baseline(
                 positions, _, available = project_goals(valid, poses[k], model.base_frame)
                 pick = rng.choice(np.flatnonzero(available))
                 wrong |= goal is None or float(np.linalg.norm(positions[pick] - goal)) > WRONG
-            total += scene.seconds - ANSWER_WAIT * (scene.questions - scene.corrections)
+            total += scene.seconds - ANSWER_WAIT * scene.waits
             if wrong:
                 total += demo_seconds
                 given = (*given, i)
@@ -233,7 +286,9 @@ def report(title: str, scenes: list[Taught]) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
-    parser.add_argument("--modes", nargs="+", default=["push", "move"], choices=["push", "move"])
+    parser.add_argument(
+        "--modes", nargs="+", default=["label", "push", "move"], choices=["label", "push", "move"]
+    )
     parser.add_argument(
         "--put", nargs="*", default=[], metavar="BOX",
         help="the teacher puts these where the demonstration put them in the base frame (a "
@@ -244,17 +299,26 @@ def main() -> None:
     parser.add_argument(
         "--pictures", type=Path, metavar="DIR", help="a PNG of each scene as it ended, here"
     )
+    parser.add_argument(
+        "--paper-pace", action="store_true",
+        help=f"also a demonstration led as slowly as the paper's ({PAPER_DEMO:.0f} s): the "
+        "same series, timed with it",
+    )  # fmt: skip
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        demo = folder / "demo.mcap"
-        timeline = record(demo, "mcap")
-        demo_seconds = float(timeline.times[-1] - timeline.times[0])
-        learned = folder / "task.json"
-        subprocess.run(
-            [*LIRA, "learn", str(demo), "-o", str(learned)], check=True, capture_output=True
-        )
+        demo, learned, demo_seconds = demonstrated(folder, "demo", 1.0)
         print(f"kinesthetic demonstration of scenario 1: {demo_seconds:.1f} s (simulated)")
+        demos = [demo_seconds]
+        if args.paper_pace:
+            pace = PAPER_DEMO / demo_seconds
+            _, slow, seconds = demonstrated(folder, "slow", pace)
+            same = taught(slow) == taught(learned)
+            print(
+                f"led {pace:.2f}x as slowly: {seconds:.1f} s, "
+                + ("the same task learned" if same else "ANOTHER TASK LEARNED: not timed")
+            )
+            demos += [seconds] if same else []
         rows = []
         series = [(mode, "user study", [Taught(n, TASK.scenes[n], args.put) for n in SCENARIOS])
                   for mode in args.modes]  # fmt: skip
@@ -273,27 +337,59 @@ def main() -> None:
                 teach(task, mode, scene, args.pictures)
             put = ", ".join(scenes[0].put) or "nothing"
             report(f"{mode}, {label}, the teacher putting {put} elsewhere:", scenes)
-            lira = demo_seconds + sum(s.seconds for s in scenes)
-            meaning = _meaning(scenes[0].put)
-            base, demos = baseline(demo, scenes, meaning, demo_seconds, args.trials, folder)
-            wrong = sum(len(s.wrong or []) for s in scenes)
-            contact = [c for s in scenes for c in s.contact or []]
-            hands = demo_seconds + sum(contact)
-            rows.append(
-                (mode, label, len(scenes), wrong, max(contact, default=0.0), lira, base, demos,
-                 hands)
-            )  # fmt: skip
+            for seconds in demos:
+                base, given = baseline(
+                    demo, scenes, _meaning(scenes[0].put), seconds, args.trials, folder
+                )
+                rows.append(Row(mode, label, scenes, seconds, base, given))
         print()
         print(
-            "mode | scenes | wrong reproductions | longest contact | lira (s) | baseline (s) | "
-            "lira / baseline | baseline demonstrations | teacher's hands on the arm: lira, "
-            "baseline (s)"
+            "mode | scenes | demonstration (s) | wrong reproductions | longest contact | "
+            "lira (s) | baseline (s) | lira / baseline | baseline demonstrations | teacher's "
+            "hands on the arm: lira, baseline (s)"
         )
-        for mode, label, n, wrong, longest, lira, base, demos, hands in rows:
-            print(
-                f"{mode} | {label} ({n}) | {wrong} | {longest:.1f} s | {lira:.0f} | {base:.0f} | "
-                f"{lira / base:.2f} | {demos:.2f} | {hands:.0f}, {demos * demo_seconds:.0f}"
-            )
+        for row in rows:
+            print(row)
+
+
+@dataclass
+class Row:
+    """One line of the table: a series taught, timed with a demonstration of ``demo`` s."""
+
+    mode: str
+    label: str
+    scenes: list[Taught]
+    demo: float
+    baseline: float
+    demos: float
+
+    def __str__(self) -> str:
+        lira = self.demo + sum(s.seconds for s in self.scenes)
+        wrong = sum(len(s.wrong or []) for s in self.scenes)
+        contact = [c for s in self.scenes for c in s.contact or []]
+        hands = self.demo + sum(contact)
+        return (
+            f"{self.mode} | {self.label} ({len(self.scenes)}) | {self.demo:.0f} | {wrong} | "
+            f"{max(contact, default=0.0):.1f} s | {lira:.0f} | {self.baseline:.0f} | "
+            f"{lira / self.baseline:.2f} | {self.demos:.2f} | {hands:.0f}, "
+            f"{self.demos * self.demo:.0f}"
+        )
+
+
+def demonstrated(folder: Path, name: str, pace: float) -> tuple[Path, Path, float]:
+    """A kinesthetic demonstration of scenario 1 led at ``pace``, and the task learned from
+    it: the recording, the task file, the demonstration's length (s)."""
+    demo = folder / f"{name}.mcap"
+    timeline = record(demo, "mcap", pace=pace)
+    learned = folder / f"{name}.json"
+    subprocess.run([*LIRA, "learn", str(demo), "-o", str(learned)], check=True, capture_output=True)
+    return demo, learned, float(timeline.times[-1] - timeline.times[0])
+
+
+def taught(task: Path) -> list[tuple[str, list[list[str]]]]:
+    """What a task learned, as a query uses it: each segment's action and valid candidates."""
+    model = load_model(task)
+    return [(s.action_at_end, sorted(c.frames for c in s.valid())) for s in model.segments]
 
 
 if __name__ == "__main__":

@@ -43,6 +43,8 @@ from .hands import Hand
 GOAL_TOPIC = "/cartesian_impedance_example_controller/equilibrium_pose"
 ACTION_TOPIC = "/lira/action"
 FRANKA_TOPIC = "/franka_state_controller/franka_states"
+#: How often (Hz) the FrankaState goes out: franka_state_controller's default ``publish_rate``.
+FRANKA_RATE = 30.0
 #: The gripper closes and opens at this speed (m/s).
 FINGER_SPEED = 0.1
 #: Pushing the arm 1 m away from its equilibrium takes this force (N/m): the controller's stiffness.
@@ -72,7 +74,8 @@ class SimRobot:
         objects: Object frames (top centre) in the base frame.
         port: The server's port (0: any free one; see :attr:`address`).
         ros: 1 (ros1 encoding, ros1msg schemas) or 2 (cdr, ros2msg).
-        franka: Also publish a franka_ros FrankaState on ``/franka_state_controller/franka_states``.
+        franka: Also publish a franka_ros FrankaState on ``/franka_state_controller/franka_states``
+            (at :data:`FRANKA_RATE`).
         teacher: Who pushes or moves the arm, if anyone.
         speed: How fast (m/s) the arm follows a goal.
         rate: Control and publishing rate (Hz).
@@ -167,6 +170,7 @@ class SimRobot:
         #: The lowest real-time factor of any second so far.
         self.slowest = 1.0
         self._ticks = 0
+        self._franka_slot = -1
         self._clock = 0.0
         self._thread: threading.Thread | None = None
         if realtime:
@@ -390,7 +394,9 @@ class SimRobot:
         names = ["panda_finger_joint1", "panda_finger_joint2"]
         fingers = {"position": [arm.width / 2] * 2, "velocity": [0.0] * 2, "effort": [0.0] * 2}
         out.append(("/joint_states", {"header": _header(t, ""), "name": names, **fingers}))
-        if self.franka:
+        slot = int(t * FRANKA_RATE)  # at franka_state_controller's rate
+        if self.franka and slot != self._franka_slot:
+            self._franka_slot = slot
             force = arm.force
             if self.physical is None:  # the physical arm's estimate has its own bias and noise
                 force = force + self.force_bias
