@@ -16,7 +16,6 @@ moves the arm. Being a Foxglove server, it can be watched in Foxglove itself.
 
 from __future__ import annotations
 
-import importlib
 import threading
 import time
 from pathlib import Path
@@ -26,23 +25,17 @@ import numpy as np
 
 from ..geometry.transforms import (
     FloatArray,
-    invert_transforms,
     normalize_quaternions,
-    pq_from_transforms,
     transforms_from_pq,
 )
-from ..recording.typesys import SCHEMA_FORMATS, codec_for
-from ..sim.conventions import BASE_IN_WORLD, transform_fields
-from ..sim.franka_msgs import ERRORS, FRANKA_STATE, ROS1_TYPES
-from ..sim.motion import OPEN_WIDTH
-from ..sim.tasks import BOX, HOME, TASKS
-from ..writing.typesys import TypeRegistry
+from ..sim.tasks import HOME, TASKS
 from .arm import Arm
 from .hands import Hand
+from .server import RobotServer
+from .topics import FRANKA_TOPIC, Message, messages
 
 GOAL_TOPIC = "/cartesian_impedance_example_controller/equilibrium_pose"
 ACTION_TOPIC = "/lira/action"
-FRANKA_TOPIC = "/franka_state_controller/franka_states"
 #: How often (Hz) the FrankaState goes out: franka_state_controller's default ``publish_rate``.
 FRANKA_RATE = 30.0
 #: The gripper closes and opens at this speed (m/s).
@@ -53,18 +46,6 @@ STIFFNESS = 500.0
 BEHIND = 0.1
 #: The stamp (epoch seconds) of simulated time 0 of a robot stepped by ``run_for``.
 START_STAMP = 1_767_225_600.0
-
-
-def _pq_fields(p: FloatArray, q: FloatArray) -> dict[str, Any]:
-    return {
-        "position": dict(zip("xyz", map(float, p), strict=True)),
-        "orientation": dict(zip("xyzw", map(float, q), strict=True)),
-    }
-
-
-def _header(t: float, frame: str) -> dict[str, Any]:
-    ns = round(t * 1e9)
-    return {"stamp": {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}, "frame_id": frame}
 
 
 class SimRobot:
@@ -121,16 +102,7 @@ class SimRobot:
         self.lock = threading.Lock()
         if teacher is not None:
             teacher.dt = self.dt
-        custom = (
-            dict(ROS1_TYPES)
-            if ros == 1
-            else {"franka_msgs/Errors": ERRORS, "franka_msgs/FrankaState": FRANKA_STATE}
-        )
-        self.registry = TypeRegistry(ros, custom)
-        self.encoding = "ros1" if ros == 1 else "cdr"
-        self._decoders: dict[int, tuple[str, Any]] = {}
         self._held: FloatArray | None = None
-        self._grasped_at = np.full(3, np.nan)
         self.physical: Any = None
         if physics:
             from .physics.arm import PhysicalArm  # noqa: PLC0415 - mujoco only when asked for
@@ -141,27 +113,16 @@ class SimRobot:
             self.arm.ee, self.arm.width, self.objects, self.arm.force = self.physical.state(
                 self.objects
             )
-        foxglove = importlib.import_module("foxglove")
-        websocket = importlib.import_module("foxglove.websocket")
-        self.context = foxglove.Context()
-        self.server = foxglove.start_server(
-            name="lira simulated robot",
-            host=host,
-            port=port,
-            context=self.context,
-            capabilities=[websocket.Capability.ClientPublish],
-            supported_encodings=[self.encoding],
-            server_listener=self,
-        )
+        self.server = RobotServer(ros, host, port, self._received)
+        self.context, self.channels = self.server.context, self.server.channels
         self._address = f"ws://127.0.0.1:{self.server.port}"
-        self.channels: dict[str, tuple[Any, str]] = {}
         for name in self.objects:
-            self._channel(f"/vrpn_mocap/{name}/pose", "geometry_msgs/PoseStamped")
-        self._channel("/tf", "tf2_msgs/TFMessage")
-        self._channel("/tf_static", "tf2_msgs/TFMessage")
-        self._channel("/joint_states", "sensor_msgs/JointState")
+            self.server.channel(f"/vrpn_mocap/{name}/pose", "geometry_msgs/PoseStamped")
+        self.server.channel("/tf", "tf2_msgs/TFMessage")
+        self.server.channel("/tf_static", "tf2_msgs/TFMessage")
+        self.server.channel("/joint_states", "sensor_msgs/JointState")
         if franka:
-            self._channel(FRANKA_TOPIC, "franka_msgs/FrankaState")
+            self.server.channel(FRANKA_TOPIC, "franka_msgs/FrankaState")
         #: The physical arm drawn for Foxglove (:mod:`.physics.scene`).
         self.scene = self.physical.scene(self.context, "panda_link0") if physics else None
         self._running = True
@@ -182,49 +143,12 @@ class SimRobot:
         """``ws://127.0.0.1:PORT`` (also once the server is stopped)."""
         return self._address
 
-    def _channel(self, topic: str, msgtype: str) -> None:
-        foxglove = importlib.import_module("foxglove")
-        text, _ = self.registry.definition(msgtype)
-        name = self.registry.fullname(msgtype) if self.ros == 2 else msgtype
-        schema = foxglove.Schema(
-            name=name, encoding="ros2msg" if self.ros == 2 else "ros1msg", data=text.encode()
-        )
-        channel = foxglove.Channel(
-            topic, schema=schema, message_encoding=self.encoding, context=self.context
-        )
-        self.channels[topic] = (channel, msgtype)
-
     def publish(self, topic: str, fields: dict[str, Any]) -> None:
         """Publish one message (nested fields) on a topic of the robot."""
-        channel, msgtype = self.channels[topic]
-        channel.log(self.registry.serialize(msgtype, fields))
+        self.server.publish(topic, fields)
 
-    # --- the ServerListener protocol: what lira publishes ------------------------------
-
-    def on_client_advertise(self, client: Any, channel: Any) -> None:
-        """Build the decoder of a topic lira advertises."""
-        text = (channel.schema or b"").decode()
-        fmt = SCHEMA_FORMATS.get(channel.schema_encoding or "", "")
-        codec, _ = codec_for(channel.encoding, channel.schema_name, fmt, text)
-        self._decoders[channel.id] = (channel.topic, codec.decode)
-
-    def on_subscribe(self, client: Any, channel: Any) -> None:
-        """Nothing to do: every topic is published all the time."""
-
-    def on_unsubscribe(self, client: Any, channel: Any) -> None:
-        """Nothing to do."""
-
-    def on_client_unadvertise(self, client: Any, client_channel_id: int) -> None:
-        """Forget a topic lira no longer publishes."""
-        self._decoders.pop(client_channel_id, None)
-
-    def on_message_data(self, client: Any, client_channel_id: int, data: bytes) -> None:
+    def _received(self, msg: Any) -> None:
         """A goal or an action from lira."""
-        entry = self._decoders.get(client_channel_id)
-        if entry is None:
-            return
-        _topic, decode = entry
-        msg = decode(data)
         with self.lock:
             if hasattr(msg, "data"):
                 self._act(str(msg.data))
@@ -240,25 +164,9 @@ class SimRobot:
                     self.physical.goal(goal)
 
     def _act(self, action: str) -> None:
-        arm = self.arm
-        arm.actions.append(action)
+        self.arm.act(action, self.objects)
         if self.physical is not None:
             self.physical.act(action)
-        if action == "grasp":
-            nearest = min(
-                self.objects,
-                key=lambda n: float(np.linalg.norm(self.objects[n][:3, 3] - arm.ee[:3, 3])),
-            )
-            if np.linalg.norm(self.objects[nearest][:3, 3] - arm.ee[:3, 3]) < 0.04:
-                arm.carried = nearest
-                self._grasped_at = (arm.goal if arm.goal is not None else arm.ee)[:3, 3].copy()
-                arm.carried_in_ee = invert_transforms(arm.ee[np.newaxis])[0] @ self.objects[nearest]
-                arm.target_width = BOX
-            else:
-                arm.target_width = 0.0
-        elif action == "release":
-            arm.carried = None
-            arm.target_width = OPEN_WIDTH
 
     # --- the control loop -------------------------------------------------------------
 
@@ -309,7 +217,7 @@ class SimRobot:
     def _teacher_goal(self) -> FloatArray | None:
         """The goal the teacher judges: not where the arm grasped."""
         goal = self.arm.goal[:3, 3] if self.arm.goal is not None else None
-        return None if goal is None or np.allclose(goal, self._grasped_at) else goal
+        return None if goal is None or np.allclose(goal, self.arm.grasped_at) else goal
 
     def _physical_step(self, now: float) -> None:
         arm, physical = self.arm, self.physical
@@ -327,15 +235,7 @@ class SimRobot:
             self._physical_step(now)
             return
         arm = self.arm
-        if arm.goal is not None:
-            step = arm.goal[:3, 3] - arm.equilibrium[:3, 3]
-            distance = float(np.linalg.norm(step))
-            arm.equilibrium[:3, :3] = arm.goal[:3, :3]
-            if distance > 1e-12:
-                arm.equilibrium[:3, 3] += step * min(1.0, self.speed * self.dt / distance)
-        at_rest = arm.goal is None or bool(
-            np.linalg.norm(arm.goal[:3, 3] - arm.equilibrium[:3, 3]) < 1e-4
-        )
+        at_rest = arm.follow(self.speed * self.dt)
         arm.ee = arm.equilibrium.copy()
         arm.force = np.zeros(3)
         if self.teacher is not None:
@@ -358,8 +258,7 @@ class SimRobot:
         if arm.carried is not None:
             self.objects[arm.carried] = arm.ee @ arm.carried_in_ee
             arm.force = arm.force + np.array([0.0, 0.0, -self.load_weight])
-        change = arm.target_width - arm.width
-        arm.width += float(np.clip(change, -FINGER_SPEED * self.dt, FINGER_SPEED * self.dt))
+        arm.close(FINGER_SPEED * self.dt)
 
     def _noisy(self, transform: FloatArray) -> FloatArray:
         if not self.jitter:
@@ -368,55 +267,23 @@ class SimRobot:
         out[:3, 3] += self.rng.normal(0.0, self.jitter, 3)
         return np.asarray(out, dtype=np.float64)
 
-    def _messages(self, t: float, tick: int) -> list[tuple[str, dict[str, Any]]]:
-        arm = self.arm
-        out: list[tuple[str, dict[str, Any]]] = []
-        ee = self._noisy(arm.ee)
-        # Every pose of this period turned into position and quaternion at once (a call a
-        # pose took a fifth of the physical robot's time).
-        worlds = [BASE_IN_WORLD @ self._noisy(transform) for transform in self.objects.values()]
-        p, q = pq_from_transforms(np.stack([*worlds, ee]))
-        for i, name in enumerate(self.objects):
-            fields = {"header": _header(t, "world"), "pose": _pq_fields(p[i], q[i])}
-            out.append((f"/vrpn_mocap/{name}/pose", fields))
-        tcp = _pq_fields(p[-1], q[-1])
-        transform = {"translation": tcp["position"], "rotation": tcp["orientation"]}
-        tf = {"header": _header(t, "panda_link0"), "child_frame_id": "panda_hand_tcp",
-              "transform": transform}  # fmt: skip
-        out.append(("/tf", {"transforms": [tf]}))
-        if tick % 20 == 0:  # as a latched topic: late subscribers get it soon
-            out.append(
-                (
-                    "/tf_static",
-                    {"transforms": [transform_fields(t, "world", "panda_link0", BASE_IN_WORLD)]},
-                )
-            )
-        names = ["panda_finger_joint1", "panda_finger_joint2"]
-        fingers = {"position": [arm.width / 2] * 2, "velocity": [0.0] * 2, "effort": [0.0] * 2}
-        out.append(("/joint_states", {"header": _header(t, ""), "name": names, **fingers}))
-        slot = int(t * FRANKA_RATE)  # at franka_state_controller's rate
-        if self.franka and slot != self._franka_slot:
-            self._franka_slot = slot
-            force = arm.force
-            if self.physical is None:  # the physical arm's estimate has its own bias and noise
-                force = force + self.force_bias
-                if self.force_noise:
-                    force = force + self.rng.normal(0.0, self.force_noise, 3)
-            o_t_ee = ee.T.reshape(-1).tolist()
-            out.append(
-                (
-                    FRANKA_TOPIC,
-                    {
-                        "header": _header(t, ""),
-                        "O_T_EE": o_t_ee,
-                        "O_T_EE_d": o_t_ee,
-                        "O_F_ext_hat_K": [*map(float, force), 0.0, 0.0, 0.0],
-                        "robot_mode": 2,
-                        **(self.physical.joints() if self.physical is not None else {}),
-                    },
-                )
-            )
-        return out
+    def _messages(self, t: float, tick: int) -> list[Message]:
+        objects = {name: self._noisy(transform) for name, transform in self.objects.items()}
+        return messages(t, tick, self._noisy(self.arm.ee), objects, self.arm.width, self._state(t))
+
+    def _state(self, t: float) -> dict[str, Any] | None:
+        """The FrankaState's force and joints, if one is due at ``t`` (at :data:`FRANKA_RATE`)."""
+        slot = int(t * FRANKA_RATE)
+        if not self.franka or slot == self._franka_slot:
+            return None
+        self._franka_slot = slot
+        force = self.arm.force
+        if self.physical is None:  # the physical arm's estimate has its own bias and noise
+            force = force + self.force_bias
+            if self.force_noise:
+                force = force + self.rng.normal(0.0, self.force_noise, 3)
+        joints = self.physical.joints() if self.physical is not None else {}
+        return {"O_F_ext_hat_K": [*map(float, force), 0.0, 0.0, 0.0], **joints}
 
     def stop(self) -> None:
         """Stop the loop and the server (a client sees the connection close)."""

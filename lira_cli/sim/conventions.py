@@ -42,23 +42,29 @@ def _stamp(t: float) -> dict[str, int]:
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
-def _header(t: float, frame_id: str) -> dict[str, Any]:
+def header(t: float, frame_id: str) -> dict[str, Any]:
+    """A ``std_msgs/Header`` (as fields) stamped ``t`` (epoch s)."""
     return {"stamp": _stamp(t), "frame_id": frame_id}
+
+
+def pq_fields(p: FloatArray, q: FloatArray) -> dict[str, Any]:
+    """A ``geometry_msgs/Pose`` (as fields) at ``p``, turned by the quaternion ``q`` (xyzw)."""
+    return {
+        "position": dict(zip("xyz", map(float, p), strict=True)),
+        "orientation": dict(zip("xyzw", map(float, q), strict=True)),
+    }
 
 
 def _pose_fields(transform: FloatArray) -> dict[str, Any]:
     p, q = pq_from_transforms(transform[np.newaxis])
-    return {
-        "position": dict(zip("xyz", map(float, p[0]), strict=True)),
-        "orientation": dict(zip("xyzw", map(float, q[0]), strict=True)),
-    }
+    return pq_fields(p[0], q[0])
 
 
 def transform_fields(t: float, parent: str, child: str, transform: FloatArray) -> dict[str, Any]:
     """A ``geometry_msgs/TransformStamped`` (as fields) of ``child`` in ``parent`` at ``t``."""
     fields = _pose_fields(transform)
     return {
-        "header": _header(t, parent),
+        "header": header(t, parent),
         "child_frame_id": child,
         "transform": {"translation": fields["position"], "rotation": fields["orientation"]},
     }
@@ -99,7 +105,7 @@ def _joint_state(t: float, arm: str, width: float, with_arm: bool) -> dict[str, 
     names += [f"{arm}_finger_joint1", f"{arm}_finger_joint2"]
     positions += [width / 2, width / 2]
     return {
-        "header": _header(t, ""),
+        "header": header(t, ""),
         "name": names,
         "position": positions,
         "velocity": [0.0] * len(names),
@@ -130,7 +136,7 @@ def franka_ros1(
                 "franka_msgs/FrankaState",
                 _ns(t),
                 {
-                    "header": _header(t, ""),
+                    "header": header(t, ""),
                     "q": _joint_angles(t)
                     if timeline.joints is None
                     else timeline.joints[i].tolist(),
@@ -169,7 +175,7 @@ def franka_ros1(
                     f"/vrpn_client_node/{name}/pose",
                     "geometry_msgs/PoseStamped",
                     _ns(t),
-                    {"header": _header(t, "world"), "pose": _pose_fields(BASE_IN_WORLD @ poses[i])},
+                    {"header": header(t, "world"), "pose": _pose_fields(BASE_IN_WORLD @ poses[i])},
                 )
             )
     return sorted(msgs, key=lambda m: m[2])
@@ -232,7 +238,7 @@ def ros2_tf(
                         "geometry_msgs/PoseStamped",
                         _ns(t),
                         {
-                            "header": _header(t, "world"),
+                            "header": header(t, "world"),
                             "pose": _pose_fields(BASE_IN_WORLD @ poses[i]),
                         },
                     )

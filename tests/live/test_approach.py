@@ -17,7 +17,7 @@ class Heard:
 
     def __init__(self, robot: SimRobot) -> None:
         self.goals: list[np.ndarray] = []
-        original = robot.on_message_data
+        original = robot.server.on_message_data
 
         def listen(client: object, channel: int, data: bytes) -> None:
             original(client, channel, data)
@@ -27,7 +27,7 @@ class Heard:
             ):
                 self.goals.append(goal[:3, 3].copy())
 
-        robot.on_message_data = listen  # type: ignore[method-assign,assignment]
+        robot.server.on_message_data = listen  # type: ignore[method-assign,assignment]
 
 
 def test_with_approach_the_arm_goes_up_over_and_down_to_each_goal(

@@ -34,6 +34,8 @@ from .robot import PhysicalPanda
 GRIP = (2000.0, 60.0, 20.0, 1.5)
 #: Below this height (m) the hand lifts the arm straight up before it moves on.
 LOW = 0.15
+#: How far (m) the plan's fingers move before the teacher presses the gripper's button.
+PRESS = 0.002
 #: Seconds the arm settles at its first pose before the teacher takes it.
 SETTLE = 1.0
 #: When the recording starts (epoch s): 2026-01-01, as the sample data's.
@@ -87,16 +89,23 @@ def demonstrate(task: Task, layout: Layout, seed: int, start: float, pace: float
     panda.controller.stiffness = np.zeros((6, 6))
     steps = round(1.0 / (SIM_RATE * panda.model.opt.timestep))
     width = reference.width
+    widest = narrowest = float(width[0])
     ee, widths, joints = [], [], []
     objects: dict[str, list[FloatArray]] = {name: [] for name in layout}
     for i in range(len(reference.times)):
-        # The teacher presses the gripper's buttons as the plan's fingers start to close
-        # (by a millimetre over 50 ms) or to open.
-        change = width[i] - width[max(i - 10, 0)]
-        if change < -1e-3 and panda.finger_force is None:
-            panda.grasp(20.0)
-        elif change > 1e-3 and panda.finger_force is not None:
-            panda.move(0.08)
+        # The teacher presses the gripper's buttons as the plan's fingers have started to
+        # close or to open (by PRESS from the widest or narrowest since the last press;
+        # the plan's widths have 0.1 mm of noise), at any pace.
+        if panda.finger_force is None:
+            widest = max(widest, width[i])
+            if width[i] < widest - PRESS:
+                panda.grasp(20.0)
+                narrowest = width[i]
+        else:
+            narrowest = min(narrowest, width[i])
+            if width[i] > narrowest + PRESS:
+                panda.move(0.08)
+                widest = width[i]
         j = min(i + 1, len(reference.times) - 1)
         velocity = (reference.ee2base[j, :3, 3] - reference.ee2base[i, :3, 3]) * SIM_RATE
         for _ in range(steps):
