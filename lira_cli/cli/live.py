@@ -8,7 +8,7 @@ is wrapped in :class:`~.robotic.Robotic`.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -16,7 +16,7 @@ import typer
 
 from ..errors import UsageError
 from ..live.connection import Connected, LiveRun, scene_of
-from ..live.settings import Compliance
+from ..live.settings import Compliance, FeelSettings, RobotSettings
 from .options import check_numbers, given
 from .output import note_line
 
@@ -142,9 +142,59 @@ AnswerWaitOption = Annotated[
     ),
 ]
 
-_FEEL = ("push_distance", "push_force", "push_time", "reach_tolerance", "move_rest", "answer_wait")
-_COUNTED = ("wait", "motion_timeout", "event_timeout", "workspace_margin")
-_ROBOT = ("goal_topic", "action_topic", *_COUNTED, "approach", "compliance")
+
+@dataclass(frozen=True)
+class LiveFlags:
+    """The live flags of a query as given (None: not given, the setting's default)."""
+
+    robot: str | None = None
+    execute: bool = False
+    goal_topic: str | None = None
+    action_topic: str | None = None
+    wait: float | None = None
+    motion_timeout: float | None = None
+    event_timeout: float | None = None
+    workspace_margin: float | None = None
+    approach: float | None = None
+    compliance: Compliance | None = None
+    push_distance: float | None = None
+    push_force: float | None = None
+    push_time: float | None = None
+    reach_tolerance: float | None = None
+    move_rest: float | None = None
+    answer_wait: float | None = None
+
+    def check(self) -> None:
+        """Refuse numbers out of range (one line naming the flag)."""
+        positive = {
+            "--push-distance": self.push_distance, "--push-force": self.push_force,
+            "--push-time": self.push_time, "--reach-tolerance": self.reach_tolerance,
+            "--move-rest": self.move_rest, "--answer-wait": self.answer_wait,
+            "--wait": self.wait, "--motion-timeout": self.motion_timeout,
+            "--event-timeout": self.event_timeout, "--workspace-margin": self.workspace_margin,
+        }  # fmt: skip
+        check_numbers(positive=positive, non_negative={"--approach": self.approach})
+
+    def settings(self) -> RobotSettings:
+        """The robot's settings, the feel's among them."""
+        from ..live.settings import RobotSettings
+
+        feel = FeelSettings(
+            **given(
+                push_distance=self.push_distance, push_force=self.push_force,
+                push_time=self.push_time, reach_tolerance=self.reach_tolerance,
+                move_rest=self.move_rest, answer_wait=self.answer_wait,
+            )
+        )  # fmt: skip
+        robot = RobotSettings(
+            **given(
+                goal_topic=self.goal_topic, action_topic=self.action_topic, wait=self.wait,
+                motion_timeout=self.motion_timeout, event_timeout=self.event_timeout,
+                workspace_margin=self.workspace_margin, approach=self.approach,
+                compliance=self.compliance,
+            )
+        )  # fmt: skip
+        return replace(robot, feel=feel)
 
 
 def ws_address(scene: Path | str | None) -> str | None:
@@ -158,21 +208,18 @@ def ws_address(scene: Path | str | None) -> str | None:
     return None
 
 
-def live_run(scene: Path, flags: dict[str, Any]) -> LiveRun | None:
-    """The live part of a query from its flags (``locals()`` of the command); None for a file scene.
+def live_run(scene: Path, flags: LiveFlags) -> LiveRun | None:
+    """The live part of a query from its flags; None for a file scene.
 
     Raises:
         UsageError: A robot without ``--execute``, a robot with a scene file, a bad number.
     """
-    from ..live.settings import FeelSettings, RobotSettings
-
-    address, robot = ws_address(scene), flags.get("robot")
-    numbers = {f"--{k.replace('_', '-')}": flags.get(k) for k in (*_FEEL, *_COUNTED)}
-    check_numbers(positive=numbers, non_negative={"--approach": flags.get("approach")})
+    address, robot = ws_address(scene), flags.robot
+    flags.check()
     if robot is not None and ws_address(robot) is None:
         msg = f"--robot {robot}: give the robot's Foxglove bridge as ws://HOST:PORT"
         raise UsageError(msg)
-    if robot is not None and not flags.get("execute"):
+    if robot is not None and not flags.execute:
         msg = "--robot moves the arm: add --execute to let lira publish goals and actions (nothing is published without it); --scene ws://HOST:PORT alone reads the scene without moving anything"
         raise UsageError(msg)
     if address is None:
@@ -180,9 +227,7 @@ def live_run(scene: Path, flags: dict[str, Any]) -> LiveRun | None:
             msg = "--robot reads the scene of every segment live: give --scene ws://HOST:PORT (the robot's bridge, or the one serving the frames)"
             raise UsageError(msg)
         return None
-    feel = FeelSettings(**given(**{k: flags.get(k) for k in _FEEL}))
-    settings = replace(RobotSettings(**given(**{k: flags.get(k) for k in _ROBOT})), feel=feel)
-    return LiveRun(address, ws_address(robot) if robot else None, settings)
+    return LiveRun(address, ws_address(robot) if robot else None, flags.settings())
 
 
 def live_scene(
@@ -209,6 +254,7 @@ def robotic(front: FrontEnd, connected: Connected, model: TaskModel, mode: Feedb
 __all__ = [
     "LIVE",
     "Connected",
+    "LiveFlags",
     "LiveRun",
     "live_run",
     "live_scene",

@@ -5,13 +5,12 @@ from __future__ import annotations
 import dataclasses
 import gc
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from ..errors import LiraError, UsageError
+from ..errors import LiraError
 from ..model.kinds import Feedback
 from . import live as lv
 from .options import (
@@ -26,66 +25,15 @@ from .options import (
     Protocol,
     TaskArgument,
     check_numbers,
-    check_output,
     given,
     grouping_option,
-    refuse_a_foreign_plan,
-    refuse_to_replace,
     role_spec,
 )
 from .output import note_line, said_before_start, warning_line
+from .query_run import QueryRun
 
 if TYPE_CHECKING:
-    from ..demo.roles import RoleSpec
     from ..query import QuerySettings
-
-
-@dataclass(frozen=True)
-class QueryRun:
-    """What a query reads, where it writes and how it asks: every flag but the settings."""
-
-    task: Path
-    scene: Path
-    at: float | None
-    spec: RoleSpec
-    protocol: Protocol
-    show_map: bool
-    out: Path | None
-    dry_run: bool
-    plan: Path | None
-    view: bool
-    view_port: int
-    force: bool
-    view_linger: float | None = None
-    live: lv.LiveRun | None = None
-
-    def check(self) -> None:
-        """Refuse outputs over inputs, foreign files and channels taken, before anything is read."""
-        if not self.dry_run:
-            check_output(
-                self.out or self.task, "--out" if self.out else "the task file", [self.scene]
-            )
-        if self.plan is not None:
-            check_output(
-                self.plan, "--plan", [self.scene, self.task, *([self.out] if self.out else [])]
-            )
-        if STDOUT in (self.task, self.scene):
-            msg = "lira query reads the teacher's answers on standard input: give the task and the scene as files, not -"
-            raise UsageError(msg)
-        if self.protocol == "jsonl" and STDOUT in (self.out, self.plan):
-            msg = "--protocol jsonl writes its events on standard output: give --out and --plan a file, not -"
-            raise UsageError(msg)
-        if not self.force:
-            out = self.out
-            if (
-                out is not None
-                and out != STDOUT
-                and out.is_file()
-                and out.resolve() != self.task.resolve()
-            ):
-                refuse_to_replace(out, "--out")
-            if self.plan is not None and self.plan != STDOUT and self.plan.is_file():
-                refuse_a_foreign_plan(self.plan)
 
 
 def query(
@@ -217,7 +165,13 @@ def query(
     answer_wait: lv.AnswerWaitOption = None,
 ) -> None:
     """Resolve the task's goals in a new scene, asking the teacher where they are ambiguous."""
-    flags = dict(locals())
+    flags = lv.LiveFlags(
+        robot=robot, execute=execute, goal_topic=goal_topic, action_topic=action_topic,
+        wait=wait, motion_timeout=motion_timeout, event_timeout=event_timeout,
+        workspace_margin=workspace_margin, approach=approach, compliance=compliance,
+        push_distance=push_distance, push_force=push_force, push_time=push_time,
+        reach_tolerance=reach_tolerance, move_rest=move_rest, answer_wait=answer_wait,
+    )  # fmt: skip
     run = QueryRun(
         task, scene, at, role_spec(ee, None, frame, base), protocol, not no_map,
         out, dry_run, plan, view, view_port, force, view_linger,
