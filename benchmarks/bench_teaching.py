@@ -165,8 +165,9 @@ def query(task: Path, robot: SimRobot, mode: str, layout: Layout) -> tuple[int, 
             process.stdin.write(json.dumps({"answer": answer}) + "\n")
             process.stdin.flush()
     process.stdin.close()
-    _, stderr = process.communicate()
-    return process.returncode, said, stderr
+    assert process.stderr is not None
+    stderr = process.stderr.read()
+    return process.wait(), said, stderr
 
 
 def teach(task: Path, mode: str, scene: Taught, pictures: Path | None = None) -> None:
