@@ -91,6 +91,8 @@ class Taught:
     corrections: int = 0
     waits: int = 0
     contact: list[float] | None = None
+    #: Each contact's largest and median hand force (N).
+    forces: list[tuple[float, float]] | None = None
     wrong: list[str] | None = None
     left: list[str] | None = None
     exit: int = 0
@@ -192,7 +194,13 @@ def teach(task: Path, mode: str, scene: Taught, pictures: Path | None = None) ->
         scene.corrections = sum(e["event"] in ("push", "moved") for e in events)
         # A yes on the arm is the hand's absence for --answer-wait; at the terminal, a word.
         scene.waits = 0 if mode == "label" else scene.questions - scene.corrections
-        scene.contact = [end - start for start, end, _ in robot.physical.contacts()]
+        contacts = robot.physical.contacts()
+        scene.contact = [end - start for start, end, _ in contacts]
+        hand = np.array(robot.physical.hand).reshape(-1, 2)
+        scene.forces = [
+            (peak, float(np.median(hand[(hand[:, 0] >= start) & (hand[:, 0] < end), 1])))
+            for start, end, peak in contacts
+        ]
         scene.wrong, scene.left = placed(robot, scene.layout, put)
         scene.exit, scene.pace = code, robot.slowest
         scene.error = stderr.strip().splitlines()[-1] if code else ""
@@ -275,10 +283,16 @@ def baseline(
 def report(title: str, scenes: list[Taught]) -> None:
     print(title)
     for s in scenes:
-        contact = ", ".join(f"{c:.1f}" for c in s.contact or []) or "none"
+        contact = (
+            ", ".join(
+                f"{c:.1f} s, {peak:.0f} N at most, {median:.1f} N median"
+                for c, (peak, median) in zip(s.contact or [], s.forces or [], strict=True)
+            )
+            or "none"
+        )
         print(
             f"  {s.name}: exit {s.exit}, {s.questions} questions, {s.corrections} corrections "
-            f"(contact {contact} s), {s.seconds:.0f} s, slowest {s.pace:.2f}x real time"
+            f"(contact: {contact}), {s.seconds:.0f} s, slowest {s.pace:.2f}x real time"
             + (f", wrongly placed: {', '.join(s.wrong)}" if s.wrong else "")
             + (f", not placed: {', '.join(s.left)}" if s.left else "")
             + (f" ({s.error})" if s.error else "")

@@ -63,6 +63,16 @@ def _fix_for(reason: str) -> str:
     return "see the bridge's log for why"
 
 
+def _refusal(url: str, text: str, ours: dict[str, int]) -> str | None:
+    """What a server's error ``text`` says of lira's own channels (``ours``: topic to channel
+    id), when it names one."""
+    for topic, channel in ours.items():
+        named = re.search(rf"(?<![\w/]){re.escape(topic)}(?![\w/])", text)
+        if named or re.search(rf"\bchannel {channel}\b", text, re.IGNORECASE):
+            return f"{url}: the bridge refused lira's topic {topic}: {text}; {_fix_for(text)}; nothing was sent to the arm on it"
+    return None
+
+
 class LiveError(LiraError):
     """A live connection, topic or robot cannot be used (exit code 1).
 
@@ -88,6 +98,16 @@ class ServerChannel:
         """The message type as ``pkg/Name``."""
         return ros_type_name(self.schema_name) if self.schema_name else ""
 
+    @classmethod
+    def advertised(cls, c: dict[str, Any]) -> ServerChannel:
+        """A channel of an ``advertise`` message."""
+        text = {
+            key: str(c.get(key) or "")
+            for key in ("encoding", "schemaName", "schemaEncoding", "schema")
+        }
+        return cls(int(c["id"]), str(c["topic"]), text["encoding"], text["schemaName"],
+                   text["schemaEncoding"], text["schema"])  # fmt: skip
+
 
 def _websockets() -> Any:
     need = "a live scene or robot needs the websockets library"
@@ -99,6 +119,59 @@ def _definition_format(channel: ServerChannel) -> DefinitionFormat:
         channel.encoding, ""
     )
     return SCHEMA_FORMATS.get(encoding, "")
+
+
+def _connect(url: str, subprotocols: tuple[str, ...], timeout: float) -> Any:
+    """The WebSocket connection, open.
+
+    Raises:
+        UsageError: Not a WebSocket address.
+        LiveError: No server answers there, or it refuses the handshake.
+    """
+    client = _websockets()
+    exceptions = importlib.import_module("websockets.exceptions")
+    try:
+        connection = client.connect(
+            url,
+            subprotocols=list(subprotocols),
+            open_timeout=timeout,
+            max_size=None,
+            compression=None,
+        )
+        # The connection is closed by close(), as a context manager's exit would.
+        return connection.__enter__()
+    except exceptions.InvalidURI as err:
+        msg = f"{url}: not a WebSocket address ({err}); give ws://HOST:PORT"
+        raise UsageError(msg) from None
+    except exceptions.InvalidStatus as err:
+        status = err.response.status_code
+        msg = (
+            f"{url}: the server refused the WebSocket handshake (HTTP {status}); lira "
+            f"offered the subprotocols {', '.join(subprotocols)}: is it a Foxglove WebSocket server?"
+        )
+        raise LiveError(msg) from None
+    except (OSError, TimeoutError, exceptions.WebSocketException) as err:
+        reason = "no answer" if isinstance(err, TimeoutError) else str(err) or type(err).__name__
+        msg = f"{url}: cannot connect ({reason}); is foxglove_bridge (or lira's simulated robot) running there?"
+        raise LiveError(msg) from None
+
+
+def _publish_encoding(
+    url: str, capabilities: list[str], encodings: list[str]
+) -> Literal["cdr", "ros1"]:
+    """The encoding lira publishes in: the first of the server's that lira writes.
+
+    Raises:
+        LiveError: The server takes no published topics, or none in cdr or ros1.
+    """
+    if "clientPublish" not in capabilities:
+        msg = f"{url}: the server does not take published topics (no clientPublish capability); enable client publishing in foxglove_bridge (its capabilities parameter)"
+        raise LiveError(msg)
+    for encoding in encodings:
+        if encoding in ("cdr", "ros1"):
+            return encoding  # type: ignore[return-value]
+    msg = f"{url}: the server takes published messages only in {', '.join(encodings) or 'no encoding'}; lira publishes cdr (ROS 2) or ros1"
+    raise LiveError(msg)
 
 
 class FoxgloveClient:
@@ -136,7 +209,7 @@ class FoxgloveClient:
         self._next_channel = 1
         self._published: dict[str, tuple[int, str, TypeRegistry]] = {}
         self._closing = False
-        self._ws = self._connect(subprotocols)
+        self._ws = _connect(url, subprotocols, timeout)
         self.subprotocol: str = self._ws.subprotocol or ""
         self._thread = threading.Thread(target=self._read, name=f"lira {url}", daemon=True)
         self._thread.start()
@@ -148,36 +221,6 @@ class FoxgloveClient:
             self.close()
             msg = f"{url}: the server sent no serverInfo within {timeout:g} s; is it a Foxglove WebSocket server (foxglove_bridge)?"
             raise LiveError(msg)
-
-    def _connect(self, subprotocols: tuple[str, ...]) -> Any:
-        client = _websockets()
-        exceptions = importlib.import_module("websockets.exceptions")
-        try:
-            connection = client.connect(
-                self.url,
-                subprotocols=list(subprotocols),
-                open_timeout=self.timeout,
-                max_size=None,
-                compression=None,
-            )
-            # The connection is closed by close(), as a context manager's exit would.
-            return connection.__enter__()
-        except exceptions.InvalidURI as err:
-            msg = f"{self.url}: not a WebSocket address ({err}); give ws://HOST:PORT"
-            raise UsageError(msg) from None
-        except exceptions.InvalidStatus as err:
-            status = err.response.status_code
-            msg = (
-                f"{self.url}: the server refused the WebSocket handshake (HTTP {status}); lira "
-                f"offered the subprotocols {', '.join(subprotocols)}: is it a Foxglove WebSocket server?"
-            )
-            raise LiveError(msg) from None
-        except (OSError, TimeoutError, exceptions.WebSocketException) as err:
-            reason = (
-                "no answer" if isinstance(err, TimeoutError) else str(err) or type(err).__name__
-            )
-            msg = f"{self.url}: cannot connect ({reason}); is foxglove_bridge (or lira's simulated robot) running there?"
-            raise LiveError(msg) from None
 
     # --- the reader thread ------------------------------------------------------------
 
@@ -208,14 +251,7 @@ class FoxgloveClient:
         elif op == "advertise":
             with self._lock:
                 for c in message.get("channels") or []:
-                    channel = ServerChannel(
-                        int(c["id"]),
-                        str(c["topic"]),
-                        str(c.get("encoding") or ""),
-                        str(c.get("schemaName") or ""),
-                        str(c.get("schemaEncoding") or ""),
-                        str(c.get("schema") or ""),
-                    )
+                    channel = ServerChannel.advertised(c)
                     self.channels[channel.topic] = channel
                 self._advertised += 1
         elif op == "unadvertise":
@@ -232,17 +268,8 @@ class FoxgloveClient:
             self.statuses.append(status)
             self._unseen.append(status)
             if status.level == "error" and self.refused is None:
-                topic = self._ours_in(status.message)
-                if topic is not None:
-                    self.refused = f"{self.url}: the bridge refused lira's topic {topic}: {status.message}; {_fix_for(status.message)}; nothing was sent to the arm on it"
-
-    def _ours_in(self, text: str) -> str | None:
-        """The topic of lira's own channels that a server's message names, if any."""
-        for topic, (channel, _, _) in self._published.items():
-            named = re.search(rf"(?<![\w/]){re.escape(topic)}(?![\w/])", text)
-            if named or re.search(rf"\bchannel {channel}\b", text, re.IGNORECASE):
-                return topic
-        return None
+                ours = {topic: channel for topic, (channel, _, _) in self._published.items()}
+                self.refused = _refusal(self.url, status.message, ours)
 
     def _on_binary(self, frame: bytes) -> None:
         if len(frame) < 13 or frame[0] != 1:
@@ -337,58 +364,24 @@ class FoxgloveClient:
         subscription = self._next_subscription
         self._next_subscription += 1
         self._handlers[subscription] = (channel, handler, codec.decode)
-        self._send(
-            json.dumps(
-                {
-                    "op": "subscribe",
-                    "subscriptions": [{"id": subscription, "channelId": channel.id}],
-                }
-            )
-        )
+        wanted = [{"id": subscription, "channelId": channel.id}]
+        self._send(json.dumps({"op": "subscribe", "subscriptions": wanted}))
         return channel
-
-    def publish_encoding(self) -> Literal["cdr", "ros1"]:
-        """The encoding lira publishes in: the first of the server's that lira writes.
-
-        Raises:
-            LiveError: The server takes no published topics, or none in cdr or ros1.
-        """
-        if "clientPublish" not in self.capabilities:
-            msg = f"{self.url}: the server does not take published topics (no clientPublish capability); enable client publishing in foxglove_bridge (its capabilities parameter)"
-            raise LiveError(msg)
-        for encoding in self.supported_encodings:
-            if encoding in ("cdr", "ros1"):
-                return encoding  # type: ignore[return-value]
-        msg = f"{self.url}: the server takes published messages only in {', '.join(self.supported_encodings) or 'no encoding'}; lira publishes cdr (ROS 2) or ros1"
-        raise LiveError(msg)
 
     def advertise(self, topic: str, msgtype: str, custom: dict[str, str] | None = None) -> None:
         """Advertise a topic of ``msgtype`` (``pkg/Name``) in the server's encoding (once)."""
         if topic in self._published:
             return
-        encoding = self.publish_encoding()
+        encoding = _publish_encoding(self.url, self.capabilities, self.supported_encodings)
         registry = TypeRegistry(2 if encoding == "cdr" else 1, custom)
         text, _ = registry.definition(msgtype)
         channel = self._next_channel
         self._next_channel += 1
         name = registry.fullname(msgtype) if encoding == "cdr" else ros_type_name(msgtype)
-        self._send(
-            json.dumps(
-                {
-                    "op": "advertise",
-                    "channels": [
-                        {
-                            "id": channel,
-                            "topic": topic,
-                            "encoding": encoding,
-                            "schemaName": name,
-                            "schemaEncoding": "ros2msg" if encoding == "cdr" else "ros1msg",
-                            "schema": text,
-                        }
-                    ],
-                }
-            )
-        )
+        schema = "ros2msg" if encoding == "cdr" else "ros1msg"
+        offer = {"id": channel, "topic": topic, "encoding": encoding, "schemaName": name,
+                 "schemaEncoding": schema, "schema": text}  # fmt: skip
+        self._send(json.dumps({"op": "advertise", "channels": [offer]}))
         self._published[topic] = (channel, msgtype, registry)
 
     def publish(self, topic: str, fields: dict[str, Any]) -> None:

@@ -309,3 +309,13 @@ def stacking_intent() -> dict[str, str]:
     """What the stacking sample's teacher means: box 1 on box 2, 3 on 4, 5 on 6."""
     answer = TASKS["stacking"].answer
     return {answer[i][0]: answer[i + 1][0] for i in range(0, len(answer) - 1, 2)}
+
+
+__all__ = [
+    "ACTION_TOPIC",
+    "FRANKA_RATE",
+    "FRANKA_TOPIC",
+    "GOAL_TOPIC",
+    "SimRobot",
+    "stacking_intent",
+]

@@ -77,7 +77,7 @@ def box_5_elsewhere(
         for c in model.segments[5].candidates
         if c.frames == [model.base_frame]
     )
-    hands: Hands = "push" if mode == "push" else "move"
+    hands: Hands = {"push": "push", "move": "move"}.get(mode, "none")  # type: ignore[assignment]
     teacher = ScriptedTeacher(stacking_intent(), hands, spots={"box_5": spot})
     meant = {**truth("stacking"), 6: [model.base_frame]}
     [(questions, answers)] = file_answers(stacking, mode, ("scenario_2",), meant)
@@ -195,7 +195,7 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mode", ["push", "move"])
+@pytest.mark.parametrize("mode", ["label", "push", "move"])
 def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_follows(
     kinesthetic: Path, tmp_path: Path, mode: Feedback
 ) -> None:
@@ -215,11 +215,13 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
         # lira in a process of its own, as beside a robot: the physics' 1 kHz loop in this one
         # must not wait for lira's turn at the interpreter lock
         extra = ("--ee", FRANKA_TOPIC, "--approach", "0.1", "--compliance", "stiffness")
+        # Label: the teacher answers at the protocol, as on files (no, then yes).
+        typed = "".join(json.dumps(a) + "\n" for a in answers) if mode == "label" else ""
         result = subprocess.run(
             [sys.executable, "-m", "lira_cli", "query", str(task), "--scene", robot.address,
              "--robot", robot.address, "--execute", "--feedback", mode, "--protocol", "jsonl",
              *FAST, *extra],
-            capture_output=True, text=True, stdin=subprocess.DEVNULL, check=False, timeout=600,
+            capture_output=True, text=True, input=typed, check=False, timeout=600,
         )  # fmt: skip
         said = events(result.stdout)
         robot_said = [
@@ -236,15 +238,20 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
         assert result.returncode == 0, (robot_said, result.stderr, robot.slowest)
         assert said[-1] == {"event": "done", "questions": questions, "written": str(task)}
         felt = [e for e in said if e["event"] == ("push" if mode == "push" else "moved")]
-        assert len(felt) == sum(a["answer"] == mode for a in answers) >= 1
         contacts = robot.physical.contacts()  # the hand's force above 1 N
+        if mode == "label":
+            assert felt == []
+            assert contacts == []  # nobody touched the arm
+            assert sum(a["answer"] == "no" for a in answers) >= 1
+        else:
+            assert len(felt) == sum(a["answer"] == mode for a in answers) >= 1
         if mode == "push":
             assert {e["signal"] for e in felt} == {"force"}
             assert_answered_after_let_go(robot, teacher, len(felt))
             # The paper: about a second of contact a correction.
             assert len(contacts) == len(felt)
             assert all(end - start <= 1.5 for start, end, _ in contacts), contacts
-        else:
+        elif mode == "move":
             # lira made the arm compliant (comply, then stiff before the next goal).
             actions = [e["action"] for e in said if e["event"] == "action"]
             assert actions.count("comply") == actions.count("stiff") == len(felt)

@@ -125,3 +125,27 @@ def test_a_ros2idl_channel_decodes() -> None:
     msgtype, msg = got[0]
     assert msgtype == "lab_msgs/Point3"
     assert (msg.x, msg.y, msg.z) == (1.0, 2.0, 3.0)  # type: ignore[attr-defined]
+
+
+def test_the_franka_state_goes_out_at_franka_state_controllers_30_hz() -> None:
+    from lira_cli.robots.robot import FRANKA_TOPIC
+
+    # franka_ros publishes FrankaState at its publish_rate (30 Hz), not at the control rate:
+    # lira feels pushes and let-go in it at that rate. The TF goes out every period (100 Hz).
+    with sim_robot(franka=True, realtime=False) as robot:
+        client = FoxgloveClient(robot.address)
+        try:
+            assert client.wait_for([FRANKA_TOPIC, "/tf"], 3.0) == []
+            heard: dict[str, list[float]] = {FRANKA_TOPIC: [], "/tf": []}
+            for topic, times in heard.items():
+
+                def hear(_type: str, _msg: Any, at: float, times: list[float] = times) -> None:
+                    times.append(at)
+
+                client.subscribe(topic, hear)
+            time.sleep(0.5)  # subscribed at the server before the robot steps
+            robot.run_for(2.0)
+            assert eventually(lambda: len(heard["/tf"]) == 200)
+            assert len(heard[FRANKA_TOPIC]) == 60
+        finally:
+            client.close()
