@@ -10,6 +10,9 @@ kinesthetic baseline.
    demonstration put it, in the robot's coordinates, instead).
 3. In push mode, ``--random N`` random scenes of the six boxes, a series of their own taught
    in a row on another fresh copy of the task.
+4. ``--corrections N``: N random scenes in push mode, each on a fresh copy, the teacher
+   meaning box 5 where the demonstration put it: a force correction each, counted (felt by
+   force, answered after the hand let go, phantom pushes).
 
 What the paper claims, measured in simulated time (the physics' clock):
 
@@ -93,6 +96,11 @@ class Taught:
     contact: list[float] | None = None
     #: Each contact's largest and median hand force (N).
     forces: list[tuple[float, float]] | None = None
+    #: How each push was felt (its signal); those answered before the hand let go; pushes
+    #: felt that the teacher never gave.
+    felt: list[str] | None = None
+    early: int = 0
+    phantom: int = 0
     wrong: list[str] | None = None
     left: list[str] | None = None
     exit: int = 0
@@ -192,6 +200,12 @@ def teach(task: Path, mode: str, scene: Taught, pictures: Path | None = None) ->
         events = [json.loads(line) for line in lines]
         scene.questions = int(events[-1].get("questions") or 0) if events else 0
         scene.corrections = sum(e["event"] in ("push", "moved") for e in events)
+        scene.felt = [e["signal"] for e in events if e["event"] == "push"]
+        # A push answered while the hand was still on the arm: a goal sent during it.
+        scene.early = sum(
+            any(start <= t <= end for t in robot.arm.goal_times) for start, end in teacher.pushes
+        )
+        scene.phantom = max(0, len(scene.felt) - len(teacher.pushes))
         # A yes on the arm is the hand's absence for --answer-wait; at the terminal, a word.
         scene.waits = 0 if mode == "label" else scene.questions - scene.corrections
         contacts = robot.physical.contacts()
@@ -300,9 +314,9 @@ def report(title: str, scenes: list[Taught]) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
     parser.add_argument(
-        "--modes", nargs="+", default=["label", "push", "move"], choices=["label", "push", "move"]
+        "--modes", nargs="*", default=["label", "push", "move"], choices=["label", "push", "move"]
     )
     parser.add_argument(
         "--put", nargs="*", default=[], metavar="BOX",
@@ -310,6 +324,12 @@ def main() -> None:
         "correction in the first scene; scenario 3 has box 2 on box 5's spot)",
     )  # fmt: skip
     parser.add_argument("--random", type=int, default=20, help="random scenes in push mode")
+    parser.add_argument(
+        "--corrections", type=int, default=0, metavar="N",
+        help="N random scenes in push mode, each on a fresh copy of the task, the teacher "
+        "meaning box 5 where the demonstration put it (that place kept free): a force "
+        "correction each, counted",
+    )  # fmt: skip
     parser.add_argument("--trials", type=int, default=200, help="random runs of the baseline")
     parser.add_argument(
         "--pictures", type=Path, metavar="DIR", help="a PNG of each scene as it ended, here"
@@ -345,6 +365,8 @@ def main() -> None:
                 Taught(f"random {i + 1}", random_stacking(rng), []) for i in range(args.random)
             ]
             series.append(("push", "random scenes", scenes))
+        if args.corrections:
+            corrected(learned, folder, args.corrections, args.pictures)
         for mode, label, scenes in series:
             task = folder / f"{mode}-{label.replace(' ', '-')}.json"
             task.write_bytes(learned.read_bytes())
@@ -389,6 +411,36 @@ class Row:
             f"{lira / self.baseline:.2f} | {self.demos:.2f} | {hands:.0f}, "
             f"{self.demos * self.demo:.0f}"
         )
+
+
+def corrected(learned: Path, folder: Path, n: int, pictures: Path | None) -> None:
+    """``n`` force corrections on the physical arm: random scenes, each taught in push mode
+    on a fresh copy of ``learned`` by a teacher who means box 5 where the demonstration put it
+    (segment 6's first proposal, on box 6, is wrong); said: how each push was felt, whether
+    its answer came after the hand let go, phantom pushes, contact."""
+    spot = demonstrated_spot("box_5")
+    rng = np.random.default_rng(2020)
+    scenes = [
+        Taught(f"corrected {i + 1}", random_stacking(rng, free=(spot[0], spot[1])), ["box_5"])
+        for i in range(n)
+    ]
+    for scene in scenes:
+        task = folder / "corrected.json"
+        task.write_bytes(learned.read_bytes())
+        teach(task, "push", scene, pictures)
+    report("push, a correction each, the teacher putting box_5 elsewhere:", scenes)
+    pushes = sum(len(s.felt or []) for s in scenes)
+    by_force = sum((s.felt or []).count("force") for s in scenes)
+    contact = [c for s in scenes for c in s.contact or []]
+    print(
+        f"corrections: {sum(s.corrections for s in scenes)} in {n} scenes; pushes felt "
+        f"{pushes} ({by_force} by force), answered after the hand let go "
+        f"{pushes - sum(s.early for s in scenes)}, phantom pushes "
+        f"{sum(s.phantom for s in scenes)}; contact {min(contact, default=0):.1f} to "
+        f"{max(contact, default=0):.1f} s; wrong reproductions "
+        f"{sum(len(s.wrong or []) for s in scenes)}, scenes stopped "
+        f"{sum(s.exit != 0 for s in scenes)}"
+    )
 
 
 def demonstrated(folder: Path, name: str, pace: float) -> tuple[Path, Path, float]:

@@ -300,11 +300,14 @@ HAND_CLEARANCE = 0.14
 _STACKS_AT_GRASP = {"box_3": ("box_2",), "box_5": ("box_2", "box_4")}
 
 
-def random_stacking(rng: np.random.Generator, spacing: float = 0.12) -> Layout:
+def random_stacking(
+    rng: np.random.Generator, spacing: float = 0.12, free: tuple[float, float] | None = None
+) -> Layout:
     """A random scene of the six boxes: each on the table within the grid's reach (x 0.35 to
     0.60 m, y -0.25 to 0.25 m), turned up to 0.3 rad, every two at least ``spacing`` apart
     (the open fingers reach 4 cm beyond a box's centre either side), and a box to be grasped
-    at least :data:`HAND_CLEARANCE` from the stacks built before it."""
+    at least :data:`HAND_CLEARANCE` from the stacks built before it; ``free``: a place on
+    the table (x, y) kept that far from every box, for a box to be put down there."""
 
     def apart(a: str, b: str) -> float:
         near = b in _STACKS_AT_GRASP.get(a, ()) or a in _STACKS_AT_GRASP.get(b, ())
@@ -319,7 +322,10 @@ def random_stacking(rng: np.random.Generator, spacing: float = 0.12) -> Layout:
             places = {}  # boxed in: start again
         name = names[len(places)]
         x, y = float(rng.uniform(0.35, 0.60)), float(rng.uniform(-0.25, 0.25))
-        if all(np.hypot(x - u, y - v) >= apart(name, other) for other, (u, v) in places.items()):
+        clear = free is None or np.hypot(x - free[0], y - free[1]) >= HAND_CLEARANCE
+        if clear and all(
+            np.hypot(x - u, y - v) >= apart(name, other) for other, (u, v) in places.items()
+        ):
             places[name] = (x, y)
     yaws = rng.uniform(-0.3, 0.3, len(names))
     return {
