@@ -73,3 +73,30 @@ def test_lira_learns_the_kinesthetic_demonstration_as_the_sample_s(
         assert [c["status"] for c in ours["candidates"]] == [
             c["status"] for c in theirs["candidates"]
         ]
+
+
+@pytest.mark.parametrize(
+    "command", ["lira_cli.robots.physics.kinesthetic", "lira_cli.sim.physics.kinesthetic"]
+)  # and the name the last round gave it
+def test_the_recorder_runs_from_the_command_line_and_refuses_to_overwrite(
+    command: str, tmp_path: Path
+) -> None:
+    import subprocess
+    import sys
+
+    taken = tmp_path / "demo.bag"
+    taken.write_bytes(b"")
+    done = subprocess.run(
+        [sys.executable, "-m", command, str(taken), "--pace", "2"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert done.returncode == 2
+    assert "exists; the recorders never overwrite" in done.stderr
+    assert taken.read_bytes() == b""
+    bad = subprocess.run(
+        [sys.executable, "-m", command, str(tmp_path / "new.bag"), "--pace", "0"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert bad.returncode == 2
+    assert "--pace 0.0: must be above 0" in bad.stderr
+    assert not (tmp_path / "new.bag").exists()

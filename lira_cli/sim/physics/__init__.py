@@ -1,0 +1,1 @@
+"""Old names kept running: the physical robot now lives in :mod:`lira_cli.robots.physics`."""
