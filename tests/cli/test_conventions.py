@@ -125,9 +125,13 @@ def test_learn_names_its_demonstrations_and_query_marks_the_scene_required(lira:
     assert "[required]" in query
 
 
-def test_shell_completion_is_offered(lira: Lira) -> None:
+def test_shell_completion_is_offered(lira: Lira, monkeypatch: pytest.MonkeyPatch) -> None:
     assert "--install-completion" in lira("--help").stdout
 
+    # typer names the shell from the parent process (shellingham); under nohup or a CI
+    # runner there is none to find and it says "Shell  not supported". Its test switch
+    # takes the shell as the option's value instead.
+    monkeypatch.setenv("_TYPER_COMPLETE_TEST_DISABLE_SHELL_DETECTION", "1")
     script = lira("--show-completion", "bash")
 
     assert script.exit_code == 0
