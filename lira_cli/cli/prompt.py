@@ -20,8 +20,10 @@ from .render import group_names
 def render_map(session: Session, width: int = 61, height: int = 17) -> list[str]:
     """A top-down (x forward, y left) view of the frames and the candidate goals."""
     points: list[tuple[str, FloatArray]] = [("base", [0.0, 0.0])]  # type: ignore[list-item]
-    carried = session.carried
-    frames = [(name, pose[:2, 3]) for name, pose in session.poses.items() if name not in carried]
+    carried = session.world.carried
+    frames = [
+        (name, pose[:2, 3]) for name, pose in session.world.poses.items() if name not in carried
+    ]
     groups = session.groups
     proposed = session.proposed
     marks = [("*", proposed.position[:2])] if proposed is not None else []

@@ -378,6 +378,19 @@ class TaskModel(_Model):
                 raise ValueError(msg)
         return self
 
+    def stopped(self, scene: str) -> list[PlanSegment]:
+        """The segments a query of ``scene`` that stopped early handled (none: no such query)."""
+        entry = next((p for p in self.progress if p.scene == scene), None)
+        return list(entry.segments) if entry else []
+
+    def stopping(self, scene: str, done: list[PlanSegment]) -> TaskModel:
+        """The task with the query of ``scene`` stopped after ``done`` (none, or every
+        segment: the query did not stop early)."""
+        progress = [p for p in self.progress if p.scene != scene]
+        if done and len(done) < len(self.segments):
+            progress.append(Progress(scene=scene, segments=done))
+        return self.model_copy(update={"progress": progress})
+
 
 def _check_rules(history: list[HistoryEntry], known: set[str]) -> None:
     """Rules are numbered once, name distinct segments and known frames, and a yes given

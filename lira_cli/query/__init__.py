@@ -3,7 +3,8 @@
 ``scene`` reads a scene (JSON or recording) and checks it against the task;
 ``placing`` projects candidates into it and ``grouping`` groups coinciding goals;
 ``feedback`` decides what each kind of answer means; ``world`` moves the
-scene on (carried frames); ``session`` is the state machine front ends drive.
+scene on (carried frames); ``question`` is one segment in question, ``rules`` and
+``rulebook`` the questions about several; ``session`` is the state machine front ends drive.
 """
 
 from typing import TYPE_CHECKING

@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..geometry.transforms import FloatArray
-from ..model import Candidate
+from ..model import Candidate, TaskModel, transforms_from_poses
 
 IntArray = npt.NDArray[np.int64]
 BoolArray = npt.NDArray[np.bool_]
@@ -216,3 +216,18 @@ def static_frames(
         if seen and all(np.linalg.norm(p[:3, 3] - pose[:3, 3]) <= tolerance for p in seen):
             static.add(name)
     return static
+
+
+def starting_poses(model: TaskModel) -> list[dict[str, FloatArray]]:
+    """Per demonstration, the frames' poses (base frame) as it started."""
+    return [
+        dict(
+            zip(
+                d.segments[0].frame_poses,
+                transforms_from_poses(list(d.segments[0].frame_poses.values())),
+                strict=True,
+            )
+        )
+        for d in model.demonstrations
+        if d.segments and d.segments[0].frame_poses
+    ]

@@ -9,13 +9,17 @@ from datetime import datetime, timezone
 import numpy as np
 
 from ..geometry.transforms import FloatArray
-from ..model import Answer, Feedback, HistoryEntry, PlanSegment, Segment
-from .events import Ask
-from .feedback import Decision, Keep, Reject, Situation, decide
+from ..model import Answer, Feedback, HistoryEntry, PlanSegment, Segment, TaskModel
+from ..model.answers import ANSWERS
+from .events import Ask, AskRule, Event, Invalid
+from .feedback import Decision, Keep, Refuse, Reject, Situation, decide
 from .grouping import candidate_groups, proposal_order
 from .groups import Group
-from .placing import Placed
+from .placing import Placed, place_candidates
+from .priors import starting_poses, static_frames
 from .settings import QuerySettings
+from .table import CandidateTable
+from .world import World
 
 
 def _name(frames: list[str]) -> str:
@@ -231,20 +235,19 @@ class Question:
         self.placed.table.set_reason(self.segment.candidates, rows, "feedback")
         return [list(self.segment.candidates[i].frames) for i in rows]
 
-    def history_entry(
-        self,
-        scene: str,
-        feedback: Feedback,
-        proposed: list[list[str]],
-        answer: Answer,
-        eliminated: list[list[str]],
-    ) -> HistoryEntry:
-        """The record of one answer, for the task's history."""
-        return HistoryEntry(
+    def answered(self, answer: Answer, scene: str) -> tuple[Decision, HistoryEntry | None]:
+        """Apply ``answer`` to the group proposed: the decision, and the task's history's
+        record of it (None when the answer is refused)."""
+        assert self.proposed is not None
+        proposed = self.groups[self.proposed].frames
+        decision, eliminated = self.apply(answer)
+        if isinstance(decision, Refuse):
+            return decision, None
+        return decision, HistoryEntry(
             timestamp=datetime.now(timezone.utc).isoformat(timespec="seconds"),
             scene=scene,
             segment=self.segment.index,
-            feedback=feedback,
+            feedback=self.settings.feedback,
             proposed=proposed,
             answer=answer,
             eliminated=eliminated,
@@ -261,3 +264,66 @@ class Question:
             frames=group.frames if group is not None else [],
             asked=self.asked,
         )
+
+
+def refusal(
+    standing: Ask | AskRule | None, q: Question | None, feedback: Feedback, answer: Answer
+) -> list[Event]:
+    """The events refusing an answer (none: it is usable): no question stands, or the
+    feedback mode does not take its kind; ``standing`` is the question asked, if any."""
+    if standing is None or q is None or q.proposed is None:
+        return [Invalid("there is no question to answer")]
+    if not ANSWERS.accepts(feedback, answer.kind):
+        offered = ", ".join(ANSWERS.offered(feedback))
+        return [Invalid(f"--feedback {feedback} takes {offered}"), standing]
+    return []
+
+
+@dataclass(frozen=True)
+class Opening:
+    """Opens a task's segments as questions in a scene.
+
+    Attributes:
+        model: The session's copy of the task.
+        source: The scene's source, as messages name it.
+        settings: Grouping and feedback.
+        static: Frames that stay put (the base, and those where every demonstration had them).
+        tables: Each segment's candidates as columns, read once.
+    """
+
+    model: TaskModel
+    source: str
+    settings: QuerySettings
+    static: set[str]
+    tables: list[CandidateTable]
+
+    @classmethod
+    def of(
+        cls, model: TaskModel, source: str, settings: QuerySettings, poses: dict[str, FloatArray]
+    ) -> Opening:
+        """The opening of ``model``'s segments in the scene whose frames are at ``poses``."""
+        # Frames where every demonstration started with them: they stay put.
+        static = static_frames(poses, starting_poses(model), model.base_frame)
+        # Each segment's candidates as columns (what answers change is not in them).
+        return cls(
+            model,
+            source,
+            settings,
+            static,
+            [CandidateTable.of(s.candidates) for s in model.segments],
+        )
+
+    def __call__(self, index: int, world: World, previous: set[str]) -> Question:
+        """Segment ``index`` (0-based) in ``world``, with the temporal prior's frames."""
+        segment = self.model.segments[index]
+        placed = place_candidates(
+            segment,
+            world.free_poses(),
+            self.model.base_frame,
+            self.source,
+            previous=previous,
+            static=self.static,
+            demonstrations=len(self.model.demonstrations),
+            table=self.tables[index],
+        )
+        return Question(segment, placed, self.settings)

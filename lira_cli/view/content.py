@@ -170,7 +170,7 @@ def _walk_scene(model: TaskModel, scene: Scene, settings: QuerySettings) -> list
 def question_view(session: Session, event: Ask | Resolved) -> SegmentView:
     """The scene, the groups and the proposed goal of the question (or resolution) ``event``."""
     base = session.model.base_frame
-    frames = {base: np.eye(4), **session.poses}
+    frames = {base: np.eye(4), **session.world.poses}
     segment = session.model.segments[event.segment - 1]
     view = SegmentView(event.segment, segment.action_at_end, frames, [])
     if isinstance(event, Ask):

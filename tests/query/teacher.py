@@ -60,7 +60,9 @@ def true_goal(session: Session, truth: list[str]) -> FloatArray:
     segment = session.model.segments[asked.segment - 1] if asked else None
     assert segment is not None
     candidate = next(c for c in segment.candidates if c.frames == truth)
-    positions, _, available = project_goals([candidate], session.poses, session.model.base_frame)
+    positions, _, available = project_goals(
+        [candidate], session.world.poses, session.model.base_frame
+    )
     assert available[0], f"the true candidate {truth} is not available in this scene"
     return np.asarray(positions[0], dtype=np.float64)
 

@@ -125,7 +125,7 @@ def test_knowledge_grows_across_scenes(learned: dict[str, Path], name: str, mode
         teacher.assert_truthful_plan(s, name)
         model = s.model
         # The statuses the session's arrays hold are the ones the task saves.
-        for segment, table in zip(model.segments, s._tables, strict=True):
+        for segment, table in zip(model.segments, s._open.tables, strict=True):
             assert (
                 table.codes.tolist()
                 == reason_codes([c.reason for c in segment.candidates]).tolist()
