@@ -159,6 +159,17 @@ def test_modules_and_functions_stay_small(path: Path) -> None:
         assert body <= most_body, f"{path.relative_to(PACKAGE)}: {name} has a body of {body} lines"
 
 
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_no_class_is_over_250_lines(path: Path) -> None:
+    """A class does one thing: at most 250 lines, its docstring and comments included."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ClassDef):
+            assert node.end_lineno is not None
+            lines = node.end_lineno - node.lineno + 1
+            assert lines <= 250, f"{path.relative_to(PACKAGE)}: class {node.name} has {lines} lines"
+
+
 @pytest.mark.parametrize("command", [[], ["simulate"], ["history"], ["inspect"]])
 def test_help_is_shown_without_numpy_or_scipy(command: list[str]) -> None:
     """Help fills in the settings' defaults from modules that load none of the core (typer
