@@ -118,17 +118,25 @@ class Motion:
         )  # fmt: skip
 
     def _approach(self, segment: int, position: FloatArray, orientation: Any) -> None:
-        """With ``approach``: up from where the arm is to the travel height (``approach``
-        above the goal, or the arm's own height if higher), over the goal, each reached; the
-        goal itself is then sent as any goal. An arm already at the goal (within the push
-        distance: a teacher moved it there) is sent straight to it."""
+        """With ``approach``: up from where the arm is to the travel height, over the goal,
+        each reached; the goal itself is then sent as any goal. The travel height is
+        ``approach`` above the goal or above the highest frame of the scene in the workspace
+        (the top of a stack on the way), whichever is higher, or the arm's own height if that
+        is higher still. An arm already at the goal (within the push distance: a teacher moved
+        it there) is sent straight to it."""
         here = self.ee()[:3, 3]
         if (
             not self.settings.approach
             or np.linalg.norm(here - position) <= self.settings.feel.push_distance
         ):
             return
-        travel = max(float(here[2]), float(position[2]) + self.settings.approach)
+        low, high = self.bounds
+        heights = [float(position[2])] + [
+            float(p[2, 3])
+            for p in self.state.frames_in_base().values()
+            if (p[:3, 3] >= low).all() and (p[:3, 3] <= high).all()
+        ]
+        travel = max(float(here[2]), max(heights) + self.settings.approach)
         waypoints = [np.array([here[0], here[1], travel]), np.array([*position[:2], travel])]
         for waypoint in waypoints:
             if np.linalg.norm(self.ee()[:3, 3] - waypoint) <= self.settings.feel.reach_tolerance:

@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from lira_cli.robots.robot import SimRobot
+from lira_cli.sim.motion import translate
+from lira_cli.sim.tasks import BOX, TASKS
 from tests.live.servers import sim_robot
 from tests.support import Lira, assert_clean_failure, query_jsonl
 
@@ -50,6 +52,31 @@ def test_with_approach_the_arm_goes_up_over_and_down_to_each_goal(
     ]  # fmt: skip
     assert len(heard.goals) == len(expected)  # the hold at the end: where the arm rests, asked
     assert np.allclose(np.array(heard.goals), np.array(expected, dtype=float), atol=2e-3)
+
+
+def test_the_travel_height_clears_the_highest_frame_of_the_scene(
+    lira: Lira, stacking: Path
+) -> None:
+    # box_3 already stands on box_4: its top, 10 cm up, is higher than the proposed place
+    layout = dict(TASKS["stacking"].scenes["scenario_2"])
+    layout["box_3"] = layout["box_4"] @ translate((0.0, 0.0, BOX))
+    robot = SimRobot(layout, speed=0.6)
+    try:
+        heard = Heard(robot)
+        args: list[str | Path] = [stacking, "--scene", robot.address, "--robot", robot.address, "--execute",
+                "--dry-run", "--approach", "0.1"]  # fmt: skip
+        result, said = query_jsonl(lira, args, ["quit"])
+    finally:
+        robot.stop()
+    assert result.exit_code == 130, result.stderr
+    grasp, asked = [np.array(e["goal"]["position"]) for e in said if e["event"] == "goal_sent"]
+    top = float(layout["box_3"][2, 3])
+    assert top > asked[2]
+    # up from the grasp to 0.1 above the stack's top (not above the place), over, down
+    travel = top + 0.1
+    assert np.allclose(heard.goals[2], [grasp[0], grasp[1], travel], atol=2e-3)
+    assert np.allclose(heard.goals[3], [asked[0], asked[1], travel], atol=2e-3)
+    assert np.allclose(heard.goals[4], asked, atol=2e-3)
 
 
 def test_a_negative_approach_is_refused_before_anything_is_read(lira: Lira, stacking: Path) -> None:
