@@ -11,8 +11,9 @@ kinesthetic baseline.
 3. In push mode, ``--random N`` random scenes of the six boxes, a series of their own taught
    in a row on another fresh copy of the task.
 4. ``--corrections N``: N random scenes in push mode, each on a fresh copy, the teacher
-   meaning box 5 where the demonstration put it: a force correction each, counted (felt by
-   force, answered after the hand let go, phantom pushes).
+   meaning box 5 where the demonstration put it, on a stand (a block the task does not
+   know) there: a force correction each, counted (felt by force, answered after the hand
+   let go, phantom pushes).
 
 What the paper claims, measured in simulated time (the physics' clock):
 
@@ -108,6 +109,18 @@ class Taught:
     pace: float = 0.0
 
 
+#: A block (a box the task does not know) standing where the demonstration's box 6 stood, for
+#: box 5 to be put on where the demonstration put it: a box let go there with nothing under it
+#: would fall 5 cm to the table.
+STAND = "stand"
+
+
+def with_stand(layout: Layout) -> Layout:
+    """``layout`` and, for box 5, a stand where the demonstration put it."""
+    under = TASKS["stacking"].demos[0][stacking_intent()["box_5"]]
+    return {**layout, STAND: np.array(under, dtype=np.float64)}
+
+
 def placed(robot: SimRobot, layout: Layout, put: list[str]) -> tuple[list[str], list[str]]:
     """The boxes moved somewhere the teacher did not mean (on top of the box meant, 1 cm,
     upright; or, put where the demonstration put them, on the table there): wrong task
@@ -120,8 +133,10 @@ def placed(robot: SimRobot, layout: Layout, put: list[str]) -> tuple[list[str], 
             continue
         if top in put:
             spot = demonstrated_spot(top)
+            floor = float(layout[STAND][2, 3]) if STAND in layout else 0.0
             right = (
-                np.linalg.norm(pose[:2, 3] - spot[:2]) <= 0.01 and abs(pose[2, 3] - BOX) <= 0.003
+                np.linalg.norm(pose[:2, 3] - spot[:2]) <= 0.01
+                and abs(pose[2, 3] - floor - BOX) <= 0.003
             )
         else:
             meant = robot.objects[bottom][:3, 3] + [0.0, 0.0, BOX]
@@ -327,7 +342,7 @@ def main() -> None:
     parser.add_argument(
         "--corrections", type=int, default=0, metavar="N",
         help="N random scenes in push mode, each on a fresh copy of the task, the teacher "
-        "meaning box 5 where the demonstration put it (that place kept free): a force "
+        "meaning box 5 where the demonstration put it (on a stand there, kept free): a force "
         "correction each, counted",
     )  # fmt: skip
     parser.add_argument("--trials", type=int, default=200, help="random runs of the baseline")
@@ -415,13 +430,17 @@ class Row:
 
 def corrected(learned: Path, folder: Path, n: int, pictures: Path | None) -> None:
     """``n`` force corrections on the physical arm: random scenes, each taught in push mode
-    on a fresh copy of ``learned`` by a teacher who means box 5 where the demonstration put it
-    (segment 6's first proposal, on box 6, is wrong); said: how each push was felt, whether
+    on a fresh copy of ``learned`` by a teacher who means box 5 where the demonstration put it,
+    on a stand there (segment 6's first proposal, on box 6, is wrong); said: how each push was felt, whether
     its answer came after the hand let go, phantom pushes, contact."""
     spot = demonstrated_spot("box_5")
     rng = np.random.default_rng(2020)
     scenes = [
-        Taught(f"corrected {i + 1}", random_stacking(rng, free=(spot[0], spot[1])), ["box_5"])
+        Taught(
+            f"corrected {i + 1}",
+            with_stand(random_stacking(rng, free=(spot[0], spot[1]))),
+            ["box_5"],
+        )
         for i in range(n)
     ]
     for scene in scenes:
