@@ -8,9 +8,10 @@ Every answer eliminates candidates in the session's copy of the model
 (reason ``feedback``) and is appended to its history; the scene moves on
 with each resolved goal (:mod:`.world`). Where several ambiguous segments
 share a relation, one rule question (:class:`~.events.AskRule`, see
-:mod:`.rules`, kept by a :class:`~.rulebook.RuleBook`) may ask about all of them at once; a confirmed rule is a fact
-of the task and settles its segments in later scenes too. The session prints
-nothing and reads nothing: the text prompt and the JSON-lines protocol drive it.
+:mod:`.rules`; a :class:`~.rulebook.RuleBook` keeps them) may ask about all
+of them at once; a confirmed rule is a fact of the task and settles its
+segments in later scenes too. The session prints nothing and reads nothing:
+the text prompt and the JSON-lines protocol drive it.
 """
 
 from __future__ import annotations
@@ -154,7 +155,7 @@ class Session:
         assert self.pending is not None
         assert q is not None
         decision, entry = q.answered(answer, self.scene.source)
-        if isinstance(decision, Refuse) or entry is None:
+        if entry is None:  # refused: the same question stands
             assert isinstance(decision, Refuse)
             return [Invalid(decision.message), self.pending]
         if self.live:  # the robot was sent the proposed goal before the answer
