@@ -92,7 +92,7 @@ ApproachOption = Annotated[
     float | None,
     _option(
         "--approach",
-        "Go to each goal from this far (m) above it: up, over, then down (a physical arm must not sweep its fingers through the boxes). \\[default: {approach}]",
+        "Go to each goal from this far (m) above it, or above the highest frame of the scene in the workspace if that is higher: up, over, then down (a physical arm must not sweep its fingers through the boxes). \\[default: {approach}]",
     ),
 ]
 ComplianceOption = Annotated[

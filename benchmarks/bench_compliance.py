@@ -1,0 +1,136 @@
+"""Moving the physical Panda 10 cm in move mode: the teacher's hand force, by how the arm is
+let go, against the arm left stiff (the baseline, in the same run).
+
+The arm holds a goal under franka_ros's Cartesian impedance law (400 N/m, its 0.2 s filter
+on the equilibrium and on the stiffness); the scripted teacher's hand (:mod:`lira_cli.robots.hands`,
+a spring of :data:`~lira_cli.robots.physics.arm.HAND_STIFFNESS` that speeds up to 0.2 m/s as a
+hand does) drags it 10 cm sideways to the place it means, holds it there, and lets go once
+that place is the goal. What lira does is modelled as lira does it on a robot, from the
+end-effector pose at FrankaState's 30 Hz, 40 ms late: once the hand has taken the arm
+``--push-distance`` (1.5 cm) off its goal, it sends the measured pose as the equilibrium
+(``--compliance follow``) and, with ``--compliance stiffness``, ``comply`` (the stiffness
+to 0 through the controller's filter); when the arm has rested for 1 s it answers the
+move, sends that place as the goal and ``stiff``.
+
+Beside lira's two ways, two that lira does not do, to show where the force at the start comes
+from: a hand felt at 3 N in a noise-free force estimate (the real one has 1 N of noise), and
+the arm held at a soft 100 N/m while lira waits for an answer (a carried 0.1 kg box would
+sag it 1 cm). Prints, per way: the hand's largest force, its median while on the arm, the
+seconds it was on the arm (above 1 N), and the largest force's ratio to the stiff arm's.
+
+Run: ``python benchmarks/bench_compliance.py`` (needs lira-cli[sim]; about a minute).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from lira_cli.live.feel import resting_at
+from lira_cli.robots.hands import ScriptedTeacher
+from lira_cli.robots.physics.arm import PhysicalArm
+from lira_cli.sim.tasks import HOME, TASKS
+
+#: FrankaState's rate (Hz) and the time (s) a sample takes to reach lira and be acted on.
+RATE, LATENCY = 30.0, 0.04
+#: lira's push distance (m), its rest radius (m) and how long (s) a move must rest.
+PUSH_DISTANCE, REST_RADIUS, MOVE_REST = 0.015, 0.005, 1.0
+#: The control period (s) of the simulated robot's loop, and how long a trial lasts (s).
+DT, LENGTH = 0.01, 8.0
+
+
+@dataclass(frozen=True)
+class Way:
+    """How the arm is let go: follow the hand, comply, on what, from what stiffness."""
+
+    name: str
+    follow: bool = True
+    comply: bool = False
+    force_trigger: float | None = None
+    hold_stiffness: float | None = None
+
+
+WAYS = [
+    Way("left stiff (baseline)", follow=False),
+    Way("lira --compliance follow"),
+    Way("lira --compliance stiffness", comply=True),
+    Way("comply on a 3 N force, noise free (not lira)", comply=True, force_trigger=3.0),
+    Way("held at 100 N/m, then comply (not lira)", comply=True, hold_stiffness=100.0),
+]
+
+
+def trial(way: Way) -> tuple[float, float, float, float]:
+    """The hand's largest and median force (N), its contact (s), and where the arm was let go
+    from the place meant (m)."""
+    arm = PhysicalArm(TASKS["stacking"].scenes["scenario_2"], HOME)
+    if way.hold_stiffness is not None:
+        arm.panda.controller.set_gains(replace(arm.gains, translational=way.hold_stiffness))
+    arm.run(1.5)
+    goal = arm.panda.ee_matrix()
+    arm.goal(goal)
+    meant = goal[:3, 3] + np.array([0.0, 0.1, 0.0])
+    teacher = ScriptedTeacher({}, "move", dt=DT)
+    bias = arm.panda.external_force()
+    samples: list[tuple[float, np.ndarray, np.ndarray]] = []  # when seen, pose, force
+    seen_t: list[float] = []
+    seen_p: list[np.ndarray] = []
+    sent, complying, answered = goal[:3, 3].copy(), False, False
+    start = arm.panda.time
+    while arm.panda.time - start < LENGTH:
+        now = arm.panda.time
+        if int(now * RATE) != int((now - DT) * RATE):
+            samples.append((now + LATENCY, arm.panda.ee_matrix(), arm.panda.external_force()))
+        while samples and samples[0][0] <= now:
+            _, pose, force = samples.pop(0)
+            seen_t.append(now)
+            seen_p.append(pose[:3, 3])
+            felt = np.linalg.norm(pose[:3, 3] - goal[:3, 3]) > PUSH_DISTANCE or (
+                way.force_trigger is not None and np.linalg.norm(force - bias) > way.force_trigger
+            )
+            if felt and not complying and not answered:
+                complying = True
+                if way.comply:
+                    arm.act("comply")
+            if complying and way.follow:
+                arm.goal(pose)
+                sent = pose[:3, 3].copy()
+        rest = resting_at(np.array(seen_t), np.array(seen_p).reshape(-1, 3), MOVE_REST, REST_RADIUS)
+        if not answered and rest is not None and np.linalg.norm(rest - goal[:3, 3]) > PUSH_DISTANCE:
+            answered, complying = True, False
+            moved = goal.copy()
+            moved[:3, 3] = rest
+            arm.goal(moved)
+            sent = rest
+            if way.comply or way.hold_stiffness is not None:
+                arm.act("stiff")
+        ee = arm.panda.ee_matrix()[:3, 3]
+        arm.touched(teacher.touch(now, sent, ee, arm.at_rest(), meant))
+        arm.run(DT)
+    contacts = arm.contacts()
+    hand = np.array(arm.hand).reshape(-1, 2)
+    on = np.zeros(len(hand), dtype=bool)
+    for a, b, _ in contacts:
+        on |= (hand[:, 0] >= a) & (hand[:, 0] < b)
+    peak = max((p for _, _, p in contacts), default=0.0)
+    median = float(np.median(hand[on, 1])) if on.any() else 0.0
+    contact = sum(b - a for a, b, _ in contacts)
+    return peak, median, contact, float(np.linalg.norm(sent - meant))
+
+
+def main() -> None:
+    """Print the table."""
+    rows = [(way, *trial(way)) for way in WAYS]
+    baseline = rows[0][1]
+    print(
+        "way | largest hand force (N) | median (N) | contact (s) | let go from the place (mm) | largest / stiff arm's"
+    )
+    for way, peak, median, contact, off in rows:
+        print(
+            f"{way.name} | {peak:.1f} | {median:.1f} | {contact:.1f} | {1000 * off:.1f} | "
+            f"{peak / baseline:.2f}"
+        )
+
+
+if __name__ == "__main__":
+    main()
