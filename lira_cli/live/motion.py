@@ -119,11 +119,11 @@ class Motion:
 
     def _approach(self, segment: int, position: FloatArray, orientation: Any) -> None:
         """With ``approach``: up from where the arm is to the travel height, over the goal,
-        each reached; the goal itself is then sent as any goal. The travel height is
-        ``approach`` above the goal or above the highest frame of the scene in the workspace
-        (the top of a stack on the way), whichever is higher, or the arm's own height if that
-        is higher still. An arm already at the goal (within the push distance: a teacher moved
-        it there) is sent straight to it."""
+        down to ``approach`` above the goal, each reached; the goal itself is then sent as any
+        goal. The travel height is ``approach`` above the goal or above the highest frame of
+        the scene in the workspace (the top of a stack on the way), whichever is higher, or
+        the arm's own height if that is higher still. An arm already at the goal (within the
+        push distance: a teacher moved it there) is sent straight to it."""
         here = self.ee()[:3, 3]
         if (
             not self.settings.approach
@@ -136,8 +136,14 @@ class Motion:
             for p in self.state.frames_in_base().values()
             if (p[:3, 3] >= low).all() and (p[:3, 3] <= high).all()
         ]
+        above = float(position[2]) + self.settings.approach
         travel = max(float(here[2]), max(heights) + self.settings.approach)
         waypoints = [np.array([here[0], here[1], travel]), np.array([*position[:2], travel])]
+        if travel - above > self.settings.feel.reach_tolerance:
+            # Down to ``approach`` above the goal first: a push is felt on the last leg by
+            # how far the arm leaves its path, which a long descent does by itself (an
+            # impedance-controlled arm swings 2 cm off a 15 cm one).
+            waypoints.append(np.array([*position[:2], above]))
         for waypoint in waypoints:
             if np.linalg.norm(self.ee()[:3, 3] - waypoint) <= self.settings.feel.reach_tolerance:
                 continue

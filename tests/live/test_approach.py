@@ -44,10 +44,11 @@ def test_with_approach_the_arm_goes_up_over_and_down_to_each_goal(
     sent = [np.array(e["goal"]["position"]) for e in said if e["event"] == "goal_sent"]
     assert len(sent) == 2  # segment 1's goal, segment 2's proposal: one event a goal
     grasp, asked = sent
-    # home (0.45 m up) is above grasp + 0.1: over the grasp at home's height, then down;
-    # then up from the grasp to 0.1 above the proposed goal, over it, and down
+    # home (0.45 m up) is above grasp + 0.1: over the grasp at home's height, down to 0.1
+    # above it, then to it; then up from the grasp to 0.1 above the proposed goal, over it,
+    # and down
     expected = [
-        [grasp[0], grasp[1], 0.45], grasp,
+        [grasp[0], grasp[1], 0.45], [grasp[0], grasp[1], grasp[2] + 0.1], grasp,
         [grasp[0], grasp[1], asked[2] + 0.1], [asked[0], asked[1], asked[2] + 0.1], asked,
     ]  # fmt: skip
     assert len(heard.goals) == len(expected)  # the hold at the end: where the arm rests, asked
@@ -72,11 +73,15 @@ def test_the_travel_height_clears_the_highest_frame_of_the_scene(
     grasp, asked = [np.array(e["goal"]["position"]) for e in said if e["event"] == "goal_sent"]
     top = float(layout["box_3"][2, 3])
     assert top > asked[2]
-    # up from the grasp to 0.1 above the stack's top (not above the place), over, down
+    # up from the grasp to 0.1 above the stack's top (not above the place), over, down to 0.1
+    # above the place, then to it
     travel = top + 0.1
-    assert np.allclose(heard.goals[2], [grasp[0], grasp[1], travel], atol=2e-3)
-    assert np.allclose(heard.goals[3], [asked[0], asked[1], travel], atol=2e-3)
-    assert np.allclose(heard.goals[4], asked, atol=2e-3)
+    after = next(i for i, g in enumerate(heard.goals) if np.allclose(g, grasp, atol=2e-3)) + 1
+    expected = [
+        [grasp[0], grasp[1], travel], [asked[0], asked[1], travel],
+        [asked[0], asked[1], asked[2] + 0.1], asked,
+    ]  # fmt: skip
+    assert np.allclose(np.array(heard.goals[after:]), np.array(expected, dtype=float), atol=2e-3)
 
 
 def test_a_negative_approach_is_refused_before_anything_is_read(lira: Lira, stacking: Path) -> None:
