@@ -107,7 +107,9 @@ def trial(way: Way) -> tuple[float, float, float, float]:
         ee = arm.panda.ee_matrix()[:3, 3]
         arm.touched(teacher.touch(now, sent, ee, arm.at_rest(), meant))
         arm.run(DT)
-    contacts = arm.contacts()
+    # A hand still on the arm at the end (the stiff arm never rests where it means) is on
+    # it until then.
+    contacts = [(a, min(b, arm.panda.time), p) for a, b, p in arm.contacts()]
     hand = np.array(arm.hand).reshape(-1, 2)
     on = np.zeros(len(hand), dtype=bool)
     for a, b, _ in contacts:
