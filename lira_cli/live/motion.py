@@ -96,12 +96,17 @@ class Motion:
     def outside(self, goal: Pose) -> str | None:
         """Why the arm may not go to ``goal`` (outside the workspace), None when it may."""
         position = np.array(goal.position, dtype=np.float64)
-        low, high = self.bounds
-        if not ((position < low).any() or (position > high).any()):
+        if self.inside(position):
             return None
+        low, high = self.bounds
         where = " ".join(f"{v:.3f}" for v in position)
         box = f"{' '.join(f'{v:.2f}' for v in low)} to {' '.join(f'{v:.2f}' for v in high)}"
         return f"the goal {where} lies outside the workspace ({box} m, the demonstrated goals with --workspace-margin {self.settings.workspace_margin:g})"
+
+    def inside(self, position: FloatArray) -> bool:
+        """``position`` lies within the workspace (its bounds included)."""
+        low, high = self.bounds
+        return not bool((position < low).any() or (position > high).any())
 
     def go(self, segment: int, goal: Pose) -> None:
         """Send ``goal`` (by way of the approach, if any)."""
@@ -130,11 +135,8 @@ class Motion:
             or np.linalg.norm(here - position) <= self.settings.feel.push_distance
         ):
             return
-        low, high = self.bounds
         heights = [float(position[2])] + [
-            float(p[2, 3])
-            for p in self.state.frames_in_base().values()
-            if (p[:3, 3] >= low).all() and (p[:3, 3] <= high).all()
+            float(p[2, 3]) for p in self.state.frames_in_base().values() if self.inside(p[:3, 3])
         ]
         above = float(position[2]) + self.settings.approach
         travel = max(float(here[2]), max(heights) + self.settings.approach)
