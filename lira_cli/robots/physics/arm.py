@@ -91,15 +91,11 @@ class PhysicalArm:
         """The teacher's hand on the arm from now on, as a force at the hand."""
         wrench = np.zeros(6)
         if touch.held_at is not None:
-            ee = self.panda.ee_pose()[0]
-            velocity = self.panda.jacobian()[:3] @ self.panda.dq
-            # The hand's damping is against the arm's motion relative to the hand's own.
             last = self._held_at if self._held_at is not None else touch.held_at
             hand_velocity = (touch.held_at - last) / max(self.panda.time - self._held_time, 1e-9)
             self._held_at, self._held_time = np.array(touch.held_at), self.panda.time
-            wrench[:3] = HAND_STIFFNESS * (touch.held_at - ee) - HAND_DAMPING * (
-                velocity - hand_velocity
-            )
+            gains = (HAND_STIFFNESS, HAND_DAMPING, 0.0, 0.0)
+            wrench = self.panda.held(np.asarray(touch.held_at), hand_velocity, gains)
         else:
             self._held_at = None
             wrench[:3] = PUSH_FORCE / PUSH_DEPTH * np.asarray(touch.offset)

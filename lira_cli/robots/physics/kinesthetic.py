@@ -63,19 +63,6 @@ def plan(task: Task, layout: Layout, seed: int, start: float, pace: float = 1.0)
     return teacher.timeline(sensor_noise=0.0)
 
 
-def _grip(panda: PhysicalPanda, target: FloatArray, velocity: FloatArray) -> None:
-    """The hand's wrench towards ``target`` (a 4x4 pose) moving at ``velocity`` (m/s)."""
-    k, d, k_r, d_r = GRIP
-    here = panda.ee_matrix()
-    twist = panda.jacobian() @ panda.dq
-    # The rotation error as a vector (half the sum of the axes' cross products).
-    error = 0.5 * sum(np.cross(here[:3, i], target[:3, i]) for i in range(3))
-    wrench = np.empty(6)
-    wrench[:3] = k * (target[:3, 3] - here[:3, 3]) - d * (twist[:3] - velocity)
-    wrench[3:] = k_r * error - d_r * twist[3:]
-    panda.wrench = wrench
-
-
 def demonstrate(task: Task, layout: Layout, seed: int, start: float, pace: float = 1.0) -> Timeline:
     """Lead the physical arm through ``task`` on ``layout`` (at ``pace``, as :func:`plan`):
     what the arm, the fingers and the boxes did, sampled at :data:`SIM_RATE` (``joints`` the
@@ -109,7 +96,8 @@ def demonstrate(task: Task, layout: Layout, seed: int, start: float, pace: float
         j = min(i + 1, len(reference.times) - 1)
         velocity = (reference.ee2base[j, :3, 3] - reference.ee2base[i, :3, 3]) * SIM_RATE
         for _ in range(steps):
-            _grip(panda, reference.ee2base[i], velocity)
+            target = reference.ee2base[i]
+            panda.wrench = panda.held(target[:3, 3], velocity, GRIP, target[:3, :3])
             panda.step()
         ee.append(panda.ee_matrix())
         widths.append(panda.width)

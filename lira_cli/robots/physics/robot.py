@@ -108,6 +108,28 @@ class PhysicalPanda:
         self.mj.mj_jacSite(self.model, self.data, self._jp, self._jr, self.tcp)
         return np.vstack([self._jp[:, :7], self._jr[:, :7]])
 
+    def held(
+        self,
+        position: FloatArray,
+        velocity: FloatArray,
+        gains: tuple[float, float, float, float],
+        rotation: FloatArray | None = None,
+    ) -> FloatArray:
+        """The wrench of a hand holding the end-effector on a spring-damper: towards
+        ``position`` moving at ``velocity`` (m/s), and towards ``rotation`` (3x3) if given;
+        ``gains`` the spring's and damper's translational then rotational constants (N/m,
+        N s/m, Nm/rad, Nm s/rad). The damper acts on the arm's motion relative to the hand's."""
+        k, d, k_r, d_r = gains
+        here = self.ee_matrix()
+        twist = self.jacobian() @ self.dq
+        wrench = np.zeros(6)
+        wrench[:3] = k * (np.asarray(position) - here[:3, 3]) - d * (twist[:3] - velocity)
+        if rotation is not None:
+            # The rotation error as a vector (half the sum of the axes' cross products).
+            error = 0.5 * sum(np.cross(here[:3, i], rotation[:3, i]) for i in range(3))
+            wrench[3:] = k_r * error - d_r * twist[3:]
+        return wrench
+
     def set_equilibrium(self, position: FloatArray, orientation: FloatArray) -> None:
         """The ``equilibrium_pose`` topic's message."""
         self.controller.set_equilibrium(position, orientation)
