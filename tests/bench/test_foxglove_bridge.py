@@ -173,6 +173,12 @@ class Lab:
                 return message
         return None
 
+    def heard_or_next(self, wanted: Any, timeout: float = PATIENCE) -> dict[str, Any] | None:
+        """The first message heard so far that is ``wanted``, or else the next one within
+        ``timeout``."""
+        self.goals()
+        return next((m for m in self.heard if wanted(m)), None) or self.next(wanted, timeout)
+
     def goals(self) -> list[list[float]]:
         while not self.lines.empty():
             self.heard.append(self.lines.get())
@@ -265,7 +271,8 @@ def test_the_first_goal_and_the_hold_reach_the_arm_in_20_of_20_runs(
                 else:
                     failures.append(f"run {run}: goal: {err.strip()[-300:]}")
                 hold = [e for e in events if e["event"] == "hold"]
-                lab.next(
+                # The hold may be heard already (with the goal); if not, wait for it.
+                lab.heard_or_next(
                     lambda m, h=hold: (
                         "goal" in m and h and np.allclose(m["goal"], h[0]["position"], atol=1e-3)
                     ),

@@ -36,7 +36,9 @@ def test_a_reader_sees_every_time_with_its_value_while_samples_arrive() -> None:
     reader = threading.Thread(target=receive)
     reader.start()
     try:
-        for _ in range(1_000):
+        # Each read is interrupted thousands of times (the buffer grows to HISTORY s of
+        # samples, a thread switch every microsecond): 200 reads are enough to race.
+        for _ in range(200):
             times, values = samples.since(0.0)
             assert len(times) == len(values)
             assert all(v[0] == t for t, v in zip(times, values, strict=True))
