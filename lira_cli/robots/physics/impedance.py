@@ -73,13 +73,16 @@ class CartesianImpedance:
         self.orientation_target = self.orientation_d.copy()
         self.q_nullspace = np.array(q_nullspace, dtype=np.float64)
         self.gains_target = gains
-        self.stiffness = self._stiffness(gains)
+        self._stiffness_target = self._stiffness(gains)
+        #: The filtered stiffness: the diagonal of franka's 6x6 (translational, rotational).
+        self.stiffness = self._stiffness_target.copy()
         self.nullspace = gains.nullspace
         self.tau_last = np.zeros(len(self.q_nullspace))
+        self._identity = np.eye(len(self.q_nullspace))
 
     @staticmethod
     def _stiffness(gains: Gains) -> FloatArray:
-        return np.diag([gains.translational] * 3 + [gains.rotational] * 3)
+        return np.array([gains.translational] * 3 + [gains.rotational] * 3, dtype=np.float64)
 
     def set_equilibrium(self, position: FloatArray, orientation: FloatArray) -> None:
         """A new equilibrium pose (as from the ``equilibrium_pose`` topic): the target only."""
@@ -92,6 +95,7 @@ class CartesianImpedance:
     def set_gains(self, gains: Gains) -> None:
         """New stiffness targets (as from dynamic reconfigure), approached by the filter."""
         self.gains_target = gains
+        self._stiffness_target = self._stiffness(gains)
 
     def torque(
         self,
@@ -112,10 +116,11 @@ class CartesianImpedance:
         e = _quat_mul(inverse, qd)
         rotation = _rotation(orientation)
         error[3:] = -rotation @ e[:3]
+        # K and D = 2 sqrt(K) are diagonal: element-wise products.
         damping = 2.0 * np.sqrt(self.stiffness)
         velocity = jacobian @ dq
-        tau_task = jacobian.T @ (-self.stiffness @ error - damping @ velocity)
-        projector = np.eye(len(q)) - jacobian.T @ damped_pinv_of_transpose(jacobian)
+        tau_task = jacobian.T @ (-self.stiffness * error - damping * velocity)
+        projector = self._identity - jacobian.T @ damped_pinv_of_transpose(jacobian)
         k = self.nullspace
         tau_null = projector @ (k * (self.q_nullspace - q) - 2.0 * np.sqrt(k) * dq)
         tau_d = tau_task + tau_null + coriolis
@@ -126,7 +131,7 @@ class CartesianImpedance:
 
     def _filter(self) -> None:
         a = FILTER
-        self.stiffness = a * self._stiffness(self.gains_target) + (1 - a) * self.stiffness
+        self.stiffness = a * self._stiffness_target + (1 - a) * self.stiffness
         self.nullspace = a * self.gains_target.nullspace + (1 - a) * self.nullspace
         self.position_d = a * self.position_target + (1 - a) * self.position_d
         q = _slerp(self.orientation_d, self.orientation_target, a)

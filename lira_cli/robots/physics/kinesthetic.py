@@ -73,7 +73,7 @@ def demonstrate(task: Task, layout: Layout, seed: int, start: float, pace: float
     panda.run(SETTLE)  # settle at the first pose, under the controller
     free = Gains(translational=0.0, rotational=0.0)
     panda.controller.set_gains(free)
-    panda.controller.stiffness = np.zeros((6, 6))
+    panda.controller.stiffness = np.zeros(6)
     steps = round(1.0 / (SIM_RATE * panda.model.opt.timestep))
     width = reference.width
     widest = narrowest = float(width[0])
