@@ -11,6 +11,8 @@ tested on synthetic noise:
 - the hand has *let go* once the signal's running median (over
   :data:`SMOOTH` seconds, so that sensor noise cannot keep a hand on the arm)
   has stayed below half the push threshold for a quiet time;
+- a hand *leans* on an arm holding its goal when the force is such a push
+  and the arm has given way, out of the reach tolerance, the way it leans;
 - the arm is *at rest* when its positions over a window stay within a small
   radius of their mean and do not drift; a *move* is the arm at rest away
   from the goal.
@@ -59,6 +61,29 @@ def find_push(
     return None
 
 
+def leaning(
+    times: FloatArray,
+    forces: FloatArray,
+    offset: FloatArray,
+    threshold: float,
+    min_time: float,
+    tolerance: float,
+) -> bool:
+    """A hand leaning on an arm that holds its goal: the force (the estimate less its reading
+    at rest there, its running median over :data:`SMOOTH`) is a push of ``threshold`` for
+    ``min_time`` (:func:`find_push`), and the
+    arm now lies more than ``tolerance`` off the goal (``offset``), the way the force leans
+    (within 60 degrees). The arm settling on the goal, a box pressed on another and a hand
+    letting go of the arm change the force too, but none takes the arm out of tolerance
+    the way the force leans: the last brings it back."""
+    # On the running median: a lean is near its threshold, which noise would break up.
+    push = find_push(times, _running_median(times, forces), threshold, min_time)
+    if push is None:
+        return False
+    size = float(np.linalg.norm(offset))
+    return size > tolerance and float(offset @ push[1]) > 0.5 * size
+
+
 def let_go_at(
     times: FloatArray, signal: FloatArray, threshold: float, quiet: float, after: float
 ) -> float | None:
@@ -76,16 +101,20 @@ def let_go_at(
     times, values = times[keep], signal[keep]
     if len(times) == 0:
         return None
-    first = np.searchsorted(times, times - SMOOTH)
-    smooth = np.linalg.norm(
-        [np.median(values[a : i + 1], axis=0) for i, a in enumerate(first)], axis=1
-    )
+    smooth = np.linalg.norm(_running_median(times, values), axis=1)
     pressed = np.flatnonzero(smooth >= threshold)
     # The quiet run starts after the last sample still pressed (or at the first sample).
     start = int(pressed[-1]) + 1 if len(pressed) else 0
     if start >= len(times) or times[-1] - times[start] < quiet:
         return None
     return float(times[start])
+
+
+def _running_median(times: FloatArray, values: FloatArray) -> FloatArray:
+    """Each sample's median over the :data:`SMOOTH` seconds up to it, axis by axis."""
+    first = np.searchsorted(times, times - SMOOTH)
+    medians = [np.median(values[a : i + 1], axis=0) for i, a in enumerate(first)]
+    return np.asarray(medians, dtype=np.float64).reshape(-1, values.shape[1])
 
 
 def resting_at(
@@ -112,4 +141,4 @@ def resting_at(
     return np.asarray(mean, dtype=np.float64)
 
 
-__all__ = ["SMOOTH", "find_push", "let_go_at", "path_deviation", "resting_at"]
+__all__ = ["SMOOTH", "find_push", "leaning", "let_go_at", "path_deviation", "resting_at"]

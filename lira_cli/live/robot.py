@@ -20,7 +20,7 @@ import numpy as np
 from ..geometry.transforms import FloatArray, pq_from_transforms
 from ..model import Answer, Feedback, Pose, TaskModel
 from .client import LiveError
-from .feel import find_push, let_go_at, path_deviation, resting_at
+from .feel import find_push, leaning, let_go_at, path_deviation, resting_at
 from .motion import TICK, Motion
 from .settings import ACTION_TOPIC, GOAL_TOPIC, RobotSettings
 from .state import LiveState
@@ -29,6 +29,9 @@ from .stream import advertise_topics, workspace
 #: The hand has let go of the arm once a push's signal stayed this long (s) below half its
 #: threshold.
 LET_GO = 0.3
+#: The arm is seen at rest on a goal once it has rested there this long (s): holding starts
+#: that long before (:meth:`Motion.reached`'s window).
+SETTLED = 0.3
 
 Report = Callable[[dict[str, Any]], None]
 
@@ -132,7 +135,7 @@ class Robot:
                 if push is not None:
                     return self._pushed(segment, push[0], push[1], kind, threshold)
             else:
-                self._comply(segment)
+                self._comply(segment, since)
                 times, positions = self.motion.recent(since)
                 rest = resting_at(times, positions, feel.move_rest, feel.rest_radius)
                 assert self.motion.sent is not None
@@ -157,7 +160,7 @@ class Robot:
                         # reads now (a box set down on another pressing back) is no push.
                         self.force_bias = self._force_now()
                 reached_at = reached_at or now
-                self.held_since = self.held_since or now - 0.3
+                self.held_since = self.held_since or now - SETTLED
                 if now - reached_at >= feel.answer_wait:
                     return Answer(kind="yes")
             else:
@@ -179,10 +182,26 @@ class Robot:
             self.complying = False
             self._stiffness(segment, "stiff")
 
-    def _comply(self, segment: int) -> None:
-        """Move feedback: while a hand holds the arm off the goal, the equilibrium follows the
-        arm (the measured pose is sent as the equilibrium), so that its spring does not pull
-        against the teacher; the goal asked about stays the one the answer is judged from."""
+    def _leaned_on(self, since: float) -> bool:
+        """Holding the goal, a hand leans on the arm (:func:`.feel.leaning`): the force
+        estimate ``lean_force`` off its reading at rest there for ``push_time``, the arm out
+        of the reach tolerance the way the force leans."""
+        latest = self.state.ee.latest()
+        if not self.state.has_force or self.held_since is None or latest is None:
+            return False
+        assert self.motion.sent is not None
+        # From when the arm was seen at rest on the goal: its settling is in the reference.
+        times, values = self.state.force.since(max(since, self.held_since + SETTLED))
+        forces = np.array(values, dtype=np.float64).reshape(-1, 3) - self.force_bias
+        feel = self.settings.feel
+        off = np.asarray(latest, dtype=np.float64)[:3, 3] - self.motion.sent
+        return leaning(times, forces, off, feel.lean_force, feel.push_time, feel.reach_tolerance)
+
+    def _comply(self, segment: int, since: float) -> None:
+        """Move feedback: while a hand holds the arm off the goal (or, holding it, leans on it:
+        :meth:`_leaned_on`), the equilibrium follows the arm (the measured pose is sent as the
+        equilibrium), so that its spring does not pull against the teacher; the goal asked
+        about stays the one the answer is judged from."""
         assert self.motion.sent is not None
         assert self.motion.start is not None
         latest = self.state.ee.latest()
@@ -195,7 +214,11 @@ class Robot:
             off = path_deviation(here[np.newaxis], self.motion.start, self.motion.sent)[0]
         else:
             off = here - self.motion.sent
-        if self.complying or np.linalg.norm(off) > self.settings.feel.push_distance:
+        if (
+            self.complying
+            or np.linalg.norm(off) > self.settings.feel.push_distance
+            or self._leaned_on(since)
+        ):
             if not self.complying:
                 self._stiffness(segment, "comply")
             self.complying = True

@@ -27,6 +27,10 @@ class FeelSettings:
         reach_tolerance: A goal is reached when the arm rests this close (m) to it.
         move_rest: A move ends when the arm has rested this long (s) away from the goal.
         answer_wait: With push or move feedback, a goal held this long (s) untouched is a yes.
+        lean_force: Move feedback, where the robot publishes a force estimate: holding a
+            goal, an external force this large (N) for ``push_time`` is a hand taking hold,
+            and the arm is made compliant (a hand leaning on a stiff arm to guide it moves it
+            less than ``push_distance``: 4 N at 400 N/m is 1 cm).
     """
 
     push_distance: float = 0.015
@@ -36,6 +40,7 @@ class FeelSettings:
     reach_tolerance: float = 0.005
     move_rest: float = 1.0
     answer_wait: float = 2.0
+    lean_force: float = 3.0
 
 
 @dataclass(frozen=True)

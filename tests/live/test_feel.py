@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lira_cli.live.feel import find_push, let_go_at, path_deviation, resting_at
+from lira_cli.live.feel import find_push, leaning, let_go_at, path_deviation, resting_at
 from lira_cli.live.settings import FeelSettings
 
 RATE = 125.0
@@ -99,3 +99,40 @@ def test_a_hand_has_let_go_once_the_force_is_quiet_though_its_noise_is_not(seed:
     # Pressing again (a second push) is a hand on the arm again.
     again = forces + 10.0 * (times >= 3.8)[:, np.newaxis] * direction
     assert let_go_at(times, again, FEEL.push_force / 2, quiet, taken) is None
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_hand_leaning_4_n_on_a_stiff_arm_is_felt_and_what_else_changes_the_force_is_not(
+    seed: int,
+) -> None:
+    # Holding a goal at 400 N/m, the force estimate less its reading at rest (1 N of noise).
+    rng = np.random.default_rng(seed)
+    times = _times(3.0)
+    direction = rng.normal(size=3)
+    direction /= np.linalg.norm(direction)
+    noise = rng.normal(0.0, 1.0, (len(times), 3))
+    step = _ramp(times, 1.0, 4.0)[:, np.newaxis] * direction
+    tolerance = FEEL.reach_tolerance
+
+    def felt(forces: np.ndarray, offset: np.ndarray) -> bool:
+        return leaning(times, forces, offset, FEEL.lean_force, FEEL.push_time, tolerance)
+
+    # A hand leaning 4 N takes the arm 1 cm its way, less than the push distance.
+    assert FEEL.push_distance > 4.0 / 400.0
+    assert felt(step + noise, 0.01 * direction)
+    # Felt within half a second: what the first half second after the onset shows.
+    early = times <= 1.5
+    assert leaning(
+        times[early], (step + noise)[early], 0.01 * direction, FEEL.lean_force,
+        FEEL.push_time, tolerance,
+    )  # fmt: skip
+    # The same force while the arm stays on the goal (a box set down on another pressing
+    # back as it settles): no hand.
+    assert not felt(step + noise, 0.6 * tolerance * direction)
+    # A hand that was on the arm when the reference was taken lets go: the force changes by
+    # as much, and the arm comes back to the goal.
+    assert not felt(-step + noise, np.zeros(3))
+    # The arm off the goal the other way from the force (pressed back by what it touches).
+    assert not felt(step + noise, -0.01 * direction)
+    # And noise alone, the arm a millimetre off, never.
+    assert not felt(noise, 0.001 * direction)
