@@ -195,14 +195,16 @@ def query(task: Path, robot: SimRobot, mode: str, layout: Layout) -> tuple[int, 
     return process.wait(), said, stderr
 
 
-def teach(task: Path, mode: str, scene: Taught, pictures: Path | None = None) -> None:
+def teach(
+    task: Path, mode: str, scene: Taught, pictures: Path | None = None, lean: float | None = None
+) -> None:
     """One scene of ``task`` taught live on the physical robot (the task file learns); its
-    picture at the end in ``pictures``."""
+    picture at the end in ``pictures``; a move hand that leans with ``lean`` N at most."""
     put = scene.put
     hands = "none" if mode == "label" else mode
     teacher = ScriptedTeacher(
         stacking_intent(), hands,  # type: ignore[arg-type]
-        spots={box: demonstrated_spot(box) for box in put}, right=RIGHT,
+        spots={box: demonstrated_spot(box) for box in put}, right=RIGHT, lean=lean,
     )  # fmt: skip
     robot = SimRobot(
         scene.layout, teacher=teacher, franka=True, force_noise=1.0,
@@ -347,6 +349,11 @@ def main() -> None:
     )  # fmt: skip
     parser.add_argument("--trials", type=int, default=200, help="random runs of the baseline")
     parser.add_argument(
+        "--lean", type=float, metavar="N",
+        help="the move hand leans on the arm with N newtons at most and moves on as the arm "
+        "gives (default: it drags the arm at its own pace, as hard as that takes)",
+    )  # fmt: skip
+    parser.add_argument(
         "--pictures", type=Path, metavar="DIR", help="a PNG of each scene as it ended, here"
     )
     parser.add_argument(
@@ -386,7 +393,7 @@ def main() -> None:
             task = folder / f"{mode}-{label.replace(' ', '-')}.json"
             task.write_bytes(learned.read_bytes())
             for scene in scenes:
-                teach(task, mode, scene, args.pictures)
+                teach(task, mode, scene, args.pictures, args.lean)
             put = ", ".join(scenes[0].put) or "nothing"
             report(f"{mode}, {label}, the teacher putting {put} elsewhere:", scenes)
             for seconds in demos:

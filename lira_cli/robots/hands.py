@@ -35,6 +35,8 @@ REACTION = 0.3
 #: sends follows the arm, so a hand that let go at once would leave it where the
 #: equilibrium lagged, short of the place.
 HOLD = 1.5
+#: A hand that leans on the arm keeps this far (m) ahead of it at most.
+LEAD = 0.01
 
 
 @dataclass
@@ -44,6 +46,8 @@ class Touch:
 
     offset: FloatArray = field(default_factory=lambda: np.zeros(3))
     held_at: FloatArray | None = None
+    #: The most force (N) the hand holding the arm exerts (None: as much as it takes).
+    most: float | None = None
 
 
 @dataclass
@@ -61,6 +65,10 @@ class ScriptedTeacher:
         right: A goal this close (m) to the teacher's place is right (:data:`RIGHT`); a
             task learned from a kinesthetic demonstration places a box where the teacher's
             own hand put it then, a few millimetres off centre.
+        lean: Moving the arm, the hand leans on it with this much force (N) at most and
+            moves on only as far as the arm gives (:data:`LEAD` ahead of it), as a person
+            guiding a compliant arm does; None: it drags the arm at its own pace
+            (:data:`MOVE_SPEED`), as hard as that takes.
     """
 
     intended: dict[str, str]
@@ -69,6 +77,7 @@ class ScriptedTeacher:
     spots: dict[str, FloatArray] = field(default_factory=dict)
     say: Callable[[str], None] | None = None
     right: float = RIGHT
+    lean: float | None = None
     #: The robot's control period (s), set by the robot.
     dt: float = 0.01
     #: When (the robot's clock) each push began and the hand let go.
@@ -168,12 +177,15 @@ class ScriptedTeacher:
         dt = self.dt
         step = meant - self._held
         distance = float(np.linalg.norm(step))
-        self._speed = min(
-            MOVE_SPEED, self._speed + MOVE_ACCEL * dt, np.sqrt(2 * MOVE_ACCEL * distance)
-        )
-        if distance > 1e-9:
-            self._held = self._held + step * min(1.0, max(self._speed, 1e-3) * dt / distance)
-        return Touch(held_at=self._held.copy())
+        if self.lean is not None and np.linalg.norm(self._held - ee) >= LEAD:
+            self._speed = 0.0  # the arm does not give: the hand waits, leaning on it
+        else:
+            self._speed = min(
+                MOVE_SPEED, self._speed + MOVE_ACCEL * dt, np.sqrt(2 * MOVE_ACCEL * distance)
+            )
+            if distance > 1e-9:
+                self._held = self._held + step * min(1.0, max(self._speed, 1e-3) * dt / distance)
+        return Touch(held_at=self._held.copy(), most=self.lean)
 
 
 def _held_there(since: float | None, there: bool, t: float) -> tuple[float | None, bool]:

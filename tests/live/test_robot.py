@@ -195,9 +195,13 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mode", ["label", "push", "move"])
+@pytest.mark.parametrize(
+    ("mode", "lean"),
+    [("label", None), ("push", None), ("move", None), ("move", 4.0)],
+    ids=["label", "push", "move", "move-leaning-4N"],
+)
 def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_follows(
-    kinesthetic: Path, tmp_path: Path, mode: Feedback
+    kinesthetic: Path, tmp_path: Path, mode: Feedback, lean: float | None
 ) -> None:
     pytest.importorskip("mujoco", reason="the physical robot needs mujoco (lira-cli[sim])")
     # The arm a spring under franka_ros's impedance law, the hand a force (a push of 10 N, felt
@@ -209,6 +213,9 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
     # The demonstration's own hand set boxes down up to 6 mm off centre: the teacher judges
     # which box the arm is over (2 cm), as a person does.
     teacher.right = 0.02
+    # Leaning: the hand guides the arm with 4 N at most, which takes a stiff arm 1 cm off
+    # its goal, less than the push distance: lira feels it in the force estimate.
+    teacher.lean = lean
     task = copy_task(kinesthetic, tmp_path)
     options = {"franka": True, "force_noise": 1.0, "force_bias": (1.5, -2.0, 3.0), "physics": True}
     with sim_robot("scenario_2", teacher=teacher, **options) as robot:
@@ -254,7 +261,13 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
         elif mode == "move":
             # lira made the arm compliant (comply, then stiff before the next goal).
             actions = [e["action"] for e in said if e["event"] == "action"]
-            assert actions.count("comply") == actions.count("stiff") == len(felt)
+            assert actions.count("comply") == actions.count("stiff") == len(felt), [
+                e
+                for e in said
+                if e["event"] in ("action", "moved", "goal_sent", "goal_reached", "ask")
+            ]
+            if lean is not None:  # the arm moved to the place by a hand of less than 5 N
+                assert max(force for _, force in robot.physical.hand) <= lean + 1e-9
         assert_stacked(robot, {k: v for k, v in stacking_intent().items() if k != "box_5"})
         # Released where the demonstration put it (on box 6 then, 5 cm up), it falls to the
         # table below: there, within 1 cm, upright on the table.

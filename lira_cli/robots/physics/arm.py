@@ -96,6 +96,9 @@ class PhysicalArm:
             self._held_at, self._held_time = np.array(touch.held_at), self.panda.time
             gains = (HAND_STIFFNESS, HAND_DAMPING, 0.0, 0.0)
             wrench = self.panda.held(np.asarray(touch.held_at), hand_velocity, gains)
+            force = float(np.linalg.norm(wrench[:3]))
+            if touch.most is not None and force > touch.most:
+                wrench[:3] *= touch.most / force
         else:
             self._held_at = None
             wrench[:3] = PUSH_FORCE / PUSH_DEPTH * np.asarray(touch.offset)
