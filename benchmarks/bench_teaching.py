@@ -102,6 +102,8 @@ class Taught:
     felt: list[str] | None = None
     early: int = 0
     phantom: int = 0
+    #: Move feedback: how often lira made the arm compliant (a hand felt).
+    complied: int = 0
     wrong: list[str] | None = None
     left: list[str] | None = None
     exit: int = 0
@@ -223,6 +225,7 @@ def teach(
             any(start <= t <= end for t in robot.arm.goal_times) for start, end in teacher.pushes
         )
         scene.phantom = max(0, len(scene.felt) - len(teacher.pushes))
+        scene.complied = sum(e["event"] == "action" and e["action"] == "comply" for e in events)
         # A yes on the arm is the hand's absence for --answer-wait; at the terminal, a word.
         scene.waits = 0 if mode == "label" else scene.questions - scene.corrections
         contacts = robot.physical.contacts()
@@ -347,6 +350,10 @@ def main() -> None:
         "meaning box 5 where the demonstration put it (on a stand there, kept free): a force "
         "correction each, counted",
     )  # fmt: skip
+    parser.add_argument(
+        "--corrections-mode", choices=["push", "move"], default="push",
+        help="the feedback of the --corrections scenes (move: with --lean, a leaning hand)",
+    )  # fmt: skip
     parser.add_argument("--trials", type=int, default=200, help="random runs of the baseline")
     parser.add_argument(
         "--lean", type=float, metavar="N",
@@ -388,7 +395,9 @@ def main() -> None:
             ]
             series.append(("push", "random scenes", scenes))
         if args.corrections:
-            corrected(learned, folder, args.corrections, args.pictures)
+            corrected(
+                learned, folder, args.corrections, args.pictures, args.corrections_mode, args.lean
+            )
         for mode, label, scenes in series:
             task = folder / f"{mode}-{label.replace(' ', '-')}.json"
             task.write_bytes(learned.read_bytes())
@@ -435,11 +444,19 @@ class Row:
         )
 
 
-def corrected(learned: Path, folder: Path, n: int, pictures: Path | None) -> None:
-    """``n`` force corrections on the physical arm: random scenes, each taught in push mode
-    on a fresh copy of ``learned`` by a teacher who means box 5 where the demonstration put it,
-    on a stand there (segment 6's first proposal, on box 6, is wrong); said: how each push was felt, whether
-    its answer came after the hand let go, phantom pushes, contact."""
+def corrected(
+    learned: Path,
+    folder: Path,
+    n: int,
+    pictures: Path | None,
+    mode: str = "push",
+    lean: float | None = None,
+) -> None:
+    """``n`` corrections on the physical arm: random scenes, each taught in ``mode`` (push or
+    move, a move hand leaning with ``lean`` N at most) on a fresh copy of ``learned`` by a
+    teacher who means box 5 where the demonstration put it, on a stand there (segment 6's
+    first proposal, on box 6, is wrong); said: how each push was felt, whether its answer
+    came after the hand let go, phantom pushes, how often the arm was made compliant, contact."""
     spot = demonstrated_spot("box_5")
     rng = np.random.default_rng(2020)
     scenes = [
@@ -453,8 +470,8 @@ def corrected(learned: Path, folder: Path, n: int, pictures: Path | None) -> Non
     for scene in scenes:
         task = folder / "corrected.json"
         task.write_bytes(learned.read_bytes())
-        teach(task, "push", scene, pictures)
-    report("push, a correction each, the teacher putting box_5 elsewhere:", scenes)
+        teach(task, mode, scene, pictures, lean)
+    report(f"{mode}, a correction each, the teacher putting box_5 elsewhere:", scenes)
     pushes = sum(len(s.felt or []) for s in scenes)
     by_force = sum((s.felt or []).count("force") for s in scenes)
     contact = [c for s in scenes for c in s.contact or []]
@@ -462,7 +479,8 @@ def corrected(learned: Path, folder: Path, n: int, pictures: Path | None) -> Non
         f"corrections: {sum(s.corrections for s in scenes)} in {n} scenes; pushes felt "
         f"{pushes} ({by_force} by force), answered after the hand let go "
         f"{pushes - sum(s.early for s in scenes)}, phantom pushes "
-        f"{sum(s.phantom for s in scenes)}; contact {min(contact, default=0):.1f} to "
+        f"{sum(s.phantom for s in scenes)}; made compliant {sum(s.complied for s in scenes)} "
+        f"times; contact {min(contact, default=0):.1f} to "
         f"{max(contact, default=0):.1f} s; wrong reproductions "
         f"{sum(len(s.wrong or []) for s in scenes)}, scenes stopped "
         f"{sum(s.exit != 0 for s in scenes)}"
