@@ -91,8 +91,8 @@ def write_franka_bag(path: Path, seconds: float, seed: int, compression: str = "
     fast = []
     for tick, index in zip(ticks.tolist(), source.tolist(), strict=True):
         topic, msgtype, _, fields = states[index]
-        stamp = {"sec": tick // 10**9, "nanosec": tick % 10**9}
-        fast.append((topic, msgtype, tick, dict(fields, header={"stamp": stamp, "frame_id": ""})))
+        header = {"stamp": {"sec": tick // 10**9, "nanosec": tick % 10**9}, "frame_id": ""}
+        fast.append((topic, msgtype, tick, dict(fields, header=header)))
     pixels = np.random.default_rng(seed).integers(0, 255, 320 * 240 * 3, dtype=np.uint8)
     camera = [
         (

@@ -20,6 +20,7 @@ import tempfile
 import time
 import tracemalloc
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -137,8 +138,8 @@ def main() -> None:
         )
     for bag in bags:
         assert lira_all(bag) == rosbags_all(bag)
-        base = best_of(args.runs, lambda b=bag: rosbags_all(b))
-        ours = best_of(args.runs, lambda b=bag: lira_all(b))
+        base = best_of(args.runs, partial(rosbags_all, bag))
+        ours = best_of(args.runs, partial(lira_all, bag))
         print(
             f"ROS1 {bag.name}: rosbags time-merged {base:.3f} s, lira chunk-ordered {ours:.3f} s, {base / ours:.1f}x faster"
         )
