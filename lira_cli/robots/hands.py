@@ -37,6 +37,10 @@ REACTION = 0.3
 HOLD = 1.5
 #: A hand that leans on the arm keeps this far (m) ahead of it at most.
 LEAD = 0.01
+#: Moving the arm farther than this (m) across, the hand lifts it this much above the higher
+#: of where it is and where it goes, carries it over and sets it down, as a person lifts a box
+#: over what stands between (the stand of a place, a stack).
+LIFT = 0.05
 
 
 @dataclass
@@ -89,6 +93,8 @@ class ScriptedTeacher:
     _held: FloatArray | None = None
     _there_since: float | None = None
     _speed: float = 0.0
+    #: Where the moving hand goes on its way to the place it means (up, over).
+    _via: list[FloatArray] = field(default_factory=list)
 
     def meant(
         self, carried: str, objects: dict[str, FloatArray], ee_in_object: FloatArray
@@ -141,7 +147,7 @@ class ScriptedTeacher:
         if t - self._wrong_since < REACTION:
             return Touch()
         if self.hands == "move":
-            self._held, self._speed = ee.copy(), 0.0
+            self._held, self._speed, self._via = ee.copy(), 0.0, _over(ee, meant)
             self._say(f"the arm holds {_at(goal)}, not the place I mean: moving it to {_at(meant)}")
             return self._move(ee, meant)
         if any(np.linalg.norm(goal - g) < 1e-4 for g in self._pushed):
@@ -175,7 +181,9 @@ class ScriptedTeacher:
     def _move(self, ee: FloatArray, meant: FloatArray) -> Touch:
         assert self._held is not None
         dt = self.dt
-        step = meant - self._held
+        if self._via and np.linalg.norm(self._via[0] - self._held) < 1e-6:
+            self._via.pop(0)
+        step = (self._via[0] if self._via else meant) - self._held
         distance = float(np.linalg.norm(step))
         if self.lean is not None and np.linalg.norm(self._held - ee) >= LEAD:
             self._speed = 0.0  # the arm does not give: the hand waits, leaning on it
@@ -186,6 +194,15 @@ class ScriptedTeacher:
             if distance > 1e-9:
                 self._held = self._held + step * min(1.0, max(self._speed, 1e-3) * dt / distance)
         return Touch(held_at=self._held.copy(), most=self.lean)
+
+
+def _over(here: FloatArray, meant: FloatArray) -> list[FloatArray]:
+    """The moving hand's way to ``meant`` before it sets the arm down there: up and over by
+    :data:`LIFT`, or nothing when the place is less than that across."""
+    if float(np.linalg.norm((meant - here)[:2])) < LIFT:
+        return []
+    top = max(float(here[2]), float(meant[2])) + LIFT
+    return [np.array([here[0], here[1], top]), np.array([meant[0], meant[1], top])]
 
 
 def _held_there(since: float | None, there: bool, t: float) -> tuple[float | None, bool]:
