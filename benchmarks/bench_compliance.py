@@ -93,7 +93,8 @@ def trial(way: Way) -> tuple[float, float, float, float]:
     goal = arm.panda.ee_matrix()
     arm.goal(goal)
     meant = goal[:3, 3] + np.array([0.0, 0.1, 0.0])
-    teacher = ScriptedTeacher({}, "move", dt=DT, lean=way.lean)
+    # Straight across: the 10 cm the goal speaks of, not lifted over (nothing stands between).
+    teacher = ScriptedTeacher({}, "move", dt=DT, lean=way.lean, lift=0.0)
     # The estimate at rest on the goal, as lira takes it (the median of 0.3 s at 30 Hz).
     bias = np.median([arm.panda.external_force() for _ in range(9)], axis=0)
     resting = clean_force(arm)

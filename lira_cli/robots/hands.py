@@ -73,6 +73,8 @@ class ScriptedTeacher:
             moves on only as far as the arm gives (:data:`LEAD` ahead of it), as a person
             guiding a compliant arm does; None: it drags the arm at its own pace
             (:data:`MOVE_SPEED`), as hard as that takes.
+        lift: Moving the arm to a place farther than this across, the hand lifts it this
+            much over (:data:`LIFT`; 0: straight there).
     """
 
     intended: dict[str, str]
@@ -82,6 +84,7 @@ class ScriptedTeacher:
     say: Callable[[str], None] | None = None
     right: float = RIGHT
     lean: float | None = None
+    lift: float = LIFT
     #: The robot's control period (s), set by the robot.
     dt: float = 0.01
     #: When (the robot's clock) each push began and the hand let go.
@@ -147,7 +150,7 @@ class ScriptedTeacher:
         if t - self._wrong_since < REACTION:
             return Touch()
         if self.hands == "move":
-            self._held, self._speed, self._via = ee.copy(), 0.0, _over(ee, meant)
+            self._held, self._speed, self._via = ee.copy(), 0.0, _over(ee, meant, self.lift)
             self._say(f"the arm holds {_at(goal)}, not the place I mean: moving it to {_at(meant)}")
             return self._move(ee, meant)
         if any(np.linalg.norm(goal - g) < 1e-4 for g in self._pushed):
@@ -196,12 +199,12 @@ class ScriptedTeacher:
         return Touch(held_at=self._held.copy(), most=self.lean)
 
 
-def _over(here: FloatArray, meant: FloatArray) -> list[FloatArray]:
+def _over(here: FloatArray, meant: FloatArray, lift: float) -> list[FloatArray]:
     """The moving hand's way to ``meant`` before it sets the arm down there: up and over by
-    :data:`LIFT`, or nothing when the place is less than that across."""
-    if float(np.linalg.norm((meant - here)[:2])) < LIFT:
+    ``lift``, or nothing when the place is less than that across (or ``lift`` is 0)."""
+    if lift <= 0 or float(np.linalg.norm((meant - here)[:2])) < lift:
         return []
-    top = max(float(here[2]), float(meant[2])) + LIFT
+    top = max(float(here[2]), float(meant[2])) + lift
     return [np.array([here[0], here[1], top]), np.array([meant[0], meant[1], top])]
 
 
