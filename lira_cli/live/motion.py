@@ -151,7 +151,10 @@ class Motion:
                 continue
             self.sent, self.sent_at = waypoint, time.monotonic()
             self.goals.set(waypoint.tolist(), orientation)
-            self._wait_reached(segment)
+            while not self.reached():
+                self.client.check()
+                self.timed_out(segment)
+                time.sleep(TICK)
 
     def recent(self, since: float) -> tuple[FloatArray, FloatArray]:
         times, values = self.state.ee.since(since)
@@ -185,15 +188,11 @@ class Motion:
         Raises:
             LiveError: Not within the motion timeout, or the connection is lost.
         """
-        self._wait_reached(segment)
-        self.say_reached(segment)
-
-    def _wait_reached(self, segment: int) -> None:
-        """Wait until the goal or waypoint sent is reached (or the motion timeout)."""
         while not self.reached():
             self.client.check()
             self.timed_out(segment)
             time.sleep(TICK)
+        self.say_reached(segment)
 
     def say_reached(self, segment: int) -> None:
         assert self.sent is not None
