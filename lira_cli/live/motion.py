@@ -28,6 +28,9 @@ from .stream import GoalStream, advertise_topics, pose_fields, workspace
 TICK = 0.02
 #: How long (s) after a gripper event the next segment waits.
 SETTLE = 0.3
+#: The arm is seen at rest on a goal once it has rested there this long (s): it has held
+#: the goal since that long before.
+REST_WINDOW = 0.3
 
 
 class Motion:
@@ -161,7 +164,7 @@ class Motion:
         positions = np.array([v[:3, 3] for v in values], dtype=np.float64).reshape(-1, 3)
         return times, positions
 
-    def reached(self, window: float = 0.3) -> bool:
+    def reached(self, window: float = REST_WINDOW) -> bool:
         """The arm rests within the reach tolerance of the goal sent."""
         assert self.sent is not None
         times, positions = self.recent(time.monotonic() - window - 0.1)
@@ -235,4 +238,4 @@ class Motion:
             time.sleep(TICK)
 
 
-__all__ = ["TICK", "Motion"]
+__all__ = ["REST_WINDOW", "TICK", "Motion"]

@@ -21,7 +21,7 @@ from ..geometry.transforms import FloatArray, pq_from_transforms
 from ..model import Answer, Feedback, Pose, TaskModel
 from .client import LiveError
 from .feel import find_push, leaning, let_go_at, path_deviation, resting_at
-from .motion import TICK, Motion
+from .motion import REST_WINDOW, TICK, Motion
 from .settings import ACTION_TOPIC, GOAL_TOPIC, RobotSettings
 from .state import LiveState
 from .stream import advertise_topics, workspace
@@ -29,9 +29,6 @@ from .stream import advertise_topics, workspace
 #: The hand has let go of the arm once a push's signal stayed this long (s) below half its
 #: threshold.
 LET_GO = 0.3
-#: The arm is seen at rest on a goal once it has rested there this long (s): holding starts
-#: that long before (:meth:`Motion.reached`'s window).
-SETTLED = 0.3
 
 Report = Callable[[dict[str, Any]], None]
 
@@ -160,7 +157,7 @@ class Robot:
                         # reads now (a box set down on another pressing back) is no push.
                         self.force_bias = self._force_now()
                 reached_at = reached_at or now
-                self.held_since = self.held_since or now - SETTLED
+                self.held_since = self.held_since or now - REST_WINDOW
                 if now - reached_at >= feel.answer_wait:
                     return Answer(kind="yes")
             else:
@@ -182,19 +179,16 @@ class Robot:
             self.complying = False
             self._stiffness(segment, "stiff")
 
-    def _leaned_on(self, since: float) -> bool:
-        """Holding the goal, a hand leans on the arm (:func:`.feel.leaning`): the force
-        estimate ``lean_force`` off its reading at rest there for ``push_time``, the arm out
-        of the reach tolerance the way the force leans."""
-        latest = self.state.ee.latest()
-        if not self.state.has_force or self.held_since is None or latest is None:
+    def _leaned_on(self, since: float, off: FloatArray) -> bool:
+        """Holding the goal, with the arm ``off`` it, a hand leans on the arm
+        (:func:`.feel.leaning`): the force estimate ``lean_force`` off its reading at rest
+        there for ``push_time``, the arm out of the reach tolerance the way the force leans."""
+        if not self.state.has_force or self.held_since is None:
             return False
-        assert self.motion.sent is not None
         # From when the arm was seen at rest on the goal: its settling is in the reference.
-        times, values = self.state.force.since(max(since, self.held_since + SETTLED))
+        times, values = self.state.force.since(max(since, self.held_since + REST_WINDOW))
         forces = np.array(values, dtype=np.float64).reshape(-1, 3) - self.force_bias
         feel = self.settings.feel
-        off = np.asarray(latest, dtype=np.float64)[:3, 3] - self.motion.sent
         return leaning(times, forces, off, feel.lean_force, feel.push_time, feel.reach_tolerance)
 
     def _comply(self, segment: int, since: float) -> None:
@@ -217,7 +211,7 @@ class Robot:
         if (
             self.complying
             or np.linalg.norm(off) > self.settings.feel.push_distance
-            or self._leaned_on(since)
+            or self._leaned_on(since, off)
         ):
             if not self.complying:
                 self._stiffness(segment, "comply")
