@@ -195,16 +195,12 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    ("mode", "lean"),
-    # A hand leaning 4 N ("move", 4.0) passed here 3 times and failed once in CI (the hand
-    # kept the arm off the next goal until --motion-timeout): out of the suite until that is
-    # found; tests/live/test_feel.py checks the lean itself, bench_teaching --lean 4 the rest.
-    [("label", None), ("push", None), ("move", None)],
-    ids=["label", "push", "move"],
-)
+# A move by a hand leaning 4 N (ScriptedTeacher.lean) passed here 3 times and failed once in
+# CI (the hand kept the arm off the next goal until --motion-timeout): out of the suite until
+# that is found; tests/live/test_feel.py checks the lean itself, bench_teaching --lean 4 the rest.
+@pytest.mark.parametrize("mode", ["label", "push", "move"])
 def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_follows(
-    kinesthetic: Path, tmp_path: Path, mode: Feedback, lean: float | None
+    kinesthetic: Path, tmp_path: Path, mode: Feedback
 ) -> None:
     pytest.importorskip("mujoco", reason="the physical robot needs mujoco (lira-cli[sim])")
     # The arm a spring under franka_ros's impedance law, the hand a force (a push of 10 N, felt
@@ -216,9 +212,6 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
     # The demonstration's own hand set boxes down up to 6 mm off centre: the teacher judges
     # which box the arm is over (2 cm), as a person does.
     teacher.right = 0.02
-    # Leaning: the hand guides the arm with 4 N at most, which takes a stiff arm 1 cm off
-    # its goal, less than the push distance: lira feels it in the force estimate.
-    teacher.lean = lean
     task = copy_task(kinesthetic, tmp_path)
     options = {"franka": True, "force_noise": 1.0, "force_bias": (1.5, -2.0, 3.0), "physics": True}
     with sim_robot("scenario_2", teacher=teacher, **options) as robot:
@@ -269,8 +262,6 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
                 for e in said
                 if e["event"] in ("action", "moved", "goal_sent", "goal_reached", "ask")
             ]
-            if lean is not None:  # the arm moved to the place by a hand of less than 5 N
-                assert max(force for _, force in robot.physical.hand) <= lean + 1e-9
         assert_stacked(robot, {k: v for k, v in stacking_intent().items() if k != "box_5"})
         # Released where the demonstration put it (on box 6 then, 5 cm up), it falls to the
         # table below: there, within 1 cm, upright on the table.
