@@ -84,6 +84,15 @@ FLAGS = [
 
 
 @dataclass
+class Hand:
+    """How the move hand moves the arm: leaning with ``lean`` N at most (None: dragging it at
+    its own pace), ``harder`` N/s more while the arm does not give (``ScriptedTeacher``)."""
+
+    lean: float | None = None
+    harder: float = 0.0
+
+
+@dataclass
 class Taught:
     """One scene taught: its layout, and what happened."""
 
@@ -198,15 +207,17 @@ def query(task: Path, robot: SimRobot, mode: str, layout: Layout) -> tuple[int, 
 
 
 def teach(
-    task: Path, mode: str, scene: Taught, pictures: Path | None = None, lean: float | None = None
+    task: Path, mode: str, scene: Taught, pictures: Path | None = None, hand: Hand | None = None
 ) -> None:
     """One scene of ``task`` taught live on the physical robot (the task file learns); its
-    picture at the end in ``pictures``; a move hand that leans with ``lean`` N at most."""
+    picture at the end in ``pictures``; the move hand as ``hand`` says (default: dragging)."""
+    hand = hand or Hand()
     put = scene.put
     hands = "none" if mode == "label" else mode
     teacher = ScriptedTeacher(
         stacking_intent(), hands,  # type: ignore[arg-type]
-        spots={box: demonstrated_spot(box) for box in put}, right=RIGHT, lean=lean,
+        spots={box: demonstrated_spot(box) for box in put}, right=RIGHT,
+        lean=hand.lean, harder=hand.harder,
     )  # fmt: skip
     robot = SimRobot(
         scene.layout, teacher=teacher, franka=True, force_noise=1.0,
@@ -230,9 +241,9 @@ def teach(
         scene.waits = 0 if mode == "label" else scene.questions - scene.corrections
         contacts = robot.physical.contacts()
         scene.contact = [end - start for start, end, _ in contacts]
-        hand = np.array(robot.physical.hand).reshape(-1, 2)
+        forces = np.array(robot.physical.hand).reshape(-1, 2)
         scene.forces = [
-            (peak, float(np.median(hand[(hand[:, 0] >= start) & (hand[:, 0] < end), 1])))
+            (peak, float(np.median(forces[(forces[:, 0] >= start) & (forces[:, 0] < end), 1])))
             for start, end, peak in contacts
         ]
         scene.wrong, scene.left = placed(robot, scene.layout, put)
@@ -361,6 +372,11 @@ def main() -> None:
         "gives (default: it drags the arm at its own pace, as hard as that takes)",
     )  # fmt: skip
     parser.add_argument(
+        "--harder", type=float, default=0.0, metavar="N_PER_S",
+        help="with --lean, where the arm does not give (a box pressed on another), the hand "
+        "leans this much harder each second until it does",
+    )  # fmt: skip
+    parser.add_argument(
         "--pictures", type=Path, metavar="DIR", help="a PNG of each scene as it ended, here"
     )
     parser.add_argument(
@@ -369,6 +385,7 @@ def main() -> None:
         "same series, timed with it",
     )  # fmt: skip
     args = parser.parse_args()
+    hand = Hand(args.lean, args.harder)
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         demo, learned, demo_seconds = demonstrated(folder, "demo", 1.0)
@@ -395,14 +412,12 @@ def main() -> None:
             ]
             series.append(("push", "random scenes", scenes))
         if args.corrections:
-            corrected(
-                learned, folder, args.corrections, args.pictures, args.corrections_mode, args.lean
-            )
+            corrected(learned, folder, args.corrections, args.pictures, args.corrections_mode, hand)
         for mode, label, scenes in series:
             task = folder / f"{mode}-{label.replace(' ', '-')}.json"
             task.write_bytes(learned.read_bytes())
             for scene in scenes:
-                teach(task, mode, scene, args.pictures, args.lean)
+                teach(task, mode, scene, args.pictures, hand)
             put = ", ".join(scenes[0].put) or "nothing"
             report(f"{mode}, {label}, the teacher putting {put} elsewhere:", scenes)
             for seconds in demos:
@@ -450,10 +465,10 @@ def corrected(
     n: int,
     pictures: Path | None,
     mode: str = "push",
-    lean: float | None = None,
+    hand: Hand | None = None,
 ) -> None:
     """``n`` corrections on the physical arm: random scenes, each taught in ``mode`` (push or
-    move, a move hand leaning with ``lean`` N at most) on a fresh copy of ``learned`` by a
+    move, the move hand as ``hand`` says) on a fresh copy of ``learned`` by a
     teacher who means box 5 where the demonstration put it, on a stand there (segment 6's
     first proposal, on box 6, is wrong); said: how each push was felt, whether its answer
     came after the hand let go, phantom pushes, how often the arm was made compliant, contact."""
@@ -470,7 +485,7 @@ def corrected(
     for scene in scenes:
         task = folder / "corrected.json"
         task.write_bytes(learned.read_bytes())
-        teach(task, mode, scene, pictures, lean)
+        teach(task, mode, scene, pictures, hand)
     report(f"{mode}, a correction each, the teacher putting box_5 elsewhere:", scenes)
     pushes = sum(len(s.felt or []) for s in scenes)
     by_force = sum((s.felt or []).count("force") for s in scenes)

@@ -41,6 +41,8 @@ LEAD = 0.01
 #: of where it is and where it goes, carries it over and sets it down, as a person lifts a box
 #: over what stands between (the stand of a place, a stack).
 LIFT = 0.05
+#: The most force (N) a leaning hand that leans harder (``ScriptedTeacher.harder``) comes to.
+HARDEST = 20.0
 
 
 @dataclass
@@ -75,6 +77,10 @@ class ScriptedTeacher:
             (:data:`MOVE_SPEED`), as hard as that takes.
         lift: Moving the arm to a place farther than this across, the hand lifts it this
             much over (:data:`LIFT`; 0: straight there).
+        harder: A leaning hand the arm does not give to (a box it holds pressed on another
+            takes the hand's first newtons) leans this much harder (N/s) for as long as it
+            does not give, up to :data:`HARDEST`, as a person does; 0: never more than
+            ``lean``.
     """
 
     intended: dict[str, str]
@@ -85,6 +91,7 @@ class ScriptedTeacher:
     right: float = RIGHT
     lean: float | None = None
     lift: float = LIFT
+    harder: float = 0.0
     #: The robot's control period (s), set by the robot.
     dt: float = 0.01
     #: When (the robot's clock) each push began and the hand let go.
@@ -96,6 +103,8 @@ class ScriptedTeacher:
     _held: FloatArray | None = None
     _there_since: float | None = None
     _speed: float = 0.0
+    #: How long (s) the leaning hand has waited for the arm to give, this time.
+    _waited: float = 0.0
     #: Where the moving hand goes on its way to the place it means (up, over).
     _via: list[FloatArray] = field(default_factory=list)
 
@@ -128,15 +137,17 @@ class ScriptedTeacher:
         # passes near that place too.
         there = self._held is not None and bool(np.linalg.norm(ee - meant) < self.right / 2)
         self._there_since, settled = _held_there(self._there_since, there, t)
-        arrived = self._held is None or settled
-        if np.linalg.norm(goal - meant) < self.right and arrived:
+        if settled:
+            # Held there long enough, whatever lira commands now: if it then holds the arm
+            # at a place not meant, the teacher sees that afresh, as at any other goal.
+            self._say(f"held the arm at {_at(ee)}, the place I mean, for {HOLD:g} s: letting go")
+            self._held, self._there_since, self._wrong_since = None, None, None
+            return Touch()
+        if np.linalg.norm(goal - meant) < self.right and self._held is None:
             if self._push_start is not None:
                 self.pushes.append((self._push_start, t))
                 self._push_start = None
                 self._say("let go (lira sent the arm to the place I mean)")
-            if self._held is not None:
-                self._say(f"lira holds the arm at {_at(goal)}, the place I mean: letting go")
-            self._held = None  # the robot is sent to the right place: let go
             self._wrong_since = None
             return Touch()
         if self._held is not None:
@@ -190,13 +201,18 @@ class ScriptedTeacher:
         distance = float(np.linalg.norm(step))
         if self.lean is not None and np.linalg.norm(self._held - ee) >= LEAD:
             self._speed = 0.0  # the arm does not give: the hand waits, leaning on it
+            self._waited += dt
         else:
+            self._waited = 0.0
             self._speed = min(
                 MOVE_SPEED, self._speed + MOVE_ACCEL * dt, np.sqrt(2 * MOVE_ACCEL * distance)
             )
             if distance > 1e-9:
                 self._held = self._held + step * min(1.0, max(self._speed, 1e-3) * dt / distance)
-        return Touch(held_at=self._held.copy(), most=self.lean)
+        most = self.lean
+        if most is not None:
+            most = min(most + self.harder * self._waited, max(most, HARDEST))
+        return Touch(held_at=self._held.copy(), most=most)
 
 
 def _over(here: FloatArray, meant: FloatArray, lift: float) -> list[FloatArray]:

@@ -195,12 +195,13 @@ def test_a_teacher_who_means_another_place_corrects_the_arm_and_lira_follows(
 
 
 @pytest.mark.slow
-# A move by a hand leaning 4 N (ScriptedTeacher.lean) passed here 3 times and failed once in
-# CI (the hand kept the arm off the next goal until --motion-timeout): out of the suite until
-# that is found; tests/live/test_feel.py checks the lean itself, bench_teaching --lean 4 the rest.
-@pytest.mark.parametrize("mode", ["label", "push", "move"])
+@pytest.mark.parametrize(
+    ("mode", "lean"),
+    [("label", None), ("push", None), ("move", None), ("move", 4.0)],
+    ids=["label", "push", "move", "move-leaning-4N"],
+)
 def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_follows(
-    kinesthetic: Path, tmp_path: Path, mode: Feedback
+    kinesthetic: Path, tmp_path: Path, mode: Feedback, lean: float | None
 ) -> None:
     pytest.importorskip("mujoco", reason="the physical robot needs mujoco (lira-cli[sim])")
     # The arm a spring under franka_ros's impedance law, the hand a force (a push of 10 N, felt
@@ -212,6 +213,9 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
     # The demonstration's own hand set boxes down up to 6 mm off centre: the teacher judges
     # which box the arm is over (2 cm), as a person does.
     teacher.right = 0.02
+    # A hand leaning 4 N (moving on only as the arm gives) and, where the arm does not give
+    # (box 5 pressed on box 6 takes its first newtons), 4 N/s harder, as a person leans.
+    teacher.lean, teacher.harder = lean, 4.0
     task = copy_task(kinesthetic, tmp_path)
     options = {"franka": True, "force_noise": 1.0, "force_bias": (1.5, -2.0, 3.0), "physics": True}
     with sim_robot("scenario_2", teacher=teacher, **options) as robot:
