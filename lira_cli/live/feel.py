@@ -46,19 +46,21 @@ def find_push(
     A push is a run of samples whose norm stays above ``threshold`` for at
     least ``min_time``; it is taken at the sample that completes that time.
     """
-    if len(times) == 0:
+    n = len(times)
+    if n == 0:
         return None
     above = np.linalg.norm(signal, axis=1) > threshold
-    start: int | None = None
-    for i, is_above in enumerate(above):
-        if not is_above:
-            start = None
-            continue
-        start = i if start is None else start
-        if times[i] - times[start] >= min_time:
-            mean = signal[start : i + 1].mean(axis=0)
-            return float(times[i]), np.asarray(mean / np.linalg.norm(mean), dtype=np.float64)
-    return None
+    # Where the run of samples above the threshold that each sample ends began: one past
+    # the last sample at or before it that was not above.
+    index = np.arange(n)
+    start = np.maximum.accumulate(np.where(above, -1, index)) + 1
+    held = above & (times - times[np.minimum(start, n - 1)] >= min_time)
+    taken = np.flatnonzero(held)
+    if len(taken) == 0:
+        return None
+    i = int(taken[0])
+    mean = signal[start[i] : i + 1].mean(axis=0)
+    return float(times[i]), np.asarray(mean / np.linalg.norm(mean), dtype=np.float64)
 
 
 def leaning(
@@ -77,7 +79,7 @@ def leaning(
     letting go of the arm change the force too, but none takes the arm out of tolerance
     the way the force leans: the last brings it back."""
     # On the running median: a lean is near its threshold, which noise would break up.
-    push = find_push(times, _running_median(times, forces), threshold, min_time)
+    push = find_push(times, running_median(times, forces), threshold, min_time)
     if push is None:
         return False
     size = float(np.linalg.norm(offset))
@@ -101,7 +103,7 @@ def let_go_at(
     times, values = times[keep], signal[keep]
     if len(times) == 0:
         return None
-    smooth = np.linalg.norm(_running_median(times, values), axis=1)
+    smooth = np.linalg.norm(running_median(times, values), axis=1)
     pressed = np.flatnonzero(smooth >= threshold)
     # The quiet run starts after the last sample still pressed (or at the first sample).
     start = int(pressed[-1]) + 1 if len(pressed) else 0
@@ -110,11 +112,36 @@ def let_go_at(
     return float(times[start])
 
 
-def _running_median(times: FloatArray, values: FloatArray) -> FloatArray:
-    """Each sample's median over the :data:`SMOOTH` seconds up to it, axis by axis."""
+def running_median(times: FloatArray, values: FloatArray) -> FloatArray:
+    """Each sample's median over the :data:`SMOOTH` seconds up to it, axis by axis.
+
+    Vectorised: every window as a row of the widest one's length, the samples before its
+    start masked out, sorted; in blocks of :data:`_BLOCK` samples, so that memory stays bounded (at
+    1 kHz a window is 100 samples).
+    """
+    n, width = len(times), values.shape[1]
+    if n == 0:
+        return np.empty((0, width), dtype=np.float64)
     first = np.searchsorted(times, times - SMOOTH)
-    medians = [np.median(values[a : i + 1], axis=0) for i, a in enumerate(first)]
-    return np.asarray(medians, dtype=np.float64).reshape(-1, values.shape[1])
+    span = int((np.arange(n) - first).max()) + 1
+    padded = np.concatenate([np.full((span - 1, width), np.nan), values.astype(np.float64)])
+    windows = np.lib.stride_tricks.sliding_window_view(padded, span, axis=0)  # (n, width, span)
+    out = np.empty((n, width), dtype=np.float64)
+    for a in range(0, n, _BLOCK):
+        rows = np.arange(a, min(a + _BLOCK, n))
+        # Window i holds samples i - span + 1 .. i; those before first[i] are not in it.
+        before = rows[:, np.newaxis] - span + 1 + np.arange(span) < first[rows, np.newaxis]
+        # Sorted, the masked-out samples (NaN) last: the median is the middle of the rest.
+        block = np.sort(np.where(before[:, np.newaxis, :], np.nan, windows[rows]), axis=2)
+        count = rows - first[rows] + 1
+        low = np.take_along_axis(block, ((count - 1) // 2)[:, np.newaxis, np.newaxis], axis=2)
+        high = np.take_along_axis(block, (count // 2)[:, np.newaxis, np.newaxis], axis=2)
+        out[rows] = (low[:, :, 0] + high[:, :, 0]) / 2
+    return out
+
+
+#: Samples whose running medians are taken at once.
+_BLOCK = 2048
 
 
 def resting_at(
@@ -141,4 +168,12 @@ def resting_at(
     return np.asarray(mean, dtype=np.float64)
 
 
-__all__ = ["SMOOTH", "find_push", "leaning", "let_go_at", "path_deviation", "resting_at"]
+__all__ = [
+    "SMOOTH",
+    "find_push",
+    "leaning",
+    "let_go_at",
+    "path_deviation",
+    "resting_at",
+    "running_median",
+]

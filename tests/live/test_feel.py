@@ -5,7 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lira_cli.live.feel import find_push, leaning, let_go_at, path_deviation, resting_at
+from lira_cli.live.feel import (
+    SMOOTH,
+    find_push,
+    leaning,
+    let_go_at,
+    path_deviation,
+    resting_at,
+    running_median,
+)
 from lira_cli.live.settings import FeelSettings
 
 RATE = 125.0
@@ -136,3 +144,18 @@ def test_a_hand_leaning_4_n_on_a_stiff_arm_is_felt_and_what_else_changes_the_for
     assert not felt(step + noise, -0.01 * direction)
     # And noise alone, the arm a millimetre off, never.
     assert not felt(noise, 0.001 * direction)
+
+
+@pytest.mark.parametrize("rate", [30.0, 125.0, 1000.0])
+def test_the_running_median_is_each_samples_median_over_the_last_tenth_of_a_second(
+    rate: float,
+) -> None:
+    # Uneven sampling (a topic's messages do not arrive on the tick): each window has its own
+    # length, and the vectorised medians must be those of the samples in it, one by one.
+    rng = np.random.default_rng(int(rate))
+    times = np.cumsum(rng.uniform(0.5, 1.5, 3000) / rate)
+    forces = rng.normal(0.0, 1.0, (3000, 3)) + _ramp(times, times[1500], 5.0)[:, np.newaxis]
+    first = np.searchsorted(times, times - SMOOTH)
+    expected = [np.median(forces[a : i + 1], axis=0) for i, a in enumerate(first)]
+    assert np.allclose(running_median(times, forces), expected)
+    assert running_median(times[:0], forces[:0]).shape == (0, 3)
