@@ -1,0 +1,63 @@
+"""The simulated teacher's hand does what a person's does: the tests rely on it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lira_cli.robots.hands import HARDEST, HOLD, LEAD, REACTION, ScriptedTeacher
+
+DT = 0.01
+WRONG = np.array([0.5, 0.0, 0.1])
+MEANT = np.array([0.5, 0.2, 0.1])
+
+
+def _holding(teacher: ScriptedTeacher, ee: np.ndarray) -> float:
+    """The teacher sees the arm at rest on the wrong goal and takes hold: the time then."""
+    t = 0.0
+    while t <= REACTION + DT:
+        touch = teacher.touch(t, WRONG, ee, True, MEANT)
+        t += DT
+    assert touch.held_at is not None
+    return t
+
+
+def test_a_leaning_hand_the_arm_does_not_give_to_leans_harder_until_it_gives() -> None:
+    teacher = ScriptedTeacher({}, "move", dt=DT, lean=4.0, harder=4.0, lift=0.0)
+    t = _holding(teacher, WRONG)
+    most: list[float] = []
+    for _ in range(800):  # 8 s, the arm held where it is (a box pressed on another)
+        touch = teacher.touch(t, WRONG, WRONG, True, MEANT)
+        assert touch.most is not None
+        most.append(touch.most)
+        t += DT
+    assert touch.held_at is not None
+    assert np.linalg.norm(touch.held_at - WRONG) == pytest.approx(LEAD, abs=0.002)
+    assert most[0] == pytest.approx(4.0, abs=0.1)
+    # Once LEAD ahead of the arm, the hand waits, leaning 4 N/s harder.
+    assert most[300] - most[200] == pytest.approx(4.0, abs=0.05)
+    assert most[-1] == HARDEST
+    # The arm gives (it comes up to the hand): the hand leans with 4 N again.
+    touch = teacher.touch(t, WRONG, touch.held_at.copy(), False, MEANT)
+    assert touch.most == 4.0
+    # Not told to lean harder, it never does.
+    steady = ScriptedTeacher({}, "move", dt=DT, lean=4.0, lift=0.0)
+    t = _holding(steady, WRONG)
+    for _ in range(300):
+        assert steady.touch(t, WRONG, WRONG, True, MEANT).most == 4.0
+        t += DT
+
+
+def test_a_hand_that_held_the_arm_at_its_place_lets_go_whatever_lira_commands_then() -> None:
+    teacher = ScriptedTeacher({}, "move", dt=DT, lift=0.0)
+    t = _holding(teacher, WRONG)
+    # The arm at the place meant, lira's goal (the equilibrium following the arm, or the
+    # next goal) elsewhere: held for HOLD, not before, and then let go.
+    elsewhere = MEANT + np.array([0.0, 0.0, 0.1])
+    held = []
+    while t < 3 * HOLD:
+        held.append(teacher.touch(t, elsewhere, MEANT, False, MEANT).held_at is not None)
+        t += DT
+    let_go = held.index(False)
+    assert let_go * DT == pytest.approx(HOLD, abs=2 * DT)
+    assert not any(held[let_go:])  # the arm not at rest: no new move
