@@ -7,8 +7,8 @@ a spring of :data:`~lira_cli.robots.physics.arm.HAND_STIFFNESS` that speeds up t
 hand does) drags it 10 cm sideways to the place it means, holds it there, and lets go once
 that place is the goal. What lira does is modelled as lira does it on a robot, from the
 end-effector pose and the force estimate at FrankaState's 30 Hz, 40 ms late (the estimate
-with a (1.5, -2, 3) N bias and 1 N of noise): once the hand has taken the arm
-``--push-distance`` (1.5 cm) off its goal, or the estimate has stayed 3 N off its reading at
+with a (1.5, -2, 3) N bias and 1 N of noise): once the hand has kept the arm
+``--push-distance`` (1.5 cm) off its goal for ``--push-time`` (0.15 s), or the estimate has stayed 3 N off its reading at
 rest for 0.15 s with the arm given way out of the reach tolerance (``lira_cli.live.feel.leaning``,
 ``FeelSettings.lean_force``), it sends the measured pose as
 the equilibrium (``--compliance follow``) and, with ``--compliance stiffness``, ``comply``
@@ -37,7 +37,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from lira_cli.live.feel import leaning, resting_at
+from lira_cli.live.feel import find_push, leaning, resting_at
 from lira_cli.live.settings import FeelSettings
 from lira_cli.robots.hands import ScriptedTeacher
 from lira_cli.robots.physics.arm import PhysicalArm
@@ -120,8 +120,9 @@ def trial(way: Way) -> tuple[float, float, float, float]:
                 np.array(seen_t), np.array(seen_f), offset, FEEL.lean_force, FEEL.push_time,
                 FEEL.reach_tolerance,
             )  # fmt: skip
+            offsets = np.array(seen_p).reshape(-1, 3) - goal[:3, 3]
             felt = (
-                np.linalg.norm(offset) > FEEL.push_distance
+                find_push(np.array(seen_t), offsets, FEEL.push_distance, FEEL.push_time) is not None
                 or leaned
                 or (
                     way.force_trigger is not None

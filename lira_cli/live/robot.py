@@ -99,17 +99,22 @@ class Robot:
             times, values = self.state.force.since(max(since, self.held_since))
             forces = np.array(values, dtype=np.float64).reshape(-1, 3) - self.force_bias
             return times, forces, feel.push_force, "force"
+        times, deviation = self._displacement(since)
+        return times, deviation, feel.push_distance, "displacement"
+
+    def _displacement(self, since: float) -> tuple[FloatArray, FloatArray]:
+        """How far a hand would have taken the arm, sample by sample since ``since``: off its
+        path while moving, off the goal itself once holding it."""
         assert self.motion.start is not None
         assert self.motion.sent is not None
         times, positions = self.motion.recent(since)
-        # Moving, a push takes the arm off its path; holding the goal, off the goal itself.
         held = times >= self.held_since if self.held_since is not None else times < 0
         deviation = np.where(
             held[:, np.newaxis],
             positions - self.motion.sent,
             path_deviation(positions, self.motion.start, self.motion.sent),
         )
-        return times, deviation, feel.push_distance, "displacement"
+        return times, deviation
 
     def feel(self, segment: int, mode: Feedback) -> Answer:
         """The teacher's answer felt in the arm: a push, a move, or the goal held untouched (yes)."""
@@ -196,22 +201,22 @@ class Robot:
         :meth:`_leaned_on`), the equilibrium follows the arm (the measured pose is sent as the
         equilibrium), so that its spring does not pull against the teacher; the goal asked
         about stays the one the answer is judged from."""
-        assert self.motion.sent is not None
-        assert self.motion.start is not None
         latest = self.state.ee.latest()
         if latest is None:
             return
         at = np.asarray(latest, dtype=np.float64)
-        here = at[:3, 3]
-        # Off the commanded path while on the way, off the goal once there: a hand.
-        if self.held_since is None:
-            off = path_deviation(here[np.newaxis], self.motion.start, self.motion.sent)[0]
-        else:
-            off = here - self.motion.sent
+        feel = self.settings.feel
+        # Off the commanded path while on the way, off the goal once there, for --push-time,
+        # as a push by displacement: a hand. The controller's own tracking error (a 10 cm
+        # approach taken at speed swings a Panda's hand 1.5 cm off its line for an instant)
+        # is not one: made compliant by it, the arm drifted off and that rest was a move.
+        times, deviation = self._displacement(since)
+        if len(times) == 0:
+            return
         if (
             self.complying
-            or np.linalg.norm(off) > self.settings.feel.push_distance
-            or self._leaned_on(since, off)
+            or find_push(times, deviation, feel.push_distance, feel.push_time) is not None
+            or self._leaned_on(since, deviation[-1])
         ):
             if not self.complying:
                 self._stiffness(segment, "comply")

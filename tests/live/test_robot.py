@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +18,7 @@ from lira_cli.demo.roles import RoleSpec
 from lira_cli.geometry.transforms import FloatArray
 from lira_cli.model import Feedback, load_model
 from lira_cli.query import QuerySettings, Scene, Session, load_scene
-from lira_cli.robots.hands import Hands, ScriptedTeacher
+from lira_cli.robots.hands import Hands, ScriptedTeacher, Touch
 from lira_cli.robots.robot import FRANKA_TOPIC, SimRobot, stacking_intent
 from lira_cli.sim.tasks import BOX, random_stacking
 from tests.live.servers import sim_robot
@@ -316,3 +317,50 @@ def test_on_the_physical_panda_a_random_scene_is_stacked_as_the_teacher_means(
     assert [e["event"] for e in said].count("gripper") == 6
     assert_stacked(robot)
     assert all(robot.objects[top][2, 2] > 0.99 for top in stacking_intent())  # upright
+
+
+@dataclass
+class Knocks:
+    """No teacher, but something that swings the arm 3 cm off its way for 60 ms each time it
+    starts towards a goal: as franka_ros's controller does for an instant when a 10 cm
+    approach is taken at speed (or a cable snags)."""
+
+    dt: float = 0.01
+    knocked: list[float] = field(default_factory=list)
+    _goal: FloatArray | None = None
+    _since: float = 0.0
+
+    def meant(self, carried: str, objects: Any, ee_in_object: FloatArray) -> FloatArray | None:
+        return None
+
+    def touch(
+        self, t: float, goal: FloatArray | None, ee: FloatArray, at_rest: bool, meant: Any
+    ) -> Touch:
+        if goal is None or at_rest:
+            return Touch()
+        if self._goal is None or np.linalg.norm(goal - self._goal) > 1e-6:
+            self._goal, self._since = goal.copy(), t + 0.1
+            self.knocked.append(self._since)
+        if self._since <= t < self._since + 0.06:
+            return Touch(offset=np.array([0.0, 0.03, 0.0]))
+        return Touch()
+
+
+@pytest.mark.slow
+def test_in_move_mode_an_arm_swung_off_its_way_for_an_instant_is_not_a_teachers_move(
+    lira: Lira, stacking: Path, tmp_path: Path
+) -> None:
+    # The teacher means what the priors propose: every goal a yes, the arm never made
+    # compliant. Made compliant by the swing, the arm would rest where it was swung to, and
+    # that rest would be taken for a move: a goal the teacher never meant.
+    task = copy_task(stacking, tmp_path)
+    knocks = Knocks()
+    with sim_robot("scenario_2", teacher=knocks, speed=0.6) as robot:
+        result = run_live(lira, task, robot, "move")
+        assert result.exit_code == 0, (result.stdout[-3000:], result.stderr)
+        said = events(result.stdout)
+        assert len(knocks.knocked) >= 6
+        assert [e for e in said if e["event"] == "moved" or e.get("action") == "comply"] == []
+        assert said[-1]["event"] == "done"
+        assert_stacked(robot)
+    assert {h.answer.kind for h in load_model(task).history} == {"yes"}
