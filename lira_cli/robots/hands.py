@@ -79,8 +79,8 @@ class ScriptedTeacher:
             much over (:data:`LIFT`; 0: straight there).
         harder: A leaning hand the arm does not give to (a box it holds pressed on another
             takes the hand's first newtons) leans this much harder (N/s) for as long as it
-            does not give, up to :data:`HARDEST`, as a person does; 0: never more than
-            ``lean``.
+            does not give, up to :data:`HARDEST`, and eases off at that rate while it gives,
+            as a person does; 0: never more than ``lean``.
     """
 
     intended: dict[str, str]
@@ -201,18 +201,20 @@ class ScriptedTeacher:
         distance = float(np.linalg.norm(step))
         if self.lean is not None and np.linalg.norm(self._held - ee) >= LEAD:
             self._speed = 0.0  # the arm does not give: the hand waits, leaning on it
-            self._waited += dt
+            # ... and leans harder, up to HARDEST (from which it eases off at once).
+            longest = max(HARDEST - self.lean, 0.0) / self.harder if self.harder > 0 else 0.0
+            self._waited = min(self._waited + dt, longest)
         else:
-            self._waited = 0.0
+            # The arm gives: the hand eases off as slowly as it leaned in, so that an arm
+            # that gives a millimetre and stops again is leaned on harder still.
+            self._waited = max(0.0, self._waited - dt)
             self._speed = min(
                 MOVE_SPEED, self._speed + MOVE_ACCEL * dt, np.sqrt(2 * MOVE_ACCEL * distance)
             )
             if distance > 1e-9:
                 self._held = self._held + step * min(1.0, max(self._speed, 1e-3) * dt / distance)
-        most = self.lean
-        if most is not None:
-            most = min(most + self.harder * self._waited, max(most, HARDEST))
-        return Touch(held_at=self._held.copy(), most=most)
+        lean = None if self.lean is None else self.lean + self.harder * self._waited
+        return Touch(held_at=self._held.copy(), most=lean)
 
 
 def _over(here: FloatArray, meant: FloatArray, lift: float) -> list[FloatArray]:

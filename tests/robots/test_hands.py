@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -37,9 +39,15 @@ def test_a_leaning_hand_the_arm_does_not_give_to_leans_harder_until_it_gives() -
     # Once LEAD ahead of the arm, the hand waits, leaning 4 N/s harder.
     assert most[300] - most[200] == pytest.approx(4.0, abs=0.05)
     assert most[-1] == HARDEST
-    # The arm gives (it comes up to the hand): the hand leans with 4 N again.
-    touch = teacher.touch(t, WRONG, touch.held_at.copy(), False, MEANT)
-    assert touch.most == 4.0
+    # The arm gives (it follows the hand): the hand eases off, as slowly as it leaned in.
+    eased: list[float] = []
+    at: np.ndarray | None = touch.held_at
+    while at is not None:
+        touch = teacher.touch(t, WRONG, at.copy(), False, MEANT)
+        eased += [] if touch.most is None else [touch.most]
+        at, t = touch.held_at, t + DT
+    assert eased[100] == pytest.approx(HARDEST - 4.0, abs=0.1)
+    assert all(a >= b for a, b in itertools.pairwise(eased))
     # Not told to lean harder, it never does.
     steady = ScriptedTeacher({}, "move", dt=DT, lean=4.0, lift=0.0)
     t = _holding(steady, WRONG)
