@@ -141,8 +141,14 @@ class Robot:
                 times, positions = self.motion.recent(since)
                 rest = resting_at(times, positions, feel.move_rest, feel.rest_radius)
                 assert self.motion.sent is not None
-                if rest is not None and np.linalg.norm(rest - self.motion.sent) > max(
-                    feel.push_distance, 2 * feel.reach_tolerance
+                # Only an arm made compliant has been let go where the teacher put it: a stiff
+                # one at rest off the goal is held there against its spring (a hand leaning on
+                # a box pressed on a stack, taking it just --push-distance up) or blocked.
+                if (
+                    self.complying
+                    and rest is not None
+                    and np.linalg.norm(rest - self.motion.sent)
+                    > max(feel.push_distance, 2 * feel.reach_tolerance)
                 ):
                     self.report(
                         {

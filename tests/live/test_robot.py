@@ -217,6 +217,8 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
     # A hand leaning 4 N (moving on only as the arm gives) and, where the arm does not give
     # (box 5 pressed on box 6 takes its first newtons), 4 N/s harder, as a person leans.
     teacher.lean, teacher.harder = lean, 4.0
+    # What the hand does, shown with a failure (pytest's captured stderr).
+    teacher.say = lambda text: print(text, file=sys.stderr)
     task = copy_task(kinesthetic, tmp_path)
     options = {"franka": True, "force_noise": 1.0, "force_bias": (1.5, -2.0, 3.0), "physics": True}
     with sim_robot("scenario_2", teacher=teacher, **options) as robot:
@@ -243,9 +245,9 @@ def test_on_the_physical_panda_the_teachers_force_corrects_the_arm_and_lira_foll
                 "is busy), and lira's timing is the wall clock's: `python benchmarks/"
                 "bench_physics.py` says how fast it runs here"
             )
-        assert result.returncode == 0, (robot_said, result.stderr, robot.slowest)
-        assert said[-1] == {"event": "done", "questions": questions, "written": str(task)}
         felt = [e for e in said if e["event"] == ("push" if mode == "push" else "moved")]
+        assert result.returncode == 0, (felt, result.stderr, robot.slowest, robot_said)
+        assert said[-1] == {"event": "done", "questions": questions, "written": str(task)}
         contacts = robot.physical.contacts()  # the hand's force above 1 N
         if mode == "label":
             assert felt == []
