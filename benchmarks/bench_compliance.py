@@ -8,8 +8,8 @@ hand does) drags it 10 cm sideways to the place it means, holds it there, and le
 that place is the goal. What lira does is modelled as lira does it on a robot, from the
 end-effector pose and the force estimate at FrankaState's 30 Hz, 40 ms late (the estimate
 with a (1.5, -2, 3) N bias and 1 N of noise): once the hand has kept the arm
-``--push-distance`` (1.5 cm) off its goal for ``--push-time`` (0.15 s), or the estimate has stayed 3 N off its reading at
-rest for 0.15 s with the arm given way out of the reach tolerance (``lira_cli.live.feel.leaning``,
+``--push-distance`` (1.5 cm) off its goal for ``--push-time`` (0.15 s), or the estimate has
+stayed 3 N off its reading at rest for 0.15 s with the arm given way out of the reach tolerance (``lira_cli.live.feel.leaning``,
 ``FeelSettings.lean_force``), it sends the measured pose as
 the equilibrium (``--compliance follow``) and, with ``--compliance stiffness``, ``comply``
 (the stiffness to 0 through the controller's filter); when the arm has rested for 1 s it

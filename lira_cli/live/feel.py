@@ -116,8 +116,8 @@ def running_median(times: FloatArray, values: FloatArray) -> FloatArray:
     """Each sample's median over the :data:`SMOOTH` seconds up to it, axis by axis.
 
     Vectorised: every window as a row of the widest one's length, the samples before its
-    start masked out, sorted; in blocks of :data:`_BLOCK` samples, so that memory stays bounded (at
-    1 kHz a window is 100 samples).
+    start masked out, sorted; in blocks of :data:`_BLOCK` samples, so that memory stays
+    bounded (at 1 kHz a window is 100 samples).
     """
     n, width = len(times), values.shape[1]
     if n == 0:

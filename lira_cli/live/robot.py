@@ -99,22 +99,20 @@ class Robot:
             times, values = self.state.force.since(max(since, self.held_since))
             forces = np.array(values, dtype=np.float64).reshape(-1, 3) - self.force_bias
             return times, forces, feel.push_force, "force"
-        times, deviation = self._displacement(since)
-        return times, deviation, feel.push_distance, "displacement"
+        times, positions = self.motion.recent(since)
+        return times, self._displacement(times, positions), feel.push_distance, "displacement"
 
-    def _displacement(self, since: float) -> tuple[FloatArray, FloatArray]:
-        """How far a hand would have taken the arm, sample by sample since ``since``: off its
-        path while moving, off the goal itself once holding it."""
+    def _displacement(self, times: FloatArray, positions: FloatArray) -> FloatArray:
+        """How far a hand would have taken the arm at each of these samples: off its path
+        while moving, off the goal itself once holding it."""
         assert self.motion.start is not None
         assert self.motion.sent is not None
-        times, positions = self.motion.recent(since)
         held = times >= self.held_since if self.held_since is not None else times < 0
-        deviation = np.where(
+        return np.where(
             held[:, np.newaxis],
             positions - self.motion.sent,
             path_deviation(positions, self.motion.start, self.motion.sent),
         )
-        return times, deviation
 
     def feel(self, segment: int, mode: Feedback) -> Answer:
         """The teacher's answer felt in the arm: a push, a move, or the goal held untouched (yes)."""
@@ -137,8 +135,8 @@ class Robot:
                 if push is not None:
                     return self._pushed(segment, push[0], push[1], kind, threshold)
             else:
-                self._comply(segment, since)
                 times, positions = self.motion.recent(since)
+                self._comply(segment, since, times, positions)
                 rest = resting_at(times, positions, feel.move_rest, feel.rest_radius)
                 assert self.motion.sent is not None
                 # Only an arm made compliant has been let go where the teacher put it: a stiff
@@ -202,7 +200,7 @@ class Robot:
         feel = self.settings.feel
         return leaning(times, forces, off, feel.lean_force, feel.push_time, feel.reach_tolerance)
 
-    def _comply(self, segment: int, since: float) -> None:
+    def _comply(self, segment: int, since: float, times: FloatArray, positions: FloatArray) -> None:
         """Move feedback: while a hand holds the arm off the goal (or, holding it, leans on it:
         :meth:`_leaned_on`), the equilibrium follows the arm (the measured pose is sent as the
         equilibrium), so that its spring does not pull against the teacher; the goal asked
@@ -216,9 +214,9 @@ class Robot:
         # as a push by displacement: a hand. The controller's own tracking error (a 10 cm
         # approach taken at speed swings a Panda's hand 1.5 cm off its line for an instant)
         # is not one: made compliant by it, the arm drifted off and that rest was a move.
-        times, deviation = self._displacement(since)
         if len(times) == 0:
             return
+        deviation = self._displacement(times, positions)
         if (
             self.complying
             or find_push(times, deviation, feel.push_distance, feel.push_time) is not None
