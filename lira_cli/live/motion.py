@@ -154,10 +154,7 @@ class Motion:
                 continue
             self.sent, self.sent_at = waypoint, time.monotonic()
             self.goals.set(waypoint.tolist(), orientation)
-            while not self.reached():
-                self.client.check()
-                self.timed_out(segment)
-                time.sleep(TICK)
+            self._until_reached(segment)
 
     def recent(self, since: float) -> tuple[FloatArray, FloatArray]:
         times, values = self.state.ee.since(since)
@@ -191,11 +188,15 @@ class Motion:
         Raises:
             LiveError: Not within the motion timeout, or the connection is lost.
         """
+        self._until_reached(segment)
+        self.say_reached(segment)
+
+    def _until_reached(self, segment: int) -> None:
+        """Wait until the goal (or waypoint) sent is reached, or raise when it times out."""
         while not self.reached():
             self.client.check()
             self.timed_out(segment)
             time.sleep(TICK)
-        self.say_reached(segment)
 
     def say_reached(self, segment: int) -> None:
         assert self.sent is not None

@@ -366,3 +366,54 @@ def test_in_move_mode_an_arm_swung_off_its_way_for_an_instant_is_not_a_teachers_
         assert said[-1]["event"] == "done"
         assert_stacked(robot)
     assert {h.answer.kind for h in load_model(task).history} == {"yes"}
+
+
+@dataclass
+class Wobbles:
+    """No teacher, but something that holds the arm about 1.6 cm over each goal it has come
+    to rest at, for 1.6 s, wobbling 1.3 to 1.9 cm every 40 ms: as a Panda's stiff arm stood on
+    the edge of lira's push distance while a leaning hand lifted a box off a stack, never
+    past it for --push-time."""
+
+    dt: float = 0.01
+    held: list[float] = field(default_factory=list)
+    _goal: FloatArray | None = None
+    _since: float | None = None
+
+    def meant(self, carried: str, objects: Any, ee_in_object: FloatArray) -> FloatArray | None:
+        return None
+
+    def touch(
+        self, t: float, goal: FloatArray | None, ee: FloatArray, at_rest: bool, meant: Any
+    ) -> Touch:
+        if goal is None:
+            return Touch()
+        if self._goal is None or np.linalg.norm(goal - self._goal) > 1e-6:
+            self._goal, self._since = goal.copy(), None
+        if self._since is None and at_rest:
+            self._since = t
+            self.held.append(t)
+        if self._since is not None and t < self._since + 1.6:
+            up = 0.019 if int((t - self._since) / 0.04) % 2 else 0.013
+            return Touch(offset=np.array([0.0, 0.0, up]))
+        return Touch()
+
+
+@pytest.mark.slow
+def test_in_move_mode_a_stiff_arm_held_at_rest_off_its_goal_is_no_move(
+    lira: Lira, stacking: Path, tmp_path: Path
+) -> None:
+    # The arm rests 1.6 cm over each goal, past --push-distance on the mean but never for
+    # --push-time: lira has not made it compliant, so the teacher has not let it go anywhere,
+    # and that rest is no move. Taken for one, it would be a goal nobody meant.
+    task = copy_task(stacking, tmp_path)
+    wobbles = Wobbles()
+    with sim_robot("scenario_2", teacher=wobbles, speed=0.6) as robot:
+        result = run_live(lira, task, robot, "move")
+        assert result.exit_code == 0, (result.stdout[-3000:], result.stderr)
+        said = events(result.stdout)
+        assert len(wobbles.held) >= 6
+        assert [e for e in said if e["event"] == "moved" or e.get("action") == "comply"] == []
+        assert said[-1]["event"] == "done"
+        assert_stacked(robot)
+    assert {h.answer.kind for h in load_model(task).history} == {"yes"}
