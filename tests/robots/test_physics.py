@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from lira_cli.geometry.transforms import transforms_from_pq
 from lira_cli.sim.tasks import TASKS
 
 pytest.importorskip("mujoco", reason="the physical robot needs mujoco (pip install lira-cli[sim])")
@@ -105,6 +106,38 @@ def test_a_grasp_holds_a_box_by_friction_and_carries_it() -> None:
     arm.move(0.08)
     arm.run(1.5)
     assert arm.object_pose("box_2")[:3, 3][2] < lifted[2] - 0.05  # let go: it falls
+
+
+def test_a_box_held_stays_in_the_fingers_as_the_arm_crosses_the_table_at_speed() -> None:
+    # lira sends each goal (and each waypoint of an approach) as a new equilibrium at once:
+    # the arm crosses 45 cm at up to 1 m/s. A 0.1 kg box held with 20 N must stay where the
+    # fingers took it: 4 mm along the pads, and box 5 set down on a stand 1 cm off, with the
+    # contacts of the boxes as soft as MuJoCo's default (a 0.02 s time constant).
+    arm = PhysicalPanda(SCENE)
+    _, down = arm.ee_pose()
+    box = arm.object_pose("box_2")[:3, 3]
+    arm.set_equilibrium(box + np.array([0.0, 0.0, 0.1]), down)
+    arm.run(2.5)
+    arm.set_equilibrium(box + np.array([0.0, 0.0, -0.02]), down)
+    arm.run(2.0)
+    arm.grasp(20.0)
+    arm.run(0.8)
+    arm.set_equilibrium(box + np.array([0.0, 0.0, 0.15]), down)
+    arm.run(2.5)
+
+    def in_hand() -> np.ndarray:
+        position, orientation = arm.ee_pose()
+        hand = transforms_from_pq(position[np.newaxis], orientation[np.newaxis])[0]
+        return np.linalg.inv(hand) @ arm.object_pose("box_2")[:, 3]
+
+    before, fastest = in_hand(), 0.0
+    arm.set_equilibrium(box + np.array([-0.15, 0.4, 0.15]), down)
+    for _ in range(300):
+        was = arm.ee_pose()[0]
+        arm.run(0.01)
+        fastest = max(fastest, float(np.linalg.norm(arm.ee_pose()[0] - was)) / 0.01)
+    assert fastest > 0.8  # m/s: the crossing is taken at speed
+    assert np.linalg.norm(in_hand() - before) < 0.0025
 
 
 def test_the_franka_state_of_the_physical_robot_has_its_joints_and_torques() -> None:

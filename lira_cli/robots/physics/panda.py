@@ -9,7 +9,10 @@ to ship or download); the arm's links do not collide (its own controller keeps
 it off the table), the hand and fingers do. The arm is torque-controlled:
 a motor per joint, its torque limits Franka's (87 Nm, 12 Nm for joints 5-7).
 The fingers are two slide joints with a force motor each, as franka_gripper
-drives them. Boxes are free bodies on a table.
+drives them. Boxes are free bodies on a table. The finger pads and the boxes
+have stiff contacts (a 4 ms time constant, MuJoCo's default being 20 ms): with
+the default, a box held with 20 N crept 4 mm along the pads as the arm crossed
+the table at 1 m/s, and a box placed by its hand landed up to 1 cm off.
 """
 
 from __future__ import annotations
@@ -143,7 +146,7 @@ def panda_mjcf(objects: dict[str, FloatArray], box: float = 0.05) -> str:
     <default class="link"><geom contype="0" conaffinity="0" rgba="0.9 0.9 0.9 1"/></default>
     <default class="hand"><geom rgba="0.9 0.9 0.9 1" friction="1 0.01 0.001"/></default>
     <default class="pad"><geom rgba="0.2 0.2 0.2 1" friction="1.5 0.01 0.001" solref="0.004 1"/></default>
-    <default class="object"><geom rgba="0.8 0.3 0.2 1" friction="1 0.01 0.001"/></default>
+    <default class="object"><geom rgba="0.8 0.3 0.2 1" friction="1 0.01 0.001" solref="0.004 1"/></default>
   </default>
   <worldbody>
     <light pos="0 0 2" dir="0 0 -1"/>
