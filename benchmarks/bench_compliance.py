@@ -24,7 +24,9 @@ goal as right.
 Beside lira's two ways, two that lira does not do, to show where the force at the start comes
 from: a hand felt at 3 N in a noise-free force estimate (the real one has 1 N of noise), and
 the arm held at a soft 100 N/m while lira waits for an answer (a carried 0.1 kg box would
-sag it 1 cm). Prints, per way: the hand's largest force, its median while on the arm, the
+sag it 1 cm); and, as the floor under every way, the arm with no translational spring (nor
+its damping) from the start, in gravity compensation: what is left is the arm's own inertia
+and friction, which the dragging hand meets however lira lets the arm go. Prints, per way: the hand's largest force, its median while on the arm, the
 seconds it was on the arm (above 1 N), how far from the place meant the arm was let go,
 and the largest force's ratio to the stiff arm's with the same hand.
 
@@ -75,6 +77,7 @@ WAYS = [
     Way("dragging hand: lira --compliance stiffness", comply=True),
     Way("dragging hand: comply on 3 N, noise free (not lira)", comply=True, force_trigger=3.0),
     Way("dragging hand: 100 N/m, then comply (not lira)", comply=True, hold_stiffness=100.0),
+    Way("dragging hand: no spring at all (the least any way can do)", hold_stiffness=0.0),
     Way(f"{LEAN:g} N hand: left stiff (baseline)", follow=False, lean_trigger=False, lean=LEAN),
     Way(f"{LEAN:g} N hand: lira --compliance follow", lean=LEAN),
     Way(f"{LEAN:g} N hand: lira --compliance stiffness", comply=True, lean=LEAN),
@@ -87,11 +90,14 @@ def trial(way: Way) -> tuple[float, float, float, float]:
     arm = PhysicalArm(
         TASKS["stacking"].scenes["scenario_2"], HOME, force_bias=BIAS, force_noise=NOISE
     )
-    if way.hold_stiffness is not None:
-        arm.panda.controller.set_gains(replace(arm.gains, translational=way.hold_stiffness))
     arm.run(1.5)
     goal = arm.panda.ee_matrix()
     arm.goal(goal)
+    if way.hold_stiffness is not None:
+        # At rest on the goal, lira waiting for an answer: the stiffness goes there at once.
+        controller = arm.panda.controller
+        controller.set_gains(replace(arm.gains, translational=way.hold_stiffness))
+        controller.stiffness[:3] = way.hold_stiffness
     meant = goal[:3, 3] + np.array([0.0, 0.1, 0.0])
     # Straight across: the 10 cm the goal speaks of, not lifted over (nothing stands between).
     teacher = ScriptedTeacher({}, "move", dt=DT, lean=way.lean, lift=0.0)
