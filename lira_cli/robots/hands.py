@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
@@ -41,6 +41,9 @@ LEAD = 0.01
 #: of where it is and where it goes, carries it over and sets it down, as a person lifts a box
 #: over what stands between (the stand of a place, a stack).
 LIFT = 0.05
+#: ... and at least this far (m) over the top of every other object near its way, the box it
+#: carries included: a stack of two between takes a box carried 5 cm over the place off it.
+CLEAR = 0.02
 #: The most force (N) a leaning hand that leans harder (``ScriptedTeacher.harder``) comes to.
 HARDEST = 20.0
 
@@ -107,11 +110,20 @@ class ScriptedTeacher:
     _waited: float = 0.0
     #: Where the moving hand goes on its way to the place it means (up, over).
     _via: list[FloatArray] = field(default_factory=list)
+    #: The tops of the objects not carried, and how far the carried one reaches below the
+    #: end-effector (m), as last seen; its height (m), taken as its width too (a cube).
+    _tops: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    _reach: float = 0.0
+    _size: float = 0.05
 
     def meant(
         self, carried: str, objects: dict[str, FloatArray], ee_in_object: FloatArray
     ) -> FloatArray | None:
         """Where the end-effector should release ``carried``: on top of its target."""
+        others = [o[:3, 3] for name, o in objects.items() if name != carried]
+        self._tops = np.array(others, dtype=np.float64).reshape(-1, 3)
+        self._size = self.heights.get(carried, 0.05)
+        self._reach = self._size + float(ee_in_object[2])
         if carried in self.spots:
             return np.asarray(self.spots[carried], dtype=np.float64)
         target = self.intended.get(carried)
@@ -161,7 +173,7 @@ class ScriptedTeacher:
         if t - self._wrong_since < REACTION:
             return Touch()
         if self.hands == "move":
-            self._held, self._speed, self._via = ee.copy(), 0.0, _over(ee, meant, self.lift)
+            self._held, self._speed, self._via = ee.copy(), 0.0, self._over(ee, meant)
             self._say(f"the arm holds {_at(goal)}, not the place I mean: moving it to {_at(meant)}")
             return self._move(ee, meant)
         if any(np.linalg.norm(goal - g) < 1e-4 for g in self._pushed):
@@ -175,6 +187,20 @@ class ScriptedTeacher:
             f"pushing it {100 * PUSH_DEPTH:.0f} cm that way for {PUSH_TIME:g} s"
         )
         return self._push(t)
+
+    def _over(self, here: FloatArray, meant: FloatArray) -> list[FloatArray]:
+        """The moving hand's way to ``meant`` before it sets the arm down there: up and over
+        by ``lift`` (and by :data:`CLEAR` over the objects near the way, what it carries
+        hanging below the hand), or nothing when the place is less than ``lift`` across (or
+        ``lift`` is 0)."""
+        if self.lift <= 0 or float(np.linalg.norm((meant - here)[:2])) < self.lift:
+            return []
+        top = max(float(here[2]), float(meant[2])) + self.lift
+        # Near enough to be touched: half of either cube's width apart, and the clearance.
+        near = _near_way(self._tops, here, meant, self._size + CLEAR)
+        if near.any():
+            top = max(top, float(self._tops[near, 2].max()) + CLEAR + self._reach)
+        return [np.array([here[0], here[1], top]), np.array([meant[0], meant[1], top])]
 
     def _say(self, text: str) -> None:
         if self.say is not None:
@@ -217,13 +243,15 @@ class ScriptedTeacher:
         return Touch(held_at=self._held.copy(), most=lean)
 
 
-def _over(here: FloatArray, meant: FloatArray, lift: float) -> list[FloatArray]:
-    """The moving hand's way to ``meant`` before it sets the arm down there: up and over by
-    ``lift``, or nothing when the place is less than that across (or ``lift`` is 0)."""
-    if lift <= 0 or float(np.linalg.norm((meant - here)[:2])) < lift:
-        return []
-    top = max(float(here[2]), float(meant[2])) + lift
-    return [np.array([here[0], here[1], top]), np.array([meant[0], meant[1], top])]
+def _near_way(
+    points: FloatArray, here: FloatArray, there: FloatArray, within: float
+) -> Any:  # a boolean array
+    """Which ``points`` lie within ``within`` (m) of the way from ``here`` to ``there``, in
+    the plane."""
+    a, b, p = here[:2], there[:2], points[:, :2]
+    line = b - a
+    u = np.clip((p - a) @ line / max(float(line @ line), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(p - (a + u[:, np.newaxis] * line), axis=1) < within
 
 
 def _held_there(since: float | None, there: bool, t: float) -> tuple[float | None, bool]:

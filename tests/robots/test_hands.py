@@ -69,3 +69,38 @@ def test_a_hand_that_held_the_arm_at_its_place_lets_go_whatever_lira_commands_th
     let_go = held.index(False)
     assert let_go * DT == pytest.approx(HOLD, abs=2 * DT)
     assert not any(held[let_go:])  # the arm not at rest: no new move
+
+
+def _highest_on_the_way(teacher: ScriptedTeacher) -> float:
+    """The arm follows the moving hand from WRONG to MEANT: the highest it takes the arm (m)."""
+    t, highest = _holding(teacher, WRONG), 0.0
+    at = WRONG.copy()
+    for _ in range(2000):
+        touch = teacher.touch(t, WRONG, at, False, MEANT)
+        if touch.held_at is None:
+            break
+        at, t = touch.held_at.copy(), t + DT
+        highest = max(highest, float(at[2]))
+    return highest
+
+
+def test_a_hand_carrying_a_box_lifts_it_over_a_stack_on_its_way_as_a_person_does() -> None:
+    # Box 5 held with the hand 17 mm below its top, carried from WRONG to MEANT; a stack of
+    # two (its top at 0.15 m) stands halfway, and one to the side, out of the way.
+    box_5 = np.eye(4)
+    box_5[:3, 3] = WRONG + np.array([0.0, 0.0, 0.017])
+    stack, aside = np.eye(4), np.eye(4)
+    stack[:3, 3], aside[:3, 3] = [0.5, 0.1, 0.15], [0.8, 0.1, 0.30]
+    ee_in_box = np.array([0.0, 0.0, -0.017])
+    teacher = ScriptedTeacher({}, "move", dt=DT, spots={"box_5": MEANT})
+    assert (
+        teacher.meant("box_5", {"box_5": box_5, "stack": stack, "far": aside}, ee_in_box)
+        is not None
+    )
+    highest = _highest_on_the_way(teacher)
+    # The box's bottom (5 cm under its top) clears the stack's top by 2 cm.
+    assert highest + 0.017 - 0.05 == pytest.approx(0.15 + 0.02, abs=0.002)
+    # With nothing on its way, the hand lifts it 5 cm over the higher end, as before.
+    clear = ScriptedTeacher({}, "move", dt=DT, spots={"box_5": MEANT})
+    clear.meant("box_5", {"box_5": box_5, "far": aside}, ee_in_box)
+    assert _highest_on_the_way(clear) == pytest.approx(0.1 + 0.05, abs=0.002)
