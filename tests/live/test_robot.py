@@ -328,7 +328,8 @@ class Knocks:
     approach is taken at speed (or a cable snags)."""
 
     dt: float = 0.01
-    knocked: list[float] = field(default_factory=list)
+    #: When it swung the arm.
+    times: list[float] = field(default_factory=list)
     _goal: FloatArray | None = None
     _since: float = 0.0
 
@@ -342,7 +343,7 @@ class Knocks:
             return Touch()
         if self._goal is None or np.linalg.norm(goal - self._goal) > 1e-6:
             self._goal, self._since = goal.copy(), t + 0.1
-            self.knocked.append(self._since)
+            self.times.append(self._since)
         if self._since <= t < self._since + 0.06:
             return Touch(offset=np.array([0.0, 0.03, 0.0]))
         return Touch()
@@ -355,17 +356,7 @@ def test_in_move_mode_an_arm_swung_off_its_way_for_an_instant_is_not_a_teachers_
     # The teacher means what the priors propose: every goal a yes, the arm never made
     # compliant. Made compliant by the swing, the arm would rest where it was swung to, and
     # that rest would be taken for a move: a goal the teacher never meant.
-    task = copy_task(stacking, tmp_path)
-    knocks = Knocks()
-    with sim_robot("scenario_2", teacher=knocks, speed=0.6) as robot:
-        result = run_live(lira, task, robot, "move")
-        assert result.exit_code == 0, (result.stdout[-3000:], result.stderr)
-        said = events(result.stdout)
-        assert len(knocks.knocked) >= 6
-        assert [e for e in said if e["event"] == "moved" or e.get("action") == "comply"] == []
-        assert said[-1]["event"] == "done"
-        assert_stacked(robot)
-    assert {h.answer.kind for h in load_model(task).history} == {"yes"}
+    assert_no_move(lira, copy_task(stacking, tmp_path), Knocks())
 
 
 @dataclass
@@ -376,7 +367,8 @@ class Wobbles:
     past it for --push-time."""
 
     dt: float = 0.01
-    held: list[float] = field(default_factory=list)
+    #: When it began to hold the arm up.
+    times: list[float] = field(default_factory=list)
     _goal: FloatArray | None = None
     _since: float | None = None
 
@@ -392,7 +384,7 @@ class Wobbles:
             self._goal, self._since = goal.copy(), None
         if self._since is None and at_rest:
             self._since = t
-            self.held.append(t)
+            self.times.append(t)
         if self._since is not None and t < self._since + 1.6:
             up = 0.019 if int((t - self._since) / 0.04) % 2 else 0.013
             return Touch(offset=np.array([0.0, 0.0, up]))
@@ -406,13 +398,17 @@ def test_in_move_mode_a_stiff_arm_held_at_rest_off_its_goal_is_no_move(
     # The arm rests 1.6 cm over each goal, past --push-distance on the mean but never for
     # --push-time: lira has not made it compliant, so the teacher has not let it go anywhere,
     # and that rest is no move. Taken for one, it would be a goal nobody meant.
-    task = copy_task(stacking, tmp_path)
-    wobbles = Wobbles()
-    with sim_robot("scenario_2", teacher=wobbles, speed=0.6) as robot:
+    assert_no_move(lira, copy_task(stacking, tmp_path), Wobbles())
+
+
+def assert_no_move(lira: Lira, task: Path, hand: Knocks | Wobbles) -> None:
+    """Scenario 2 live in move mode with ``hand`` on the arm at every goal and no teacher:
+    every answer a yes, the arm never made compliant, no move felt, every box stacked."""
+    with sim_robot("scenario_2", teacher=hand, speed=0.6) as robot:
         result = run_live(lira, task, robot, "move")
         assert result.exit_code == 0, (result.stdout[-3000:], result.stderr)
         said = events(result.stdout)
-        assert len(wobbles.held) >= 6
+        assert len(hand.times) >= 6
         assert [e for e in said if e["event"] == "moved" or e.get("action") == "comply"] == []
         assert said[-1]["event"] == "done"
         assert_stacked(robot)

@@ -88,19 +88,26 @@ def test_the_boxes_rest_on_the_table_where_the_scene_puts_them() -> None:
         assert np.linalg.norm(arm.object_pose(name)[:3, 3] - pose[:3, 3]) < 1e-3
 
 
-def test_a_grasp_holds_a_box_by_friction_and_carries_it() -> None:
-    arm = PhysicalPanda(SCENE)
+def _grasped_and_lifted(arm: PhysicalPanda, force: float) -> tuple[np.ndarray, np.ndarray]:
+    """Box 2 taken from above with ``force`` and lifted 15 cm: the hand's orientation, and
+    where the box stood. Asserts it is held (the fingers 5 cm apart)."""
     _, down = arm.ee_pose()
     box = arm.object_pose("box_2")[:3, 3]
     arm.set_equilibrium(box + np.array([0.0, 0.0, 0.1]), down)
     arm.run(2.5)
     arm.set_equilibrium(box + np.array([0.0, 0.0, -0.02]), down)
     arm.run(2.0)
-    arm.grasp(30.0)
+    arm.grasp(force)
     arm.run(0.8)
     assert 0.045 < arm.width < 0.052  # holding 5 cm
     arm.set_equilibrium(box + np.array([0.0, 0.0, 0.15]), down)
     arm.run(2.5)
+    return down, box
+
+
+def test_a_grasp_holds_a_box_by_friction_and_carries_it() -> None:
+    arm = PhysicalPanda(SCENE)
+    _, box = _grasped_and_lifted(arm, 30.0)
     lifted = arm.object_pose("box_2")[:3, 3]
     assert lifted[2] - box[2] > 0.12
     arm.move(0.08)
@@ -114,16 +121,7 @@ def test_a_box_held_stays_in_the_fingers_as_the_arm_crosses_the_table_at_speed()
     # fingers took it: 4 mm along the pads, and box 5 set down on a stand 1 cm off, with the
     # contacts of the boxes as soft as MuJoCo's default (a 0.02 s time constant).
     arm = PhysicalPanda(SCENE)
-    _, down = arm.ee_pose()
-    box = arm.object_pose("box_2")[:3, 3]
-    arm.set_equilibrium(box + np.array([0.0, 0.0, 0.1]), down)
-    arm.run(2.5)
-    arm.set_equilibrium(box + np.array([0.0, 0.0, -0.02]), down)
-    arm.run(2.0)
-    arm.grasp(20.0)
-    arm.run(0.8)
-    arm.set_equilibrium(box + np.array([0.0, 0.0, 0.15]), down)
-    arm.run(2.5)
+    down, box = _grasped_and_lifted(arm, 20.0)
 
     def in_hand() -> np.ndarray:
         position, orientation = arm.ee_pose()
