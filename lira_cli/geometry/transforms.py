@@ -265,3 +265,14 @@ def pair_frames(a_positions: FloatArray, b_positions: FloatArray) -> tuple[Float
     pair2base[:, :3, 3] = a_positions
     pair2base[:, 3, 3] = 1.0
     return pair2base, lengths
+
+
+def path_deviation(positions: FloatArray, start: FloatArray, goal: FloatArray) -> FloatArray:
+    """``(n, d)`` displacement of each position from the nearest point of the segment
+    start-goal (in 3D, or in the plane for ``d`` = 2)."""
+    line = goal - start
+    length2 = float(line @ line)
+    if length2 < 1e-12:
+        return np.asarray(positions - goal, dtype=np.float64)
+    u = np.clip((positions - start) @ line / length2, 0.0, 1.0)
+    return np.asarray(positions - (start + u[:, np.newaxis] * line), dtype=np.float64)

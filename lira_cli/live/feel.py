@@ -22,20 +22,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry.transforms import FloatArray
+from ..geometry.transforms import FloatArray, path_deviation
 
 #: Seconds of signal whose median is compared when telling that the hand let go.
 SMOOTH = 0.1
-
-
-def path_deviation(positions: FloatArray, start: FloatArray, goal: FloatArray) -> FloatArray:
-    """``(n, 3)`` displacement of each position from the nearest point of the segment start-goal."""
-    line = goal - start
-    length2 = float(line @ line)
-    if length2 < 1e-12:
-        return np.asarray(positions - goal, dtype=np.float64)
-    u = np.clip((positions - start) @ line / length2, 0.0, 1.0)
-    return np.asarray(positions - (start + u[:, np.newaxis] * line), dtype=np.float64)
 
 
 def find_push(

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal, Protocol
+from typing import Literal, Protocol
 
 import numpy as np
 
-from ..geometry.transforms import FloatArray
+from ..geometry.transforms import FloatArray, path_deviation
 
 Hands = Literal["push", "move", "none"]
 
@@ -197,7 +197,8 @@ class ScriptedTeacher:
             return []
         top = max(float(here[2]), float(meant[2])) + self.lift
         # Near enough to be touched: half of either cube's width apart, and the clearance.
-        near = _near_way(self._tops, here, meant, self._size + CLEAR)
+        off_way = path_deviation(self._tops[:, :2], here[:2], meant[:2])
+        near = np.linalg.norm(off_way, axis=1) < self._size + CLEAR
         if near.any():
             top = max(top, float(self._tops[near, 2].max()) + CLEAR + self._reach)
         return [np.array([here[0], here[1], top]), np.array([meant[0], meant[1], top])]
@@ -241,17 +242,6 @@ class ScriptedTeacher:
                 self._held = self._held + step * min(1.0, max(self._speed, 1e-3) * dt / distance)
         lean = None if self.lean is None else self.lean + self.harder * self._waited
         return Touch(held_at=self._held.copy(), most=lean)
-
-
-def _near_way(
-    points: FloatArray, here: FloatArray, there: FloatArray, within: float
-) -> Any:  # a boolean array
-    """Which ``points`` lie within ``within`` (m) of the way from ``here`` to ``there``, in
-    the plane."""
-    a, b, p = here[:2], there[:2], points[:, :2]
-    line = b - a
-    u = np.clip((p - a) @ line / max(float(line @ line), 1e-12), 0.0, 1.0)
-    return np.linalg.norm(p - (a + u[:, np.newaxis] * line), axis=1) < within
 
 
 def _held_there(since: float | None, there: bool, t: float) -> tuple[float | None, bool]:
