@@ -9,11 +9,11 @@ that place is the goal. What lira does is modelled as lira does it on a robot, f
 end-effector pose and the force estimate at FrankaState's 30 Hz, 40 ms late (the estimate
 with a (1.5, -2, 3) N bias and 1 N of noise): once the hand has kept the arm
 ``--push-distance`` (1.5 cm) off its goal for ``--push-time`` (0.15 s), or the estimate has
-stayed 3 N off its reading at rest for 0.15 s with the arm given way out of the reach tolerance (``lira_cli.live.feel.leaning``,
-``FeelSettings.lean_force``), it sends the measured pose as
-the equilibrium (``--compliance follow``) and, with ``--compliance stiffness``, ``comply``
-(the stiffness to 0 through the controller's filter); when the arm has rested for 1 s it
-answers the move, sends that place as the goal and ``stiff``.
+stayed 3 N off its reading at rest for 0.15 s with the arm given way out of the reach
+tolerance (``lira_cli.live.feel.leaning``, ``FeelSettings.lean_force``), it sends the
+measured pose as the equilibrium (``--compliance follow``) and, with ``--compliance
+stiffness``, ``comply`` (the stiffness to 0 through the controller's filter); when the arm
+has rested for 1 s it answers the move, sends that place as the goal and ``stiff``.
 
 Two hands: the one that drags the arm at its own pace, as hard as that takes, and one that
 leans on it with 4 N at most and moves on only as the arm gives (``ScriptedTeacher.lean``):
@@ -21,14 +21,15 @@ the question "does moving the arm 10 cm take less than 5 N" asked of the arm its
 stiff, the arm gives that hand 1 cm, and a lira that felt only displacement would take its
 goal as right.
 
-Beside lira's two ways, two that lira does not do, to show where the force at the start comes
-from: a hand felt at 3 N in a noise-free force estimate (the real one has 1 N of noise), and
-the arm held at a soft 100 N/m while lira waits for an answer (a carried 0.1 kg box would
-sag it 1 cm); and, as the floor under every way, the arm with no translational spring (nor
-its damping) from the start, in gravity compensation: what is left is the arm's own inertia
-and friction, which the dragging hand meets however lira lets the arm go. Prints, per way: the hand's largest force, its median while on the arm, the
-seconds it was on the arm (above 1 N), how far from the place meant the arm was let go,
-and the largest force's ratio to the stiff arm's with the same hand.
+Beside lira's two ways, three that lira does not do, to show where the force at the start
+comes from: a hand felt at 3 N in a noise-free force estimate (the real one has 1 N of
+noise); the arm held at a soft 100 N/m while lira waits for an answer (a carried 0.1 kg box
+would sag it 1 cm); and, as the floor under every way, the arm with no translational spring
+(nor its damping) from the start, in gravity compensation: what is left is the arm's own
+inertia and friction, which the dragging hand meets however lira lets the arm go. Prints,
+per way: the hand's largest force, its median while on the arm, the seconds it was on the
+arm (above 1 N), how far from the place meant the arm was let go, and the largest force's
+ratio to the stiff arm's with the same hand.
 
 Run: ``python benchmarks/bench_compliance.py`` (needs lira-cli[sim]; about a minute).
 """
